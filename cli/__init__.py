@@ -1,0 +1,1 @@
+"""ctgplan.cli."""

@@ -1,0 +1,218 @@
+"""Schema-valid raw mission -> resolved :class:`Mission` in local feet.
+
+Also the checks that need the whole file: the frame's origin, files on disk,
+the parameter set, and event references followed in time order.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import yaml
+
+from .errors import Problem
+from .geodesy import LocalFrame
+from .model import (AddBuilding, AddNoFlyZone, AltRef, Building, DeleteWaypoint, Event,
+                    InsertWaypoint, LaunchPlanner, Mission, MoveWaypoint, NoFlyZone,
+                    RemoveObstacle, SetParameters, Start, StopPlanner, TerrainSource,
+                    Waypoint, WaypointType, frozen_mapping)
+from .params import PARAMETER_SETS, Params, apply_overrides
+from .schema import (RawBuilding, RawEvent, RawMission, RawNoFlyZone, RawWaypoint,
+                     _Positioned, expected)
+
+Locate = Callable[[tuple], str]
+LineOf = Callable[[tuple], int | None]
+
+
+class _Ctx:
+    """Collects problems while converting; knows how to name a location."""
+
+    def __init__(self, locate: Locate, line_of: LineOf):
+        self.locate, self.line_of = locate, line_of
+        self.problems: list[Problem] = []
+
+    def add(self, loc: tuple, message: str, value: Any = None, show_value: bool = True) -> None:
+        where = self.locate(loc)
+        if show_value and value is not None:
+            where += f" = {value!r}"
+        self.problems.append(Problem(where, message, self.line_of(loc)))
+
+
+def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Locate,
+               line_of: LineOf) -> tuple[Mission | None, list[Problem]]:
+    ctx = _Ctx(locate, line_of)
+    frame = _frame(raw, ctx)
+    terrain = _terrain(raw, base_dir, ctx)
+    params = _params(raw, base_dir, ctx)
+    xy = lambda item: _local(item, frame)  # noqa: E731
+    start = Start(*xy(raw.start), raw.start.alt_ft, raw.start.alt_ref)
+    waypoints = tuple(_waypoint(w, frame) for w in raw.waypoints)
+    buildings = tuple(_building(b, frame) for b in raw.buildings)
+    zones = tuple(_zone(z, frame) for z in raw.no_fly_zones)
+    events = _events(raw, frame, params, waypoints, buildings + zones, ctx)
+    if ctx.problems or params is None:
+        return None, ctx.problems
+    return Mission(name=raw.name, description=raw.description, file=file, frame=frame,
+                   terrain=terrain, vehicle=raw.vehicle, start=start, buildings=buildings,
+                   no_fly_zones=zones, waypoints=waypoints, takeoff=raw.takeoff,
+                   landing=raw.landing, events=events, params=params), []
+
+
+def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:
+    if raw.origin is not None:
+        return LocalFrame(raw.origin.lat, raw.origin.lon)
+    if raw.start.is_geographic:
+        return LocalFrame(raw.start.lat, raw.start.lon)
+    geo_items = [("waypoints", i) for i, w in enumerate(raw.waypoints) if w.is_geographic]
+    geo_items += [("buildings", i) for i, b in enumerate(raw.buildings) if b.is_geographic]
+    geo_items += [("no_fly_zones", i) for i, z in enumerate(raw.no_fly_zones) if z.is_geographic]
+    if geo_items:
+        ctx.add(geo_items[0], "positions in lat/lon need an origin: add origin: {lat: .., lon: ..} "
+                "or give the start in lat/lon")
+    if raw.terrain.file is not None:
+        ctx.add(("terrain", "file"), "a terrain file is georeferenced: the mission needs an "
+                "origin (origin: {lat: .., lon: ..}) or a start in lat/lon", show_value=False)
+    return LocalFrame(0.0, 0.0, georeferenced=False)
+
+
+def _terrain(raw: RawMission, base_dir: Path, ctx: _Ctx) -> TerrainSource:
+    t = raw.terrain
+    if t.file is None:
+        return TerrainSource(None, t.flat_alt_ft or 0.0)
+    path = (base_dir / t.file).resolve()
+    if not path.is_file():
+        ctx.add(("terrain", "file"), f"terrain file not found (looked for {path})", t.file)
+    return TerrainSource(path, 0.0, t.vertical_units)
+
+
+def _params(raw: RawMission, base_dir: Path, ctx: _Ctx) -> Params | None:
+    base: Params | None = PARAMETER_SETS.get(raw.vehicle)
+    if base is None:
+        base = _params_file(raw.vehicle, base_dir, ctx)
+    if base is None:
+        return None
+    return _overrides(base, raw.planner, ("planner",), ctx)
+
+
+def _overrides(base: Params, overrides: Mapping[str, Any], loc: tuple, ctx: _Ctx) -> Params | None:
+    """``base`` with ``overrides``; every invalid or unknown key becomes a problem at ``loc``."""
+    params, errors = apply_overrides(base, overrides)
+    for eloc, msg, value in errors:
+        shown = value if not isinstance(value, (Mapping, list)) else None
+        if msg.startswith("Extra inputs"):
+            msg, shown = "unknown parameter", None
+        ctx.add((*loc, *eloc), expected(msg), shown)
+    return params
+
+
+def check_planner(overrides: Mapping[str, Any], locate: Locate, line_of: LineOf) -> list[Problem]:
+    """Check ``planner:`` overrides on their own (when the rest of the file is invalid)."""
+    ctx = _Ctx(locate, line_of)
+    _overrides(PARAMETER_SETS["renegade"], overrides, ("planner",), ctx)
+    return ctx.problems
+
+
+def _params_file(ref: str, base_dir: Path, ctx: _Ctx) -> Params | None:
+    """``vehicle:`` names a built-in set or a YAML file of overrides of ``renegade``."""
+    path = (base_dir / ref).resolve()
+    if not ref.endswith((".yaml", ".yml")):
+        ctx.add(("vehicle",), f"expected a built-in parameter set ({', '.join(PARAMETER_SETS)}) "
+                "or a .yaml parameter file", ref)
+        return None
+    if not path.is_file():
+        ctx.add(("vehicle",), f"parameter file not found (looked for {path})", ref)
+        return None
+    try:
+        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        ctx.add(("vehicle",), f"cannot read the parameter file: {exc}", ref)
+        return None
+    if not isinstance(data, Mapping):
+        ctx.add(("vehicle",), "the parameter file must hold a mapping", ref)
+        return None
+    params, errors = apply_overrides(PARAMETER_SETS["renegade"], data)
+    for loc, msg, value in errors:
+        ctx.add(("vehicle",), f"{path.name}: {'.'.join(map(str, loc))}: {msg}", None)
+    return params
+
+
+def _local(item: _Positioned, frame: LocalFrame) -> tuple[float, float]:
+    if item.is_geographic:
+        north, east = frame.to_local(item.lat, item.lon)
+        return float(north), float(east)
+    return float(item.north_ft), float(item.east_ft)
+
+
+def _waypoint(w: RawWaypoint, frame: LocalFrame) -> Waypoint:
+    return Waypoint(w.name, WaypointType(w.type), *_local(w, frame), w.alt_ft, w.alt_ref)
+
+
+def _building(b: RawBuilding, frame: LocalFrame) -> Building:
+    return Building(b.name, *_local(b, frame), b.length_ft, b.width_ft, b.height_ft, b.heading_deg)
+
+
+def _zone(z: RawNoFlyZone, frame: LocalFrame) -> NoFlyZone:
+    return NoFlyZone(z.name, *_local(z, frame), z.radius_ft)
+
+
+def _events(raw: RawMission, frame: LocalFrame, params: Params | None,
+            waypoints: tuple[Waypoint, ...], obstacles: tuple, ctx: _Ctx) -> tuple[Event, ...]:
+    """Convert events in time order, checking that every name they use exists then."""
+    wp_names = [w.name for w in waypoints]
+    obstacle_names = {o.name for o in obstacles}
+    order = sorted(range(len(raw.events)), key=lambda i: raw.events[i].at_s)
+    out: list[Event] = []
+    for i in order:
+        ev = raw.events[i]
+        action = _action(ev, frame, params, ("events", i, ev.action_name), wp_names,
+                         obstacle_names, ctx)
+        if action is not None:
+            out.append(Event(ev.at_s, action))
+    return tuple(out)
+
+
+def _action(ev: RawEvent, frame: LocalFrame, params: Params | None, loc: tuple,
+            wp_names: list[str], obstacle_names: set[str], ctx: _Ctx):
+    name = ev.action_name
+    if name in ("add_building", "add_no_fly_zone"):
+        item = ev.add_building if name == "add_building" else ev.add_no_fly_zone
+        if item.name in obstacle_names:
+            ctx.add((*loc, "name"), "an obstacle of this name already exists then", item.name)
+        obstacle_names.add(item.name)
+        return (AddBuilding(_building(item, frame)) if name == "add_building"
+                else AddNoFlyZone(_zone(item, frame)))
+    if name == "remove_obstacle":
+        if ev.remove_obstacle not in obstacle_names:
+            ctx.add(loc, "no building or no-fly zone of this name exists then", ev.remove_obstacle)
+        obstacle_names.discard(ev.remove_obstacle)
+        return RemoveObstacle(ev.remove_obstacle)
+    if name == "move_waypoint":
+        m = ev.move_waypoint
+        if m.name not in wp_names:
+            ctx.add((*loc, "name"), "no waypoint of this name exists then", m.name)
+        return MoveWaypoint(m.name, *_local(m, frame), m.alt_ft, m.alt_ref)
+    if name == "insert_waypoint":
+        ins = ev.insert_waypoint
+        if ins.waypoint.name in wp_names:
+            ctx.add((*loc, "waypoint", "name"), "a waypoint of this name already exists then",
+                    ins.waypoint.name)
+        if ins.before is not None and ins.before not in wp_names:
+            ctx.add((*loc, "before"), "no waypoint of this name exists then", ins.before)
+        at = wp_names.index(ins.before) if ins.before in wp_names else len(wp_names)
+        wp_names.insert(at, ins.waypoint.name)
+        return InsertWaypoint(_waypoint(ins.waypoint, frame), ins.before)
+    if name == "delete_waypoint":
+        if ev.delete_waypoint not in wp_names:
+            ctx.add(loc, "no waypoint of this name exists then", ev.delete_waypoint)
+        else:
+            wp_names.remove(ev.delete_waypoint)
+        return DeleteWaypoint(ev.delete_waypoint)
+    if name == "set_parameters":
+        if params is not None:
+            _overrides(params, ev.set_parameters, loc, ctx)
+        return SetParameters(frozen_mapping(ev.set_parameters))
+    return StopPlanner() if name == "stop_planner" else LaunchPlanner()
+
+
+__all__ = ["to_mission", "AltRef"]

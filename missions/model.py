@@ -1,0 +1,212 @@
+"""The resolved mission: frozen dataclasses in the local frame, feet and seconds.
+
+A mission file is parsed once (``missions.loader.load_mission``) into these
+types; everything downstream (terrain, planner, reports) reads only them.
+Horizontal positions are local feet (x = ``north_ft``, y = ``east_ft``);
+altitudes keep their reference (MSL or AGL) until the terrain layer resolves
+AGL against the ground.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum, StrEnum
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+from .geodesy import LocalFrame
+from .params import Params
+
+
+class AltRef(StrEnum):
+    MSL = "msl"
+    AGL = "agl"
+
+
+class WaypointType(IntEnum):
+    """Waypoint types 0-7 of thesis §4.3.1."""
+
+    SIMPLE_HOVER = 0
+    URBAN_HOVER = 1
+    TERRAIN_HOVER = 2
+    SIMPLE_TRANSITION = 3
+    CONTOUR_HOVER = 4
+    CONTOUR_TRANSITION = 5
+    URBAN_TRANSITION = 6
+    TERRAIN_TRANSITION = 7
+
+    @property
+    def hover(self) -> bool:
+        """True when the vehicle plans to stop at the waypoint."""
+        return self in (0, 1, 2, 4)
+
+    @property
+    def environment(self) -> str:
+        """'simple' (obstacles ignored), 'urban', 'terrain' or 'contour'."""
+        return {0: "simple", 3: "simple", 1: "urban", 6: "urban",
+                2: "terrain", 7: "terrain", 4: "contour", 5: "contour"}[int(self)]
+
+    @property
+    def uses_ctg(self) -> bool:
+        """Urban and terrain waypoints are reached through a cost-to-go map."""
+        return self.environment in ("urban", "terrain")
+
+
+class TakeoffMode(StrEnum):
+    NONE = "none"
+    NORMAL = "normal"
+    FAST = "fast"
+
+
+class LandingMode(StrEnum):
+    NONE = "none"
+    NORMAL = "normal"
+    FAST = "fast"
+
+
+@dataclass(frozen=True)
+class Start:
+    north_ft: float
+    east_ft: float
+    alt_ft: float
+    alt_ref: AltRef
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    name: str
+    type: WaypointType
+    north_ft: float
+    east_ft: float
+    alt_ft: float
+    alt_ref: AltRef
+
+
+@dataclass(frozen=True)
+class Building:
+    """A rotated rectangular prism standing on the ground.
+
+    ``length_ft`` runs along ``heading_deg`` (clockwise from north),
+    ``width_ft`` across it; ``height_ft`` is above the ground at its centre.
+    """
+
+    name: str
+    north_ft: float
+    east_ft: float
+    length_ft: float
+    width_ft: float
+    height_ft: float
+    heading_deg: float = 0.0
+
+
+@dataclass(frozen=True)
+class NoFlyZone:
+    """A circle the vehicle may not fly over: it bars the whole column of air."""
+
+    name: str
+    north_ft: float
+    east_ft: float
+    radius_ft: float
+
+
+@dataclass(frozen=True)
+class TerrainSource:
+    """Where the ground comes from: a DEM file, or flat ground at ``flat_alt_ft``."""
+
+    path: Path | None = None
+    flat_alt_ft: float = 0.0
+    vertical_units: str | None = None  # "m" or "ft"; None -> from the file (default m)
+
+
+@dataclass(frozen=True)
+class AddBuilding:
+    building: Building
+
+
+@dataclass(frozen=True)
+class AddNoFlyZone:
+    zone: NoFlyZone
+
+
+@dataclass(frozen=True)
+class RemoveObstacle:
+    name: str
+
+
+@dataclass(frozen=True)
+class MoveWaypoint:
+    name: str
+    north_ft: float
+    east_ft: float
+    alt_ft: float | None = None
+    alt_ref: AltRef | None = None
+
+
+@dataclass(frozen=True)
+class InsertWaypoint:
+    waypoint: Waypoint
+    before: str | None = None  # None -> append at the end
+
+
+@dataclass(frozen=True)
+class DeleteWaypoint:
+    name: str
+
+
+@dataclass(frozen=True)
+class SetParameters:
+    overrides: Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class StopPlanner:
+    pass
+
+
+@dataclass(frozen=True)
+class LaunchPlanner:
+    pass
+
+
+EventAction = (AddBuilding | AddNoFlyZone | RemoveObstacle | MoveWaypoint | InsertWaypoint
+               | DeleteWaypoint | SetParameters | StopPlanner | LaunchPlanner)
+
+
+@dataclass(frozen=True)
+class Event:
+    at_s: float
+    action: EventAction
+
+
+@dataclass(frozen=True)
+class Mission:
+    name: str
+    file: Path | None
+    frame: LocalFrame
+    terrain: TerrainSource
+    vehicle: str
+    start: Start
+    buildings: tuple[Building, ...]
+    no_fly_zones: tuple[NoFlyZone, ...]
+    waypoints: tuple[Waypoint, ...]
+    takeoff: TakeoffMode
+    landing: LandingMode
+    events: tuple[Event, ...]
+    params: Params
+    description: str = ""
+
+    def waypoint(self, name: str) -> Waypoint:
+        for wp in self.waypoints:
+            if wp.name == name:
+                return wp
+        raise KeyError(name)
+
+    def waypoint_index(self, name: str) -> int:
+        return [wp.name for wp in self.waypoints].index(name)
+
+
+def frozen_mapping(data: Mapping[str, Any]) -> Mapping[str, Any]:
+    """A read-only deep copy of a YAML mapping (for event overrides)."""
+    return MappingProxyType({k: frozen_mapping(v) if isinstance(v, Mapping) else v
+                             for k, v in data.items()})

@@ -1,0 +1,228 @@
+"""The global cost-to-go map (thesis §2.3): shortest time from every node to the goal.
+
+The thesis propagates costs from the goal with a label-correcting value
+iteration; the result is the single-source shortest path from the goal on the
+node graph with arcs stored head-first, which ``scipy.sparse.csgraph.dijkstra``
+computes exactly (the choice against scikit-image's MCP and scikit-fmm is
+measured in ``tests/bench`` and quoted in the README).
+
+Between nodes the map answers with one more arc: the cost at a point is the
+least (arc time to a visible node nearby + that node's cost), and the descent
+direction points to that node.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+import shapely
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse import csgraph
+from scipy.spatial import cKDTree
+
+from ..missions.errors import GoalBlockedError, GoalUnreachableError, TerrainCoverageError
+from ..missions.params import CtgParams
+from .graph import arc_time_s, build_graph, number_nodes
+from .lattice import Decomposition, decompose_on_ground, horizontal_window, layer_altitudes
+from .obstacles import Environment, as_points
+
+_NEIGHBOURS = 27
+
+
+@dataclass(frozen=True)
+class CtgMap:
+    """A solved cost-to-go map toward ``goal_ft``.
+
+    ``xyz_ft`` (M, 3) node positions, ``cost_s`` (M,) time to the goal (inf when
+    the node cannot reach it), ``next_node`` (M,) the next node on the way (M
+    means the goal itself, -1 unreachable), ``graph`` the (M+1, M+1) transposed
+    arc-time matrix whose last row and column are the goal.
+    """
+
+    decomposition: Decomposition
+    env: Environment
+    params: CtgParams
+    goal_ft: NDArray
+    xyz_ft: NDArray
+    speed_fps: NDArray
+    cost_s: NDArray
+    next_node: NDArray
+    graph: sp.csr_array
+    query_radius_ft: float
+
+    @cached_property
+    def _tree(self) -> cKDTree:
+        return cKDTree(self.xyz_ft)
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.cost_s)
+
+    def _candidates(self, points: NDArray, check_visibility: bool
+                    ) -> tuple[NDArray, NDArray]:
+        """(N, K+1) candidate total costs and node indices (M = goal) for each point."""
+        m = self.n_nodes
+        k = min(_NEIGHBOURS, m)
+        dist, idx = self._tree.query(points, k=k, distance_upper_bound=self.query_radius_ft)
+        idx = np.asarray(idx).reshape(len(points), k)
+        idx = np.concatenate([idx, np.full((len(points), 1), m)], axis=1)   # the goal too
+        ok = idx < m
+        ok[:, -1] = np.linalg.norm(points - self.goal_ft, axis=1) <= self.query_radius_ft
+        total = np.full(idx.shape, np.inf)
+        pi, ci = np.nonzero(ok)
+        target = np.where(idx[pi, ci] < m, idx[pi, ci], 0)
+        to_goal = idx[pi, ci] == m
+        end = np.where(to_goal[:, None], self.goal_ft, self.xyz_ft[target])
+        t = arc_time_s(points[pi], end, self.speed_fps[target], self.params.climb_speed_fps)
+        t += np.where(to_goal, 0.0, self.cost_s[target])
+        if check_visibility and len(pi):
+            t[self.env.segment_blocked(points[pi], end)] = np.inf
+        total[pi, ci] = t
+        return total, idx
+
+    def cost_at(self, points: ArrayLike, check_visibility: bool = True) -> NDArray:
+        """Time to the goal (s) from each point: exact at nodes, one arc more elsewhere.
+
+        inf where no node within reach sees the point or none reaches the goal.
+        """
+        total, _ = self._candidates(as_points(points), check_visibility)
+        return total.min(axis=1)
+
+    def next_hop(self, points: ArrayLike) -> tuple[NDArray, NDArray]:
+        """(N,) node index each point should fly to next (M = the goal, -1 none), and its cost."""
+        total, idx = self._candidates(as_points(points), True)
+        best = np.argmin(total, axis=1)
+        cost = total[np.arange(len(total)), best]
+        return np.where(np.isfinite(cost), idx[np.arange(len(idx)), best], -1), cost
+
+    def node_position(self, index: NDArray) -> NDArray:
+        """Positions of node indices (M = the goal)."""
+        index = np.asarray(index)
+        pos = self.xyz_ft[np.clip(index, 0, self.n_nodes - 1)]
+        return np.where((index == self.n_nodes)[..., None], self.goal_ft, pos)
+
+    def descent_direction(self, points: ArrayLike) -> NDArray:
+        """(N, 3) unit vectors along the steepest descent of the CTG (zeros when none)."""
+        p = as_points(points)
+        hop, _ = self.next_hop(p)
+        d = self.node_position(np.maximum(hop, 0)) - p
+        norm = np.linalg.norm(d, axis=1, keepdims=True)
+        ok = (hop >= 0)[:, None] & (norm > 1e-9)
+        return np.where(ok, d / np.where(norm > 0, norm, 1.0), 0.0)
+
+    def path_to_goal(self, point: ArrayLike) -> NDArray:
+        """(K, 3) polyline from ``point`` through the next-node chain to the goal.
+
+        Just the point when it cannot reach the goal.
+        """
+        p = as_points(point)[0]
+        hop, _ = self.next_hop(p[None])
+        path = [p]
+        node = int(hop[0])
+        for _ in range(self.n_nodes + 1):
+            if node < 0:
+                break
+            path.append(self.node_position(np.array(node)))
+            if node == self.n_nodes:
+                break
+            node = int(self.next_node[node])
+        return np.array(path)
+
+    def lattice_costs(self) -> NDArray:
+        """(nl, ni, nj) cost on every lattice point: NaN where blocked.
+
+        Free points that are not nodes (open space between coarse nodes, far
+        from obstacles) get the one-arc extension without a visibility test.
+        """
+        dec = self.decomposition
+        out = np.full(dec.active.shape, np.nan)
+        out[dec.active] = self.cost_s
+        gaps = np.argwhere(dec.free & ~dec.active)
+        if len(gaps):
+            out[tuple(gaps.T)] = self.cost_at(dec.positions(gaps), check_visibility=False)
+        return out
+
+
+def build_ctg_map(env: Environment, from_ft: ArrayLike, goal_ft: ArrayLike, params: CtgParams,
+                  environment: str = "urban") -> CtgMap:
+    """Cost-to-go map toward ``goal_ft`` over the window spanning ``from_ft`` and the goal.
+
+    ``environment`` is 'urban' or 'terrain' (the waypoint's kind, which picks
+    the decomposition profile). Raises :class:`WindowTooLargeError`,
+    :class:`GoalBlockedError`, :class:`GoalUnreachableError` or
+    :class:`TerrainCoverageError`.
+    """
+    a, goal = np.asarray(from_ft, float), np.asarray(goal_ft, float)
+    check_goal(env, goal)
+    profile = params.profile(environment)
+    win = horizontal_window(a, goal, profile, params)
+    north, east = np.meshgrid(win.north_ft, win.east_ft, indexing="ij")
+    ground = env.terrain.height_ft(north, east, strict=False)
+    if np.isnan(ground).all():
+        raise TerrainCoverageError("the CTG window lies entirely outside the terrain coverage",
+                                   ground.size, (float(north[0, 0]), float(east[0, 0])))
+    z = layer_altitudes(float(a[2]), float(goal[2]), float(np.nanmin(ground)), profile, params)
+    dec = decompose_on_ground(env, replace(win, z_ft=z), params, ground)
+    return solve(dec, env, goal, params)
+
+
+def check_goal(env: Environment, goal: NDArray) -> None:
+    """A goal inside a building or no-fly zone, or below the ground, is an error."""
+    g = goal[None, :]
+    if env.inside_obstacle(g)[0]:
+        names = [n for n, fp, top in zip(env.names, env.footprints, env.tops_ft)
+                 if goal[2] <= top and shapely.intersects(fp, shapely.Point(goal[0], goal[1]))]
+        raise GoalBlockedError(f"the goal at north {goal[0]:.1f} ft, east {goal[1]:.1f} ft, "
+                               f"alt {goal[2]:.1f} ft lies inside {', '.join(names) or 'an obstacle'}")
+    ground = env.ground_ft(g)[0]
+    if np.isnan(ground):
+        raise GoalBlockedError(f"the goal at north {goal[0]:.1f} ft, east {goal[1]:.1f} ft is "
+                               "outside the terrain coverage or on a void")
+    if goal[2] < ground:
+        raise GoalBlockedError(f"the goal altitude {goal[2]:.1f} ft MSL is below the ground "
+                               f"({ground:.1f} ft MSL)")
+
+
+def solve(dec: Decomposition, env: Environment, goal: NDArray, params: CtgParams) -> CtgMap:
+    """Graph, goal arcs and the shortest-time search from the goal."""
+    idx, ids = number_nodes(dec)
+    xyz = dec.positions(idx)
+    m = len(xyz)
+    near = dec.near[tuple(idx.T)]
+    speed = np.where(near, params.slow_speed_fps, params.fast_speed_fps)
+    graph = build_graph(dec, idx, ids, near, params.slow_speed_fps, params.fast_speed_fps,
+                        params.climb_speed_fps, extra_rows=1)
+    radius = goal_radius_ft(dec)
+    links = np.flatnonzero(np.sum((xyz - goal) ** 2, axis=1) <= radius ** 2)
+    if len(links):
+        links = links[~env.segment_blocked(np.repeat(goal[None], len(links), 0), xyz[links])]
+    if not len(links):
+        raise GoalUnreachableError(
+            f"no node of the CTG window can reach the goal at north {goal[0]:.1f} ft, east "
+            f"{goal[1]:.1f} ft, alt {goal[2]:.1f} ft within {radius:.0f} ft; it may be boxed in "
+            "by obstacles or too close to the ground for the node clearance")
+    t_goal = arc_time_s(xyz[links], np.repeat(goal[None], len(links), 0), speed[links],
+                        params.climb_speed_fps)
+    graph = with_last_row(graph, links, t_goal)
+    dist, pred = csgraph.dijkstra(graph, directed=True, indices=m, return_predecessors=True)
+    nxt = np.where(pred[:m] < 0, -1, pred[:m])
+    return CtgMap(dec, env, params, goal, xyz, speed, dist[:m], nxt, graph, radius)
+
+
+def with_last_row(g: sp.csr_array, cols: NDArray, data: NDArray) -> sp.csr_array:
+    """``g`` (whose last row is empty) with that row set to ``cols``/``data`` (no re-sort)."""
+    indptr = g.indptr.copy()
+    indptr[-1] += len(cols)
+    return sp.csr_array((np.concatenate([g.data, data]),
+                         np.concatenate([g.indices, cols.astype(g.indices.dtype)]), indptr),
+                        shape=g.shape)
+
+
+def goal_radius_ft(dec: Decomposition) -> float:
+    """Reach of the goal's and of queries' arcs: one coarse diagonal (plus a layer step)."""
+    z = dec.window.z_ft
+    dz = float(np.max(np.diff(z))) if len(z) > 1 else 0.0
+    return 1.01 * float(np.sqrt(2 * dec.window.coarse_ft ** 2 + dz ** 2))

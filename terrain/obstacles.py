@@ -1,0 +1,181 @@
+"""Obstacles and the environment: buildings, no-fly zones and the ground.
+
+Buildings are rotated rectangular prisms standing on the ground (their top is
+the ground height at their centre plus ``height_ft``); no-fly zones are
+circles barring the whole column of air. Footprints are shapely polygons in
+the local frame with x = north, y = east. Every query takes ``(N, 3)`` arrays
+of points (north_ft, east_ft, alt_ft MSL) and returns ``(N,)`` arrays.
+
+Clearances inflate obstacles as shapely's mitred buffer does: a rectangle grows
+into a larger rectangle (corners stay square, which is conservative) and a
+circle into a larger circle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+import shapely
+from numpy.typing import ArrayLike, NDArray
+
+from ..missions.model import Building, Mission, NoFlyZone
+
+
+class Terrain(Protocol):
+    def height_ft(self, north_ft: ArrayLike, east_ft: ArrayLike,
+                  strict: bool = True) -> NDArray: ...
+
+
+def building_footprint(b: Building) -> shapely.Polygon:
+    """The rectangle of ``b``: length along its heading (clockwise from north)."""
+    h = np.radians(b.heading_deg)
+    along = np.array([np.cos(h), np.sin(h)]) * b.length_ft / 2   # (north, east)
+    across = np.array([-np.sin(h), np.cos(h)]) * b.width_ft / 2
+    c = np.array([b.north_ft, b.east_ft])
+    return shapely.Polygon([c + along + across, c + along - across,
+                            c - along - across, c - along + across])
+
+
+def zone_footprint(z: NoFlyZone) -> shapely.Polygon:
+    return shapely.Point(z.north_ft, z.east_ft).buffer(z.radius_ft, quad_segs=32)
+
+
+def as_points(points: ArrayLike) -> NDArray:
+    p = np.asarray(points, float)
+    if p.ndim == 1:
+        p = p[None, :]
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise ValueError(f"expected points of shape (N, 3), got {p.shape}")
+    return p
+
+
+@dataclass(frozen=True)
+class Environment:
+    """Terrain plus obstacles, with vectorized clearance queries.
+
+    ``tops_ft[k]`` is the top altitude (ft MSL) of obstacle ``k`` (inf for
+    no-fly zones); ``footprints[k]`` its shapely footprint; ``names[k]`` its name.
+    """
+
+    terrain: Terrain
+    buildings: tuple[Building, ...] = ()
+    zones: tuple[NoFlyZone, ...] = ()
+    footprints: tuple[shapely.Polygon, ...] = field(init=False, repr=False)
+    tops_ft: NDArray = field(init=False, repr=False)
+    names: tuple[str, ...] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        prints = [building_footprint(b) for b in self.buildings]
+        prints += [zone_footprint(z) for z in self.zones]
+        if self.buildings:
+            base = self.terrain.height_ft([b.north_ft for b in self.buildings],
+                                          [b.east_ft for b in self.buildings], strict=False)
+            tops = base + np.array([b.height_ft for b in self.buildings])
+        else:
+            tops = np.zeros(0)
+        tops = np.concatenate([tops, np.full(len(self.zones), np.inf)])
+        object.__setattr__(self, "footprints", tuple(prints))
+        object.__setattr__(self, "tops_ft", tops)
+        object.__setattr__(self, "names", tuple(o.name for o in (*self.buildings, *self.zones)))
+
+    @classmethod
+    def from_mission(cls, mission: Mission, terrain: Terrain) -> "Environment":
+        return cls(terrain, mission.buildings, mission.no_fly_zones)
+
+    def inflated(self, clearance_ft: float) -> list[shapely.Polygon]:
+        """Footprints grown by ``clearance_ft`` (mitred: rectangles stay rectangles)."""
+        if clearance_ft <= 0:
+            return list(self.footprints)
+        return [shapely.buffer(f, clearance_ft, join_style="mitre") for f in self.footprints]
+
+    def ground_ft(self, points: ArrayLike) -> NDArray:
+        """Ground height under each point (NaN outside coverage or on voids)."""
+        p = as_points(points)
+        return self.terrain.height_ft(p[:, 0], p[:, 1], strict=False)
+
+    def inside_obstacle(self, points: ArrayLike, clearance_ft: float = 0.0) -> NDArray:
+        """True where a point is within ``clearance_ft`` of a building or no-fly zone."""
+        p = as_points(points)
+        out = np.zeros(len(p), bool)
+        if not self.footprints or not len(p):
+            return out
+        tree = shapely.STRtree(self.inflated(clearance_ft))
+        pi, oi = tree.query(shapely.points(p[:, :2]), predicate="intersects")
+        hit = p[pi, 2] <= self.tops_ft[oi] + clearance_ft
+        out[pi[hit]] = True
+        return out
+
+    def below_terrain(self, points: ArrayLike, clearance_ft: float = 0.0) -> NDArray:
+        """True where a point is less than ``clearance_ft`` above the ground.
+
+        Ground that is unknown (outside the coverage, or a void) counts as too
+        high: a point there is never declared safe.
+        """
+        p = as_points(points)
+        g = self.ground_ft(p)
+        return ~(p[:, 2] >= g + clearance_ft)
+
+    def blocked(self, points: ArrayLike, clearance_ft: float = 0.0,
+                terrain_clearance_ft: float = 0.0) -> NDArray:
+        """Inside an obstacle (with clearance) or below the terrain (with clearance)."""
+        p = as_points(points)
+        return self.inside_obstacle(p, clearance_ft) | self.below_terrain(p, terrain_clearance_ft)
+
+    def segment_blocked(self, a: ArrayLike, b: ArrayLike, clearance_ft: float = 0.0,
+                        terrain_clearance_ft: float = 0.0, step_ft: float = 5.0) -> NDArray:
+        """True where the straight segment a[i] -> b[i] passes through an obstacle.
+
+        The segment is sampled every ``step_ft`` (both ends included).
+        """
+        a, b = as_points(a), as_points(b)
+        length = np.linalg.norm(b - a, axis=1)
+        n = int(np.ceil(length.max() / step_ft)) + 1 if len(a) else 1
+        t = np.linspace(0.0, 1.0, max(n, 2))
+        pts = a[:, None, :] + (b - a)[:, None, :] * t[None, :, None]
+        hit = self.blocked(pts.reshape(-1, 3), clearance_ft, terrain_clearance_ft)
+        return hit.reshape(len(a), -1).any(axis=1)
+
+    def obstacle_distance_ft(self, points: ArrayLike) -> NDArray:
+        """Horizontal distance to the nearest obstacle reaching each point's altitude.
+
+        0 inside an obstacle, inf when no obstacle reaches that altitude.
+        """
+        p = as_points(points)
+        out = np.full(len(p), np.inf)
+        pts = shapely.points(p[:, :2])
+        for fp, top in zip(self.footprints, self.tops_ft):
+            d = shapely.distance(fp, pts)
+            out = np.where(p[:, 2] <= top, np.minimum(out, d), out)
+        return out
+
+    def free_disc_radius_ft(self, points: ArrayLike, max_radius_ft: float,
+                            clearance_ft: float = 0.0, terrain_clearance_ft: float = 0.0,
+                            ring_step_ft: float = 25.0, n_bearings: int = 36) -> NDArray:
+        """Radius of the largest obstacle-free horizontal disc around each point (§2.4.1).
+
+        Obstacles count when they reach the point's altitude (with clearance);
+        terrain counts where the ground plus clearance rises above the point,
+        sampled on rings every ``ring_step_ft`` and ``n_bearings`` bearings.
+        Capped at ``max_radius_ft``.
+        """
+        p = as_points(points)
+        lifted = p.copy()
+        lifted[:, 2] -= clearance_ft
+        r = np.minimum(self.obstacle_distance_ft(lifted) - clearance_ft, max_radius_ft)
+        r = np.maximum(r, 0.0)
+        radii = np.arange(ring_step_ft, max_radius_ft + ring_step_ft / 2, ring_step_ft)
+        if not len(radii):
+            return r
+        ang = np.linspace(0, 2 * np.pi, n_bearings, endpoint=False)
+        dn = radii[:, None] * np.cos(ang)[None, :]
+        de = radii[:, None] * np.sin(ang)[None, :]
+        north = p[:, 0, None, None] + dn[None]
+        east = p[:, 1, None, None] + de[None]
+        g = self.terrain.height_ft(north, east, strict=False)
+        high = ~(g + terrain_clearance_ft <= p[:, 2, None, None])     # (N, rings, bearings)
+        ring_hit = high.any(axis=2)
+        first = np.where(ring_hit.any(axis=1), radii[np.argmax(ring_hit, axis=1)] - ring_step_ft,
+                         np.inf)
+        return np.minimum(r, np.maximum(first, 0.0))
