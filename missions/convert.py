@@ -100,8 +100,9 @@ def _overrides(base: Params, overrides: Mapping[str, Any], loc: tuple, ctx: _Ctx
     params, errors = apply_overrides(base, overrides)
     for eloc, msg, value in errors:
         shown = value if not isinstance(value, (Mapping, list)) else None
-        if msg.startswith("Extra inputs"):
-            msg, shown = "unknown parameter", None
+        if msg.startswith("Extra inputs") or "nexpected keyword argument" in msg:
+            ctx.add((*loc, *eloc), "unknown parameter", show_value=False)
+            continue
         ctx.add((*loc, *eloc), expected(msg), shown)
     return params
 

@@ -36,7 +36,7 @@ _NEIGHBOURS = 27
 class CtgMap:
     """A solved cost-to-go map toward ``goal_ft``.
 
-    ``xyz_ft`` (M, 3) node positions, ``cost_s`` (M,) time to the goal (inf when
+    ``lattice_index`` (M, 3) [layer, i, j] of every node, ``xyz_ft`` (M, 3) their positions, ``cost_s`` (M,) time to the goal (inf when
     the node cannot reach it), ``next_node`` (M,) the next node on the way (M
     means the goal itself, -1 unreachable), ``graph`` the (M+1, M+1) transposed
     arc-time matrix whose last row and column are the goal.
@@ -46,6 +46,7 @@ class CtgMap:
     env: Environment
     params: CtgParams
     goal_ft: NDArray
+    lattice_index: NDArray
     xyz_ft: NDArray
     speed_fps: NDArray
     cost_s: NDArray
@@ -93,10 +94,16 @@ class CtgMap:
 
     def next_hop(self, points: ArrayLike) -> tuple[NDArray, NDArray]:
         """(N,) node index each point should fly to next (M = the goal, -1 none), and its cost."""
-        total, idx = self._candidates(as_points(points), True)
-        best = np.argmin(total, axis=1)
-        cost = total[np.arange(len(total)), best]
-        return np.where(np.isfinite(cost), idx[np.arange(len(idx)), best], -1), cost
+        p = as_points(points)
+        total, idx = self._candidates(p, True)
+        rows = np.arange(len(total))
+        best = idx[rows, np.argmin(total, axis=1)]
+        cost = total[rows, np.argmin(total, axis=1)]
+        # a point sitting on a node flies on to that node's successor
+        on_node = (best < self.n_nodes) & (
+            np.linalg.norm(self.node_position(best) - p, axis=1) < 1e-6)
+        best = np.where(on_node, self.next_node[np.minimum(best, self.n_nodes - 1)], best)
+        return np.where(np.isfinite(cost), best, -1), cost
 
     def node_position(self, index: NDArray) -> NDArray:
         """Positions of node indices (M = the goal)."""
@@ -139,7 +146,7 @@ class CtgMap:
         """
         dec = self.decomposition
         out = np.full(dec.active.shape, np.nan)
-        out[dec.active] = self.cost_s
+        out[tuple(self.lattice_index.T)] = self.cost_s
         gaps = np.argwhere(dec.free & ~dec.active)
         if len(gaps):
             out[tuple(gaps.T)] = self.cost_at(dec.positions(gaps), check_visibility=False)
@@ -209,7 +216,7 @@ def solve(dec: Decomposition, env: Environment, goal: NDArray, params: CtgParams
     graph = with_last_row(graph, links, t_goal)
     dist, pred = csgraph.dijkstra(graph, directed=True, indices=m, return_predecessors=True)
     nxt = np.where(pred[:m] < 0, -1, pred[:m])
-    return CtgMap(dec, env, params, goal, xyz, speed, dist[:m], nxt, graph, radius)
+    return CtgMap(dec, env, params, goal, idx, xyz, speed, dist[:m], nxt, graph, radius)
 
 
 def with_last_row(g: sp.csr_array, cols: NDArray, data: NDArray) -> sp.csr_array:

@@ -105,7 +105,7 @@ class DemTerrain:
         """Local (north_ft, east_ft) of every post, each of shape (rows, cols)."""
         rows, cols = self.grid.shape
         c, r = np.meshgrid(np.arange(cols) + 0.5, np.arange(rows) + 0.5)
-        x, y = self.grid.transform * (c, r)
+        x, y = self.grid.transform @ (c, r)
         east, north = self._to_grid.transform(x, y, direction="INVERSE")
         return np.asarray(north), np.asarray(east)
 
@@ -117,7 +117,7 @@ class DemTerrain:
         """
         north, east = np.broadcast_arrays(np.asarray(north_ft, float), np.asarray(east_ft, float))
         x, y = self._to_grid.transform(east.ravel(), north.ravel())
-        col, row = ~self.grid.transform * (np.asarray(x), np.asarray(y))
+        col, row = ~self.grid.transform @ (np.asarray(x), np.asarray(y))
         h = bilinear(self.grid.heights_ft, np.asarray(row) - 0.5, np.asarray(col) - 0.5)
         if strict and np.isnan(h).any():
             bad = np.flatnonzero(np.isnan(h))
@@ -138,6 +138,9 @@ def bilinear(z: NDArray, row: NDArray, col: NDArray) -> NDArray:
     nr, nc = z.shape
     tol = 1e-6
     inside = (row >= -tol) & (row <= nr - 1 + tol) & (col >= -tol) & (col <= nc - 1 + tol)
+    # snap to a post within the tolerance, so a post next to a void keeps its value
+    row = np.where(np.abs(row - np.rint(row)) < tol, np.rint(row), row)
+    col = np.where(np.abs(col - np.rint(col)) < tol, np.rint(col), col)
     row = np.clip(np.where(inside, row, 0.0), 0, nr - 1)
     col = np.clip(np.where(inside, col, 0.0), 0, nc - 1)
     r0 = np.minimum(np.floor(row).astype(np.intp), max(nr - 2, 0))

@@ -118,7 +118,6 @@ class Decomposition:
     free: NDArray             # (nl, ni, nj) bool
     near: NDArray             # (nl, ni, nj) bool
     active: NDArray           # (nl, ni, nj) bool: the nodes
-    node_id: NDArray          # (nl, ni, nj) int32, -1 where not a node
     clearance_ft: float       # obstacle inflation actually used
 
     @property
@@ -184,6 +183,4 @@ def decompose_on_ground(env: Environment, window: Window, ctg: CtgParams,
     r = window.refine
     coarse = ((np.arange(window.ni) % r) == 0)[:, None] & ((np.arange(window.nj) % r) == 0)[None]
     active = free & (coarse[None] | near)
-    node_id = np.full(active.shape, -1, np.int32)
-    node_id[active] = np.arange(int(active.sum()), dtype=np.int32)
-    return Decomposition(window, ground, free, near, active, node_id, clearance)
+    return Decomposition(window, ground, free, near, active, clearance)

@@ -1,0 +1,60 @@
+"""The ``ctgplan`` command line: thin commands over the package's entry points.
+
+Exit codes: 0 success, 1 internal error, 2 invalid input (mission file,
+option, missing file), 3 planning or terrain failure (window too large, goal
+blocked or unreachable, terrain not covering a point), 130 interrupted.
+"""
+
+from __future__ import annotations
+
+from importlib.metadata import PackageNotFoundError, version
+
+import typer
+
+from . import ctg_map
+from .context import RunContext, configure_logging
+
+app = typer.Typer(
+    name="ctgplan",
+    help="Batch mission planner and analysis tool for autonomous helicopters "
+         "(MILP receding-horizon planning on global cost-to-go maps, Toupet 2006).\n\n"
+         "Example: ctgplan ctg-map missions/examples/city_block.yaml --out out/ctg",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+)
+
+
+def package_version() -> str:
+    try:
+        return version("ctgplan")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"ctgplan {package_version()}")
+        raise typer.Exit()
+
+
+@app.callback()
+def main_options(
+    ctx: typer.Context,
+    verbose: int = typer.Option(0, "--verbose", "-v", count=True, help="More log output (-vv: debug)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="Only errors."),
+    debug: bool = typer.Option(False, "--debug", help="Show tracebacks of errors."),
+    show_version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                      help="Print the version and exit."),
+) -> None:
+    verbosity = -1 if quiet else verbose
+    configure_logging(verbosity)
+    ctx.obj = RunContext(verbosity=verbosity, debug=debug)
+
+
+app.command("ctg-map")(ctg_map.ctg_map)
+
+
+def main() -> None:
+    app()

@@ -1,0 +1,64 @@
+"""Run state shared by the commands (kept in typer's context, never in globals)."""
+
+from __future__ import annotations
+
+import logging
+import sys
+import traceback
+from contextlib import contextmanager
+from dataclasses import dataclass
+from typing import Iterator
+
+import typer
+
+from ..missions.errors import CtgplanError, MissionError
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_INTERRUPTED = 130
+
+
+@dataclass(frozen=True)
+class RunContext:
+    verbosity: int = 0      # -1 quiet, 0 normal, 1+ verbose
+    debug: bool = False
+
+    def echo(self, message: str) -> None:
+        """Normal output (stdout), silenced by -q."""
+        if self.verbosity >= 0:
+            typer.echo(message)
+
+
+def run_context(ctx: typer.Context) -> RunContext:
+    return ctx.obj if isinstance(ctx.obj, RunContext) else RunContext()
+
+
+def configure_logging(verbosity: int) -> None:
+    level = logging.WARNING if verbosity < 0 else logging.INFO if verbosity == 0 else logging.DEBUG
+    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s",
+                        stream=sys.stderr, force=True)
+
+
+@contextmanager
+def guarded(run: RunContext) -> Iterator[None]:
+    """Map ctgplan errors to one-line messages and exit codes (tracebacks with --debug)."""
+    try:
+        yield
+    except MissionError as exc:
+        _fail(run, exc.report(), exc.exit_code)
+    except CtgplanError as exc:
+        _fail(run, f"error: {exc}", exc.exit_code)
+    except KeyboardInterrupt:
+        _fail(run, "interrupted", EXIT_INTERRUPTED)
+    except (typer.Exit, typer.Abort):
+        raise
+    except Exception as exc:  # noqa: BLE001 - the last line of defence of a CLI
+        _fail(run, f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "
+                   "traceback and report it)", EXIT_INTERNAL)
+
+
+def _fail(run: RunContext, message: str, code: int) -> None:
+    if run.debug:
+        traceback.print_exc(file=sys.stderr)
+    typer.echo(message, err=True)
+    raise typer.Exit(code)

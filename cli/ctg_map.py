@@ -1,0 +1,59 @@
+"""``ctgplan ctg-map``: compute and render the cost-to-go layers of a waypoint."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..missions.loader import load_mission
+from ..reports.ctg_products import default_waypoint, make_ctg_products
+from .context import guarded, run_context
+
+ENVIRONMENTS = ("urban", "terrain")
+
+
+def ctg_map(
+    ctx: typer.Context,
+    mission_file: Path = typer.Argument(..., metavar="MISSION", help="Mission YAML file."),
+    waypoint: Optional[str] = typer.Option(
+        None, "--waypoint", "-w", help="Waypoint to map (default: the first urban or terrain one)."),
+    out: Optional[Path] = typer.Option(
+        None, "--out", "-o", help="Output folder (default: out/ctg-<mission>-<waypoint>)."),
+    z_ft: Optional[list[float]] = typer.Option(
+        None, "--z", help="Altitude (ft MSL) of a horizontal layer to draw; repeat for several "
+                          "(default: 4 layers spread over the window)."),
+    north_ft: Optional[list[float]] = typer.Option(
+        None, "--x", help="North coordinate (ft) of a vertical slice to draw; repeat for several "
+                          "(default: 6 slices)."),
+    environment: Optional[str] = typer.Option(
+        None, "--environment", "-e", help="Decomposition profile: urban or terrain (default: "
+                                          "the waypoint type's)."),
+) -> None:
+    """Compute a waypoint's cost-to-go map and render its layers.
+
+    Writes ctg.npz (grid, costs, axes), ctg.tif (one band per layer,
+    georeferenced), horizontal.png (thesis Fig. 2-3) and vertical.png (Fig. 2-4).
+
+    Examples:
+
+        ctgplan ctg-map missions/examples/city_block.yaml
+
+        ctgplan ctg-map missions/examples/jacksboro.yaml -w W2 --z 1400 --z 1500 -o out/w2
+    """
+    run = run_context(ctx)
+    with guarded(run):
+        if environment is not None and environment not in ENVIRONMENTS:
+            raise typer.BadParameter(f"expected one of {', '.join(ENVIRONMENTS)}",
+                                     param_hint="--environment")
+        t0 = time.perf_counter()
+        mission = load_mission(mission_file)
+        name = waypoint or default_waypoint(mission)
+        folder = out or Path("out") / f"ctg-{mission.name}-{name}"
+        products = make_ctg_products(mission, folder, name, environment, z_ft, north_ft)
+        run.echo(f"{mission.name}: CTG map toward {products.waypoint}: {products.n_nodes} nodes, "
+                 f"{products.n_arcs} arcs, {time.perf_counter() - t0:.1f} s")
+        for path in (products.npz, products.tif, products.horizontal_png, products.vertical_png):
+            run.echo(f"  wrote {path}")

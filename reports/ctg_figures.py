@@ -1,0 +1,167 @@
+"""Figures of a CTG map: horizontal layers (thesis Fig. 2-3) and vertical slices (Fig. 2-4).
+
+Colour is the time to the goal in seconds (darker = closer, as the thesis's
+lighter-is-lower grey scale inverted into a perceptual colour map), with
+iso-time contours. Blocked points are light grey, points that cannot reach
+the goal are dark red. Obstacles that reach a layer are filled; those the
+layer passes over are dashed outlines. Uses ``matplotlib.figure.Figure``
+only (no pyplot state), so it is safe in batch runs.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+import numpy as np
+import shapely
+from matplotlib.colors import ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.patches import Polygon as PolygonPatch
+from matplotlib.patches import Rectangle
+
+from ..terrain.ctg import CtgMap
+
+_CMAP = "viridis"
+_UNREACHABLE = ListedColormap(["#7f0000"])
+
+
+def pick_indices(values: np.ndarray, wanted: list[float] | None, count: int) -> list[int]:
+    """Indices of ``values`` nearest to each wanted value, or ``count`` spread evenly."""
+    if wanted:
+        return sorted({int(np.argmin(np.abs(values - w))) for w in wanted})
+    return sorted({int(round(x)) for x in np.linspace(0, len(values) - 1, min(count, len(values)))})
+
+
+def _grid_shape(n: int) -> tuple[int, int]:
+    cols = min(n, 2 if n <= 4 else 3)
+    return int(np.ceil(n / cols)), cols
+
+
+def _finite_range(costs: np.ndarray) -> tuple[float, float]:
+    ok = np.isfinite(costs)
+    return (0.0, float(costs[ok].max())) if ok.any() else (0.0, 1.0)
+
+
+def _draw_cost(ax, img: np.ndarray, extent, vmax: float):
+    shown = np.ma.masked_invalid(np.where(np.isinf(img), np.nan, img))
+    cmap = matplotlib.colormaps[_CMAP].with_extremes(bad="#d9d9d9")
+    im = ax.imshow(shown, origin="lower", extent=extent, cmap=cmap, vmin=0, vmax=vmax,
+                   interpolation="nearest", aspect="equal")
+    unreachable = np.isinf(img)
+    if unreachable.any():
+        ax.imshow(np.ma.masked_where(~unreachable, unreachable), origin="lower", extent=extent,
+                  cmap=_UNREACHABLE, interpolation="nearest", aspect=im.axes.get_aspect())
+    finite = np.where(np.isfinite(img), img, np.nan)
+    if np.isfinite(finite).sum() > 4 and vmax > 0:
+        ny, nx = img.shape
+        xs = np.linspace(extent[0], extent[1], nx)
+        ys = np.linspace(extent[2], extent[3], ny)
+        step = max(1.0, float(np.round(vmax / 8)))
+        ax.contour(xs, ys, finite, levels=np.arange(step, vmax, step), colors="white",
+                   linewidths=0.5, alpha=0.7)
+    return im
+
+
+def _extent_plan(ctg: CtgMap):
+    w = ctg.decomposition.window
+    f = w.fine_ft
+    return [w.east_ft[0] - f / 2, w.east_ft[-1] + f / 2, w.north_ft[0] - f / 2, w.north_ft[-1] + f / 2]
+
+
+def horizontal_figure(ctg: CtgMap, costs: np.ndarray, from_ft: np.ndarray, title: str,
+                      z_ft: list[float] | None = None, count: int = 4) -> Figure:
+    """Several horizontal layers of the map (thesis Fig. 2-3)."""
+    w = ctg.decomposition.window
+    layers = pick_indices(w.z_ft, z_ft, count)
+    rows, cols = _grid_shape(len(layers))
+    fig = Figure(figsize=(5.2 * cols, 4.8 * rows), layout="constrained")
+    vmax = _finite_range(costs)[1]
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    im = None
+    for ax, k in zip(axes, layers):
+        im = _draw_cost(ax, costs[k], _extent_plan(ctg), vmax)
+        _draw_obstacles_plan(ax, ctg, w.z_ft[k])
+        ax.plot(ctg.goal_ft[1], ctg.goal_ft[0], marker="*", ms=14, color="gold", mec="black")
+        ax.plot(from_ft[1], from_ft[0], marker="o", ms=8, color="white", mec="black")
+        ext = _extent_plan(ctg)
+        ax.set_xlim(ext[0], ext[1])
+        ax.set_ylim(ext[2], ext[3])
+        ax.set_title(f"z = {w.z_ft[k]:.0f} ft MSL")
+        ax.set_xlabel("east (ft)")
+        ax.set_ylabel("north (ft)")
+    for ax in axes[len(layers):]:
+        ax.set_visible(False)
+    if im is not None:
+        fig.colorbar(im, ax=axes[:len(layers)].tolist(), label="time to goal (s)", shrink=0.8)
+    fig.suptitle(title)
+    return fig
+
+
+def _draw_obstacles_plan(ax, ctg: CtgMap, z: float) -> None:
+    env = ctg.env
+    for fp, top, name in zip(env.footprints, env.tops_ft, env.names):
+        xy = np.asarray(fp.exterior.coords)[:, ::-1]     # (east, north) for the axes
+        zone = not np.isfinite(top)
+        reaches = z <= top
+        patch = PolygonPatch(xy, closed=True, fill=reaches and not zone,
+                             facecolor="#404040", edgecolor="red" if zone else "black",
+                             linestyle="-" if reaches else "--", linewidth=1.2, alpha=0.9)
+        ax.add_patch(patch)
+        c = fp.centroid
+        ax.annotate(name, (c.y, c.x), color="white" if reaches and not zone else "black",
+                    fontsize=7, ha="center", va="center")
+
+
+def vertical_figure(ctg: CtgMap, costs: np.ndarray, title: str,
+                    north_ft: list[float] | None = None, count: int = 6) -> Figure:
+    """Several vertical slices at constant north (thesis Fig. 2-4)."""
+    dec = ctg.decomposition
+    w = dec.window
+    rows_idx = pick_indices(w.north_ft, north_ft, count)
+    rows, cols = _grid_shape(len(rows_idx))
+    fig = Figure(figsize=(6.0 * cols, 2.8 * rows), layout="constrained")
+    vmax = _finite_range(costs)[1]
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
+    dz = (w.z_ft[1] - w.z_ft[0]) if len(w.z_ft) > 1 else 10.0
+    im = None
+    for ax, i in zip(axes, rows_idx):
+        f = w.fine_ft
+        extent = [w.east_ft[0] - f / 2, w.east_ft[-1] + f / 2, w.z_ft[0] - dz / 2, w.z_ft[-1] + dz / 2]
+        im = _draw_cost(ax, costs[:, i, :], extent, vmax)
+        ax.set_aspect("auto")
+        ax.plot(w.east_ft, dec.ground_ft[i], color="saddlebrown", linewidth=1.5)
+        _draw_obstacles_section(ax, ctg, float(w.north_ft[i]), extent)
+        ax.set_xlim(extent[0], extent[1])
+        ax.set_ylim(min(extent[2], float(np.nanmin(dec.ground_ft[i], initial=extent[2]))), extent[3])
+        ax.set_title(f"north = {w.north_ft[i]:.0f} ft")
+        ax.set_xlabel("east (ft)")
+        ax.set_ylabel("z (ft MSL)")
+    for ax in axes[len(rows_idx):]:
+        ax.set_visible(False)
+    if im is not None:
+        fig.colorbar(im, ax=axes[:len(rows_idx)].tolist(), label="time to goal (s)", shrink=0.8)
+    fig.suptitle(title)
+    return fig
+
+
+def _draw_obstacles_section(ax, ctg: CtgMap, north: float, extent) -> None:
+    env = ctg.env
+    line = shapely.LineString([(north, extent[0] - 1e6), (north, extent[1] + 1e6)])
+    for fp, top, name in zip(env.footprints, env.tops_ft, env.names):
+        cut = fp.intersection(line)
+        if cut.is_empty:
+            continue
+        e = np.asarray(cut.bounds)[[1, 3]]
+        t = top if np.isfinite(top) else extent[3] + 1e6
+        base = extent[2] - 1e6
+        ax.add_patch(Rectangle((e[0], base), e[1] - e[0], t - base, fill=np.isfinite(top),
+                               facecolor="#404040", edgecolor="red" if not np.isfinite(top) else "black",
+                               hatch=None if np.isfinite(top) else "//", linewidth=1.0))
+
+
+def save(fig: Figure, path: Path, dpi: int = 110) -> Path:
+    tmp = path.with_name(f".{path.stem}.part.png")
+    fig.savefig(tmp, dpi=dpi)
+    tmp.replace(path)
+    return path

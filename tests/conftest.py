@@ -1,0 +1,31 @@
+"""Shared fixtures: the example missions, small environments, small real DEM files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+EXAMPLES = REPO / "missions" / "examples"
+
+
+@pytest.fixture(scope="session")
+def examples_dir() -> Path:
+    return EXAMPLES
+
+
+@pytest.fixture(scope="session")
+def jacksboro_array():
+    """The raw USGS array (metres), its north edge and west edge (degrees)."""
+    from matplotlib import cbook
+
+    dem = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    return np.asarray(dem["elevation"]), float(dem["ymin"]), float(dem["xmin"])
+
+
+def write_mission(tmp_path: Path, text: str, name: str = "m.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
