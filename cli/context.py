@@ -9,6 +9,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from typing import Iterator
 
+import click
 import typer
 
 from ..missions.errors import CtgplanError, MissionError
@@ -50,7 +51,7 @@ def guarded(run: RunContext) -> Iterator[None]:
         _fail(run, f"error: {exc}", exc.exit_code)
     except KeyboardInterrupt:
         _fail(run, "interrupted", EXIT_INTERRUPTED)
-    except (typer.Exit, typer.Abort):
+    except (typer.Exit, typer.Abort, click.ClickException):
         raise
     except Exception as exc:  # noqa: BLE001 - the last line of defence of a CLI
         _fail(run, f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from enum import Enum
 from pathlib import Path
 from typing import Optional
 
@@ -12,7 +13,13 @@ from ..missions.loader import load_mission
 from ..reports.ctg_products import default_waypoint, make_ctg_products
 from .context import guarded, run_context
 
-ENVIRONMENTS = ("urban", "terrain")
+
+
+class EnvironmentChoice(str, Enum):
+    """The CTG decomposition profiles of ``planner.ctg`` (urban and terrain waypoints)."""
+
+    urban = "urban"
+    terrain = "terrain"
 
 
 def ctg_map(
@@ -28,9 +35,8 @@ def ctg_map(
     north_ft: Optional[list[float]] = typer.Option(
         None, "--x", help="North coordinate (ft) of a vertical slice to draw; repeat for several "
                           "(default: 6 slices)."),
-    environment: Optional[str] = typer.Option(
-        None, "--environment", "-e", help="Decomposition profile: urban or terrain (default: "
-                                          "the waypoint type's)."),
+    environment: Optional[EnvironmentChoice] = typer.Option(
+        None, "--environment", "-e", help="Decomposition profile (default: the waypoint type's)."),
 ) -> None:
     """Compute a waypoint's cost-to-go map and render its layers.
 
@@ -45,14 +51,12 @@ def ctg_map(
     """
     run = run_context(ctx)
     with guarded(run):
-        if environment is not None and environment not in ENVIRONMENTS:
-            raise typer.BadParameter(f"expected one of {', '.join(ENVIRONMENTS)}",
-                                     param_hint="--environment")
         t0 = time.perf_counter()
         mission = load_mission(mission_file)
         name = waypoint or default_waypoint(mission)
         folder = out or Path("out") / f"ctg-{mission.name}-{name}"
-        products = make_ctg_products(mission, folder, name, environment, z_ft, north_ft)
+        products = make_ctg_products(mission, folder, name,
+                                     environment.value if environment else None, z_ft, north_ft)
         run.echo(f"{mission.name}: CTG map toward {products.waypoint}: {products.n_nodes} nodes, "
                  f"{products.n_arcs} arcs, {time.perf_counter() - t0:.1f} s")
         for path in (products.npz, products.tif, products.horizontal_png, products.vertical_png):

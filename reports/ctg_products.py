@@ -54,4 +54,4 @@ def make_ctg_products(mission: Mission, out_dir: Path, waypoint: str | None = No
         horizontal_png=save(horizontal_figure(ctg, costs, from_ft, title, z_ft),
                             out_dir / "horizontal.png"),
         vertical_png=save(vertical_figure(ctg, costs, title, north_ft), out_dir / "vertical.png"),
-        n_nodes=ctg.n_nodes, n_arcs=int(ctg.graph.nnz), waypoint=name)
+        n_nodes=ctg.n_nodes, n_arcs=ctg.n_arcs, waypoint=name)

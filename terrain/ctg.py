@@ -25,7 +25,7 @@ from scipy.spatial import cKDTree
 
 from ..missions.errors import GoalBlockedError, GoalUnreachableError, TerrainCoverageError
 from ..missions.params import CtgParams
-from .graph import arc_time_s, build_graph, number_nodes
+from .graph import arc_time_s, build_graph
 from .lattice import Decomposition, decompose_on_ground, horizontal_window, layer_altitudes
 from .obstacles import Environment, as_points
 
@@ -39,7 +39,8 @@ class CtgMap:
     ``lattice_index`` (M, 3) [layer, i, j] of every node, ``xyz_ft`` (M, 3) their positions, ``cost_s`` (M,) time to the goal (inf when
     the node cannot reach it), ``next_node`` (M,) the next node on the way (M
     means the goal itself, -1 unreachable), ``graph`` the (M+1, M+1) transposed
-    arc-time matrix whose last row and column are the goal.
+    arc-time matrix whose last row and column are the goal (empty arc slots are
+    zero-time self-loops), ``n_arcs`` its number of real arcs.
     """
 
     decomposition: Decomposition
@@ -52,6 +53,7 @@ class CtgMap:
     cost_s: NDArray
     next_node: NDArray
     graph: sp.csr_array
+    n_arcs: int
     query_radius_ft: float
 
     @cached_property
@@ -195,13 +197,10 @@ def check_goal(env: Environment, goal: NDArray) -> None:
 
 def solve(dec: Decomposition, env: Environment, goal: NDArray, params: CtgParams) -> CtgMap:
     """Graph, goal arcs and the shortest-time search from the goal."""
-    idx, ids = number_nodes(dec)
+    idx = np.argwhere(dec.active)
     xyz = dec.positions(idx)
     m = len(xyz)
-    near = dec.near[tuple(idx.T)]
-    speed = np.where(near, params.slow_speed_fps, params.fast_speed_fps)
-    graph = build_graph(dec, idx, ids, near, params.slow_speed_fps, params.fast_speed_fps,
-                        params.climb_speed_fps, extra_rows=1)
+    speed = np.where(dec.near[dec.active], params.slow_speed_fps, params.fast_speed_fps)
     radius = goal_radius_ft(dec)
     links = np.flatnonzero(np.sum((xyz - goal) ** 2, axis=1) <= radius ** 2)
     if len(links):
@@ -213,19 +212,11 @@ def solve(dec: Decomposition, env: Environment, goal: NDArray, params: CtgParams
             "by obstacles or too close to the ground for the node clearance")
     t_goal = arc_time_s(xyz[links], np.repeat(goal[None], len(links), 0), speed[links],
                         params.climb_speed_fps)
-    graph = with_last_row(graph, links, t_goal)
+    graph, n_arcs = build_graph(dec, idx, params.slow_speed_fps, params.fast_speed_fps,
+                                params.climb_speed_fps, links, t_goal)
     dist, pred = csgraph.dijkstra(graph, directed=True, indices=m, return_predecessors=True)
     nxt = np.where(pred[:m] < 0, -1, pred[:m])
-    return CtgMap(dec, env, params, goal, idx, xyz, speed, dist[:m], nxt, graph, radius)
-
-
-def with_last_row(g: sp.csr_array, cols: NDArray, data: NDArray) -> sp.csr_array:
-    """``g`` (whose last row is empty) with that row set to ``cols``/``data`` (no re-sort)."""
-    indptr = g.indptr.copy()
-    indptr[-1] += len(cols)
-    return sp.csr_array((np.concatenate([g.data, data]),
-                         np.concatenate([g.indices, cols.astype(g.indices.dtype)]), indptr),
-                        shape=g.shape)
+    return CtgMap(dec, env, params, goal, idx, xyz, speed, dist[:m], nxt, graph, n_arcs, radius)
 
 
 def goal_radius_ft(dec: Decomposition) -> float:

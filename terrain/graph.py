@@ -1,20 +1,29 @@
 """The node graph of a decomposition, as a sparse matrix for scipy's Dijkstra.
 
-Arcs join nodes that are lattice neighbours: coarse arcs (26-neighbourhood at
-the coarse spacing) between coarse nodes whose intermediate fine points are
-all free, and fine arcs (26-neighbourhood at the fine spacing) touching a
-fine node. The time of an arc k -> n is ``max(h / v_k, |dz| / v_climb)``: the
-thesis's "length divided by the reference velocity of node k" (§2.3) for level
-arcs, with climbs limited by the vertical reference speed.
+Every node has 26 arc slots, one per lattice direction ``o`` in {-1, 0, 1}^3:
+
+- when the fine neighbour at ``o`` is a node, the slot is the fine arc to it;
+- otherwise, for a node on the coarse lattice and a horizontal ``o``, the slot
+  is the coarse arc to the coarse neighbour at ``refine * o``, provided every
+  fine point it passes over is free (in both end layers);
+- otherwise the slot is empty.
+
+Near obstacles (where fine nodes exist) the graph therefore has the fine
+spacing, in the open the coarse one, and the two meet without gaps: a coarse
+arc and the fine arcs it would shadow are never both present. The time of an
+arc k -> n is ``max(h / v_k, |dz| / v_climb)``: the thesis's "length divided by
+the reference velocity of node k" (§2.3) for level arcs, with climbs limited
+by the vertical reference speed.
 
 The matrix is stored transposed for a search that starts at the goal:
 ``G[n, k]`` is the time of the arc k -> n, so that ``dijkstra(G, indices=goal)``
-gives every node's time *to* the goal.
-
-Node numbering: coarse nodes first (C order of the coarse sub-lattice), then
-fine nodes (C order of the fine lattice). The coarse block is built row by
-row straight into CSR form from shifted views of the lattice (no sort), which
-keeps graph construction below the search time itself.
+gives every node's time *to* the goal. Because the slots are symmetric, the
+row of node n lists, slot by slot, the nodes k that reach n. Empty slots are
+self-loops of zero time, which no shortest path uses; the fixed number of
+slots per row lets the CSR arrays be written layer by layer in place, with no
+sort and no copy. The slot loop is a small numba kernel: in numpy it took
+about 3x the search time on a 3-million-node window, compiled it takes a
+sixth of it (figures in the README).
 """
 
 from __future__ import annotations
@@ -28,25 +37,7 @@ from numpy.typing import NDArray
 from .lattice import Decomposition
 
 OFFSETS = np.array([o for o in itertools.product((-1, 0, 1), repeat=3) if any(o)])  # (26, 3)
-_IS_HALF = np.array([tuple(o) > (0, 0, 0) for o in OFFSETS])
-
-
-def number_nodes(dec: Decomposition) -> tuple[NDArray, NDArray]:
-    """(lattice index (M, 3) of every node, id lattice (nl, ni, nj) int32 with -1 elsewhere)."""
-    r = dec.window.refine
-    coarse = np.zeros(dec.active.shape, bool)
-    coarse[:, ::r, ::r] = True
-    c_idx = np.argwhere(dec.active[:, ::r, ::r]) * np.array([1, r, r])
-    f_idx = np.argwhere(dec.active & ~coarse)
-    idx = np.concatenate([c_idx, f_idx]).astype(np.intp)
-    ids = np.full(dec.active.shape, -1, np.int32)
-    ids[tuple(idx.T)] = np.arange(len(idx), dtype=np.int32)
-    return idx, ids
-
-
-def node_speeds(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: float) -> NDArray:
-    """Reference speed of every node: slow near obstacles, fast elsewhere."""
-    return np.where(dec.near[tuple(idx.T)], slow_fps, fast_fps)
+N_SLOTS = len(OFFSETS)
 
 
 def arc_time_s(pa: NDArray, pb: NDArray, speed_fps: NDArray, climb_fps: float) -> NDArray:
@@ -55,114 +46,63 @@ def arc_time_s(pa: NDArray, pb: NDArray, speed_fps: NDArray, climb_fps: float) -
     return np.maximum(np.hypot(d[:, 0], d[:, 1]) / speed_fps, np.abs(d[:, 2]) / climb_fps)
 
 
-def _layer_step(dec: Decomposition) -> float:
-    z = dec.window.z_ft
-    if len(z) < 2:
+def layer_step_ft(z_ft: NDArray) -> float:
+    if len(z_ft) < 2:
         return 0.0
-    steps = np.diff(z)
+    steps = np.diff(z_ft)
     if not np.allclose(steps, steps[0]):
         raise ValueError("CTG layers must be evenly spaced")
     return float(steps[0])
 
 
-def _view(padded: NDArray, pad: tuple[int, int, int], off: tuple[int, int, int],
-          shape: tuple[int, ...], step: int = 1) -> NDArray:
-    """The neighbour at ``off`` (lattice units) of every point, from a padded array."""
-    (pl, pi, pj), (dl, di, dj) = pad, off
-    nl, ni, nj = shape
-    return padded[pl + dl: pl + dl + nl, pi + di: pi + di + (ni - 1) * step + 1: step,
-                  pj + dj: pj + dj + (nj - 1) * step + 1: step]
+def slot_times(dec: Decomposition, scale_ft: float, speeds_fps: NDArray, climb_fps: float
+               ) -> NDArray:
+    """(26, 2) time of the arc in each slot at ``scale_ft`` spacing, for speed class 0/1."""
+    h = np.hypot(OFFSETS[:, 1], OFFSETS[:, 2]) * scale_ft
+    dz = np.abs(OFFSETS[:, 0]) * layer_step_ft(dec.window.z_ft)
+    return np.maximum(h[:, None] / speeds_fps[None, :], (dz / climb_fps)[:, None])
 
 
-def _clear_directions(free: NDArray, r: int, shape: tuple[int, int, int]) -> dict:
-    """For each planar direction, whether the fine points between a coarse point and its
-    coarse neighbour are free: (nl + 2, ci, cj) bool, padded by one layer each side."""
-    if r == 1:
-        return {}
-    fpad = np.pad(free, ((0, 0), (r, r), (r, r)), constant_values=False)
-    out = {}
-    for di, dj in itertools.product((-1, 0, 1), repeat=2):
-        if (di, dj) == (0, 0):
-            continue
-        ok = np.ones(shape, bool)
-        for k in range(1, r):
-            ok &= _view(fpad, (0, r, r), (0, k * di, k * dj), shape, r)
-        out[(di, dj)] = np.pad(ok, ((1, 1), (0, 0), (0, 0)), constant_values=False)
-    return out
+def node_ids(active: NDArray) -> NDArray:
+    """(nl, ni, nj) int32 node number of every active point (C order), -1 elsewhere."""
+    ids = np.full(active.shape, -1, np.int32)
+    ids[active] = np.arange(int(active.sum()), dtype=np.int32)
+    return ids
 
 
-def coarse_block(dec: Decomposition, ids: NDArray, n_coarse: int, near_col: NDArray,
-                 times: NDArray, shape: int) -> sp.csr_array:
-    """Coarse-coarse arcs as CSR rows 0..n_coarse-1 of a (shape, shape) matrix.
+def build_graph(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: float,
+                climb_fps: float, goal_tails: NDArray, goal_times: NDArray
+                ) -> tuple[sp.csr_array, int]:
+    """The (M+1, M+1) transposed arc-time matrix; the last row/column is the goal.
 
-    ``times[o, s]`` is the time of offset ``o`` flown at speed class ``s``
-    (0 fast, 1 slow); ``near_col`` (M,) the speed class of every node.
+    ``idx`` (M, 3) are the lattice indices of the nodes (C order); the goal row
+    lists ``goal_tails`` with ``goal_times``. Returns the matrix and the number
+    of real (non-empty) arcs.
     """
-    r = dec.window.refine
-    sub = ids[:, ::r, ::r]
-    padded = np.pad(sub, 1, constant_values=-1)
-    clear = _clear_directions(dec.free, r, sub.shape)
-    table = np.empty(sub.shape + (len(OFFSETS),), np.int32)
-    for o, (dl, di, dj) in enumerate(OFFSETS):
-        nb = _view(padded, (1, 1, 1), (dl, di, dj), sub.shape)
-        if (di, dj) in clear:    # intermediate fine points free in both end layers
-            ok = clear[(di, dj)]
-            nb = np.where(ok[1:-1] & _view(ok, (1, 0, 0), (dl, 0, 0), sub.shape), nb, -1)
-        table[..., o] = nb
-    table = table[sub >= 0]                       # rows in node-id order (coarse first)
-    mask = table >= 0
-    cols = table[mask]
-    offs = np.broadcast_to(np.arange(len(OFFSETS), dtype=np.int8), mask.shape)[mask]
-    indptr = np.zeros(shape + 1, np.int64)
-    indptr[1:n_coarse + 1] = np.cumsum(mask.sum(axis=1))
-    indptr[n_coarse + 1:] = indptr[n_coarse]
-    data = times[offs, near_col[cols]]
-    return sp.csr_array((data, cols, indptr), shape=(shape, shape))
+    from ._slots import fill_slots
 
-
-def fine_triples(dec: Decomposition, idx: NDArray, ids: NDArray, n_coarse: int
-                 ) -> tuple[NDArray, NDArray, NDArray]:
-    """Undirected fine arcs touching a fine node: (a, b, offset index)."""
-    fine = idx[n_coarse:]
-    if not len(fine):
-        e = np.zeros(0, np.intp)
-        return e, e, e
-    shape = np.array(ids.shape)
-    a_ids = np.arange(n_coarse, len(idx))
-    out_a, out_b, out_o = [], [], []
-    for o, off in enumerate(OFFSETS):
-        q = fine + off
-        inb = np.all((q >= 0) & (q < shape), axis=1)
-        b = ids[tuple(q[inb].T)]
-        # each fine-fine pair once (half the offsets); fine-coarse pairs from the fine side
-        valid = (b >= 0) & ((b < n_coarse) | _IS_HALF[o])
-        out_a.append(a_ids[inb][valid])
-        out_b.append(b[valid])
-        out_o.append(np.full(int(valid.sum()), o))
-    return np.concatenate(out_a), np.concatenate(out_b), np.concatenate(out_o)
-
-
-def build_graph(dec: Decomposition, idx: NDArray, ids: NDArray, near: NDArray,
-                slow_fps: float, fast_fps: float, climb_fps: float, extra_rows: int = 0
-                ) -> sp.csr_array:
-    """The transposed arc-time matrix, with ``extra_rows`` empty rows/cols at the end."""
-    r = dec.window.refine
-    n_coarse = int((dec.active[:, ::r, ::r]).sum())
-    size = len(idx) + extra_rows
+    r, m = dec.window.refine, len(idx)
+    pad = ((1, 1), (r, r), (r, r))
+    ids = np.pad(node_ids(dec.active), pad, constant_values=-1)
+    free = np.pad(dec.free, pad, constant_values=False)
+    strides = np.array([ids.shape[1] * ids.shape[2], ids.shape[2], 1])
+    base = (idx + np.array([1, r, r])) @ strides
+    coarse = (idx[:, 1] % r == 0) & (idx[:, 2] % r == 0)
     speeds = np.array([fast_fps, slow_fps])
-    dz = np.abs(OFFSETS[:, 0]) * _layer_step(dec)
-
-    def times(scale_ft: float) -> NDArray:
-        h = np.hypot(OFFSETS[:, 1], OFFSETS[:, 2]) * scale_ft
-        return np.maximum(h[:, None] / speeds[None, :], (dz / climb_fps)[:, None])
-
-    near_col = near.astype(np.intp)
-    g = coarse_block(dec, ids, n_coarse, near_col, times(dec.window.coarse_ft), size)
-    a, b, o = fine_triples(dec, idx, ids, n_coarse)
-    if len(a):
-        t_f = times(dec.window.fine_ft)
-        rows = np.concatenate([b, a])                 # head
-        cols = np.concatenate([a, b])                 # tail
-        data = np.concatenate([t_f[o, near_col[a]], t_f[o, near_col[b]]])
-        g = g + sp.csr_array((data, (rows, cols)), shape=(size, size))
-    return g
+    n_goal = len(goal_tails)
+    if m * N_SLOTS + n_goal >= 2**31:
+        raise ValueError("CTG graph too large for 32-bit sparse indices")
+    indices = np.empty(m * N_SLOTS + n_goal, np.int32)
+    data = np.empty(m * N_SLOTS + n_goal, np.float64)
+    n_arcs = fill_slots(ids.ravel(), free.ravel(), dec.near[dec.active].astype(np.int8), base,
+                        coarse, OFFSETS @ strides, OFFSETS[:, 1] * strides[1] + OFFSETS[:, 2],
+                        OFFSETS[:, 0] * strides[0], r,
+                        slot_times(dec, dec.window.fine_ft, speeds, climb_fps),
+                        slot_times(dec, dec.window.coarse_ft, speeds, climb_fps), indices, data)
+    indices[m * N_SLOTS:] = goal_tails
+    data[m * N_SLOTS:] = goal_times
+    indptr = np.empty(m + 2, np.int32)      # int32 like indices: scipy then copies nothing
+    indptr[:m + 1] = np.arange(m + 1, dtype=np.int32) * N_SLOTS
+    indptr[m + 1] = m * N_SLOTS + n_goal
+    graph = sp.csr_array((data, indices, indptr), shape=(m + 1, m + 1), copy=False)
+    return graph, n_arcs + n_goal

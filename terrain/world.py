@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from ..missions.errors import PlanningError
+from ..missions.errors import InputError
 from ..missions.model import AltRef, Mission, Start, Waypoint
 from .ctg import CtgMap, build_ctg_map
 from .dem import DemTerrain, FlatTerrain, load_terrain
@@ -56,7 +56,7 @@ class World:
         wp = self.mission.waypoint(name)
         kind = environment or wp.type.environment
         if kind not in ("urban", "terrain"):
-            raise PlanningError(
+            raise InputError(
                 f"waypoint {name} is type {int(wp.type)} ({wp.type.environment}): it is flown "
                 "without a cost-to-go map; choose an environment (urban or terrain) to map it anyway")
         env = self.env
