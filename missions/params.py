@@ -77,11 +77,114 @@ class CtgParams:
         return self.terrain if environment == "terrain" else self.urban
 
 
+M_TO_FT = 1.0 / 0.3048
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class VehicleParams:
+    """The vehicle model of thesis §2.5 and its limits (defaults: §2.5 in feet).
+
+    tau_h_s, tau_z_s: first-order lags of the horizontal and vertical
+        acceleration commands, s (the cruise mode may have its own).
+    vlim_fps: horizontal speed separating hover (below) from cruise, ft/s.
+    max_speed_h_fps: maximum horizontal speed, ft/s.
+    min_speed_z_fps, max_speed_z_fps: vertical speed range (up positive), ft/s.
+    max_accel_h_hover_fps2, max_accel_h_cruise_fps2: horizontal acceleration
+        limit in hover and in cruise, ft/s^2.
+    min_accel_z_fps2, max_accel_z_fps2: vertical acceleration range, ft/s^2.
+    speed_table_ft, speed_table_fps: the §2.4.1 table: the speed limit for a
+        local waypoint at distance d is interpolated at d (ft -> ft/s).
+    """
+
+    tau_h_s: Positive = 1.0
+    tau_z_s: Positive = 1.0
+    tau_h_cruise_s: Positive | None = None
+    tau_z_cruise_s: Positive | None = None
+    vlim_fps: Positive = 5.0 * M_TO_FT
+    max_speed_h_fps: Positive = 40.0 * M_TO_FT
+    min_speed_z_fps: float = -3.0 * M_TO_FT
+    max_speed_z_fps: Positive = 3.0 * M_TO_FT
+    max_accel_h_hover_fps2: Positive = 2.0 * M_TO_FT
+    max_accel_h_cruise_fps2: Positive = 2.0 * M_TO_FT
+    min_accel_z_fps2: float = -2.0 * M_TO_FT
+    max_accel_z_fps2: Positive = 2.0 * M_TO_FT
+    speed_table_ft: tuple[float, ...] = (0.0, 50.0, 150.0, 300.0, 600.0)
+    speed_table_fps: tuple[float, ...] = (10.0, 20.0, 45.0, 80.0, 131.0)
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class MilpParams:
+    """The receding-horizon MILP (thesis §2.4.2).
+
+    horizon_steps: H, planning steps of ``step_s`` seconds.
+    polygon_sides: C, sides of the polygons standing for norms.
+    big_m: K of the thesis (used as written; the fast build derives its own).
+    solver: scip (default), highs, cbc or cp-sat.
+    time_limit_s: wall-clock limit of one solve, s (a safety net).
+    node_limit: branch-and-bound node limit of one solve: a deterministic work
+        limit, so that a result never depends on the machine's speed.
+    relative_gap, absolute_gap: optimality gaps handed to the solver.
+    threads: solver threads (1 for reproducible results).
+    warm_start: hint each solve with the previous plan, shifted and re-simulated.
+    """
+
+    horizon_steps: Annotated[int, Field(ge=2, le=60)] = 15
+    step_s: Positive = 1.0
+    polygon_sides: Annotated[int, Field(ge=4, le=64)] = 16
+    big_m: Positive = 10_000.0
+    solver: Annotated[str, Field(pattern="^(scip|highs|cbc|cp-sat)$")] = "scip"
+    time_limit_s: Positive = 10.0
+    node_limit: Annotated[int, Field(gt=0)] = 100_000
+    relative_gap: NonNegative = 0.0
+    absolute_gap: NonNegative = 1e-6
+    threads: Annotated[int, Field(ge=1, le=64)] = 1
+    warm_start: bool = True
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class TakeoffParams:
+    """Take-off (thesis §4.3.1): climb rate and target height AGL of each mode."""
+
+    normal_climb_fps: Positive = 2.0
+    normal_height_ft: Positive = 100.0
+    fast_climb_fps: Positive = 3.0
+    fast_height_ft: Positive = 50.0
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class LandingParams:
+    """Landing (thesis §4.3.1-§4.3.2), normal and fast values.
+
+    approach_height_ft: height AGL above the waypoint where the descent starts.
+    descent_fps: descent rate down to ``final_height_ft``.
+    recentre_top_ft, recentre_radius_ft: between recentre_top_ft and
+        final_height_ft the vehicle must stay within the radius, or climb back.
+    climb_back_fps, climb_back_height_ft: the climb back and its height AGL.
+    final_height_ft, final_descent_fps: the last, slow part of the descent.
+    """
+
+    approach_height_ft: Positive = 200.0
+    descent_fps: Positive = 2.0
+    recentre_top_ft: Positive = 50.0
+    recentre_radius_ft: Positive = 20.0
+    climb_back_fps: Positive = 2.0
+    climb_back_height_ft: Positive = 60.0
+    final_height_ft: Positive = 15.0
+    final_descent_fps: Positive = 1.0
+    fast_approach_height_ft: Positive = 100.0
+    fast_descent_fps: Positive = 3.0
+    fast_climb_back_fps: Positive = 3.0
+
+
 @dataclass(frozen=True, config=_CONFIG)
 class Params:
     """Every tunable of the planner, grouped by subsystem."""
 
     ctg: CtgParams = CtgParams()
+    vehicle: VehicleParams = VehicleParams()
+    milp: MilpParams = MilpParams()
+    takeoff: TakeoffParams = TakeoffParams()
+    landing: LandingParams = LandingParams()
 
 
 PARAMETER_SETS: Mapping[str, Params] = MappingProxyType({"renegade": Params()})

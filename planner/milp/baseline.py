@@ -1,0 +1,78 @@
+"""Baseline only: the classic obstacle-avoidance MILP of thesis eqs. 1.41-1.47.
+
+Each obstacle is a box in its own frame (a rotated building: along, across
+and up) or a C-sided prism (a no-fly zone's polygon); at every step one binary
+per face says "the vehicle is beyond this face", and at least one must hold
+(eq. 1.47). This is what the thesis's CTG decoupling removes from the online
+problem: its binaries grow with obstacles x faces x steps. It is here to be
+measured against, not flown.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ...missions.model import Building, NoFlyZone
+from .blocks import BigM
+from .formulation import Formulation, Settings, VehicleVars
+from .lp import INF, ModelBuilder
+from .single_goal import SingleGoal, build_single_goal
+
+
+@dataclass(frozen=True)
+class Face:
+    """Half-space ``normal . (x, y, z) >= offset`` (the outside of one face)."""
+
+    normal: NDArray     # (3,)
+    offset: float
+
+
+def building_faces(b: Building, base_ft: float = 0.0) -> list[Face]:
+    """The faces of a rotated building (eqs. 1.41-1.45 in the building's frame)."""
+    hd = np.radians(b.heading_deg)
+    along = np.array([np.cos(hd), np.sin(hd), 0.0])
+    across = np.array([-np.sin(hd), np.cos(hd), 0.0])
+    c = np.array([b.north_ft, b.east_ft, 0.0])
+    up = np.array([0.0, 0.0, 1.0])
+    faces = []
+    for d, half in ((along, b.length_ft / 2), (across, b.width_ft / 2)):
+        faces.append(Face(d, float(d @ c + half)))
+        faces.append(Face(-d, float(-d @ c + half)))
+    faces.append(Face(up, base_ft + b.height_ft))      # above the roof (no face below ground)
+    return faces
+
+
+def zone_faces(z: NoFlyZone, sides: int = 8) -> list[Face]:
+    """A no-fly zone as the polygon circumscribing its circle (no top: the whole column)."""
+    th = 2 * np.pi * np.arange(sides) / sides
+    r = z.radius_ft / np.cos(np.pi / sides)
+    c = np.array([z.north_ft, z.east_ft, 0.0])
+    return [Face(np.array([np.cos(t), np.sin(t), 0.0]),
+                 float(np.array([np.cos(t), np.sin(t), 0.0]) @ c + r * np.cos(np.pi / sides)))
+            for t in th]
+
+
+def add_obstacle_avoidance(mb: ModelBuilder, v: VehicleVars, obstacles: list[list[Face]],
+                           big_m: BigM, s: Settings) -> None:
+    """Eqs. (1.41)-(1.47) for every obstacle, face and step 1..H."""
+    pos = v.state[1:, :3]
+    steps = pos.shape[0]
+    for o, faces in enumerate(obstacles):
+        b = mb.binary(f"bobs{o}", (steps, len(faces)))
+        for f, face in enumerate(faces):
+            cols = pos
+            coefs = np.broadcast_to(-face.normal, pos.shape)
+            # -n.p <= -offset + M (1 - b)  ->  -n.p + M b <= -offset + M        (1.41)-(1.46)
+            m = big_m.upper(cols, coefs, -face.offset)
+            mb.rows(f"obs{o}-face{f}", np.hstack([cols, b[:, f][:, None]]),
+                    np.hstack([coefs, m[:, None]]), -INF, -face.offset + m)
+        mb.rows(f"obs{o}-any", b, 1.0, 1.0, INF)                                 # eq. (1.47)
+
+
+def build_baseline(p: SingleGoal, obstacles: list[list[Face]], s: Settings = Settings()) -> Formulation:
+    return build_single_goal(
+        p, s, extra=lambda mb, v, big_m, st: add_obstacle_avoidance(mb, v, obstacles, big_m, st),
+        name="obstacle_baseline")

@@ -1,0 +1,164 @@
+"""What every formulation shares: the built model, the vehicle blocks, bounds and hints.
+
+``add_vehicle`` declares the state, input, mode and soft-limit variables and
+composes the blocks of eqs. 2.1-2.23 (initial state, moded dynamics, mode
+switching, speed and acceleration limits, input magnitudes) for any number
+of axes (3 in space, 2 in the contour plane). The goal-specific parts
+(arrival, distances, terrain) are added by each formulation.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..vehicle import VehicleModel
+from .blocks import (BigM, add_abs, add_initial_state, add_mode_switching, add_moded_dynamics,
+                     add_moded_value, add_soft_polygon_limit, add_soft_range, polygon_norm)
+from .lp import MilpModel, ModelBuilder
+
+INPUT_WEIGHT = 0.001            # eq. (2.33): minimal-energy term
+WEIGHTS = {"vherr": 100.0, "vzerr": 1000.0, "aherr": 100.0, "azerr": 1000.0}  # x K, eq. (2.33)
+
+
+@dataclass(frozen=True)
+class Formulation:
+    """A built model and what is needed to read it back.
+
+    ``scale`` multiplies the thesis's objective in the model (the fast build
+    divides it by K so that the solver's tolerances act on O(1) numbers).
+    """
+
+    name: str
+    model: MilpModel
+    scale: float
+    horizon: int
+    fast: bool
+    build_time_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Formulation options common to all: horizon, polygon, K and the fast switches."""
+
+    horizon: int = 15
+    polygon_sides: int = 16
+    big_m: float = 10_000.0
+    fast: bool = True
+
+
+def input_bound(vehicle: VehicleModel, x0: NDArray) -> NDArray:
+    """Per-axis bound on the commands that never binds at an optimum.
+
+    With a_{t+1} = alpha a_t + (1 - alpha) u_t and the acceleration kept within
+    A (its soft limit), |u| <= (A + alpha max(A, |a_0|)) / (1 - alpha); a 25 %
+    margin covers the limit's polygon and the tiny violations that can pay off.
+    """
+    ax = vehicle.axes
+    alpha = np.diag(vehicle.hover.a)[2 * ax:]
+    alpha = np.maximum(alpha, np.diag(vehicle.cruise.a)[2 * ax:])
+    a_lim = np.array([max(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)] * (ax - 1)
+                     + [max(abs(vehicle.min_accel_z_fps2), vehicle.max_accel_z_fps2)])
+    a0 = np.abs(x0[2 * ax:])
+    return 1.25 * (a_lim + alpha * np.maximum(a_lim, a0)) / (1 - alpha)
+
+
+def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArray
+                 ) -> tuple[NDArray, NDArray]:
+    """(H+1, n) interval bounds of the states reachable with |u| <= u_max, in either mode."""
+    lo, hi = [x0.astype(float)], [x0.astype(float)]
+    for _ in range(horizon):
+        c, r = (lo[-1] + hi[-1]) / 2, (hi[-1] - lo[-1]) / 2
+        nlo, nhi = np.full(len(x0), np.inf), np.full(len(x0), -np.inf)
+        for mode in (vehicle.hover, vehicle.cruise):
+            cc = mode.a @ c
+            rr = np.abs(mode.a) @ r + np.abs(mode.b) @ u_max
+            nlo, nhi = np.minimum(nlo, cc - rr), np.maximum(nhi, cc + rr)
+        lo.append(nlo - 1e-6)
+        hi.append(nhi + 1e-6)
+    return np.array(lo), np.array(hi)
+
+
+@dataclass(frozen=True)
+class VehicleVars:
+    state: NDArray
+    input: NDArray
+    hov: NDArray | None
+    uabs: NDArray
+
+
+def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_h_fps: float,
+                s: Settings, big_m: BigM) -> VehicleVars:
+    """Variables and rows of eqs. 2.1-2.23 plus |input| (objective weights included)."""
+    h, ax, n = s.horizon, vehicle.axes, vehicle.n_states
+    if s.fast:
+        u_max = input_bound(vehicle, x0)
+        lo, hi = state_bounds(vehicle, x0, h, u_max)
+        state = mb.var("state", (h + 1, n), lo, hi)
+        inp = mb.var("input", (h, ax), -u_max, u_max)
+    else:
+        state = mb.var("state", (h + 1, n))
+        inp = mb.var("input", (h, ax))
+    moded = not (s.fast and vehicle.modes_coincide)
+    hov = mb.binary("HovBin", h + 1) if moded else None
+    add_initial_state(mb, state, x0)                                             # eq. (2.1)
+    add_moded_dynamics(mb, state, inp, hov, vehicle.hover, vehicle.cruise, big_m)  # (2.2)-(2.5)
+    vel_h = [state[:, ax + i] for i in range(ax - 1)]
+    acc_h = [state[:, 2 * ax + i] for i in range(ax - 1)]
+    vz, az = state[:, 2 * ax - 1], state[:, 3 * ax - 1]
+    if hov is not None:
+        cir = mb.binary("CirBin", (h + 1, s.polygon_sides))
+        _add_mode_switch(mb, vel_h, hov, cir, vehicle.vlim_fps, s.polygon_sides, big_m)
+        maxah = mb.var("maxah", h + 1, 0.0, max(vehicle.hover.max_accel_h_fps2,
+                                               vehicle.cruise.max_accel_h_fps2))
+        add_moded_value(mb, "maxah", maxah, hov, vehicle.hover.max_accel_h_fps2,
+                        vehicle.cruise.max_accel_h_fps2, big_m)                  # (2.20)-(2.23)
+        accel_limit: NDArray | float = maxah
+    else:
+        accel_limit = vehicle.hover.max_accel_h_fps2
+    k = s.big_m
+    vherr = mb.var("vherr", h + 1, 0.0)
+    vzerr = mb.var("vzerr", h + 1, 0.0)
+    aherr = mb.var("aherr", h + 1, 0.0)
+    azerr = mb.var("azerr", h + 1, 0.0)
+    _add_limit(mb, "vmax-h", vel_h, max_speed_h_fps, vherr, s.polygon_sides)     # (2.10)-(2.11)
+    add_soft_range(mb, "vmax-z", vz, vehicle.min_speed_z_fps, vehicle.max_speed_z_fps, vzerr)  # (2.12)-(2.14)
+    _add_limit(mb, "amax-h", acc_h, accel_limit, aherr, s.polygon_sides)         # (2.15)-(2.16)
+    add_soft_range(mb, "amax-z", az, vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2, azerr)  # (2.17)-(2.19)
+    for name, var in (("vherr", vherr), ("vzerr", vzerr), ("aherr", aherr), ("azerr", azerr)):
+        mb.minimize(var, WEIGHTS[name] * k)                                      # eq. (2.33)
+    uabs = mb.var("uabs", (h, ax), 0.0)
+    add_abs(mb, "uabs", inp, uabs)
+    mb.minimize(uabs, INPUT_WEIGHT)                                              # eq. (2.33)
+    return VehicleVars(state, inp, hov, uabs)
+
+
+def _east(mb: ModelBuilder, comps: list[NDArray]) -> NDArray:
+    """The east components, or a fixed zero for the one horizontal axis of the contour
+    plane (the polygon norm of (v, 0) is |v| when C is a multiple of 4, thesis §3.2.2)."""
+    return comps[1] if len(comps) == 2 else np.full_like(comps[0], _zero_column(mb))
+
+
+def _add_mode_switch(mb, vel_h, hov, cir, vlim, c, big_m) -> None:
+    add_mode_switching(mb, vel_h[0], _east(mb, vel_h), hov, cir, vlim, c, big_m)  # (2.7)-(2.9)
+
+
+def _add_limit(mb, name, comps, limit, slack, c) -> None:
+    add_soft_polygon_limit(mb, name, comps[0], _east(mb, comps), limit, slack, c)
+
+
+def _zero_column(mb: ModelBuilder) -> int:
+    """A variable fixed at 0, standing for the missing east axis of the contour plane."""
+    if "zero" not in mb._vars:
+        return int(mb.var("zero", (), 0.0, 0.0))
+    return int(mb._vars["zero"][0])
+
+
+def hover_flags(vehicle: VehicleModel, states: NDArray, c: int) -> NDArray:
+    """HovBin as the MILP defines it: polygon norm of the horizontal speed <= vlim."""
+    ax = vehicle.axes
+    vn = states[:, ax]
+    ve = states[:, ax + 1] if ax == 3 else np.zeros(len(states))
+    return polygon_norm(vn, ve, c) <= vehicle.vlim_fps

@@ -1,0 +1,79 @@
+"""A solved formulation read back as a typed plan."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .formulation import Formulation
+from .solve import SolveResult, SolveStatus
+
+
+@dataclass(frozen=True)
+class Plan:
+    """The outcome of one solve, whatever it was.
+
+    ``states`` (H+1, n) and ``inputs`` (H, m) are None without a solution.
+    ``arrival_steps`` has the first step at which each goal's TimeBin is 1
+    (None when not reached in the horizon). ``terms`` splits the thesis's
+    objective by variable block; ``objective`` is in the thesis's units.
+    """
+
+    formulation: str
+    status: SolveStatus
+    solver: str
+    states: NDArray | None
+    inputs: NDArray | None
+    hover: NDArray | None
+    arrival_steps: tuple[int | None, ...]
+    objective: float
+    terms: dict[str, float] = field(default_factory=dict)
+    solve_time_s: float = 0.0
+    build_time_s: float = 0.0
+    n_vars: int = 0
+    n_binaries: int = 0
+    n_rows: int = 0
+    message: str = ""
+    hinted: bool = False
+    x: NDArray | None = None
+
+    @property
+    def ok(self) -> bool:
+        return self.status.has_solution
+
+    @property
+    def arrival_step(self) -> int | None:
+        return self.arrival_steps[-1] if self.arrival_steps else None
+
+    @property
+    def first_command(self) -> NDArray | None:
+        return None if self.inputs is None else self.inputs[0]
+
+
+def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] = ("TimeBin",)) -> Plan:
+    """Read states, inputs, modes, arrivals and objective terms from a solve result."""
+    m = f.model
+    common = dict(formulation=f.name, status=r.status, solver=r.solver, solve_time_s=r.wall_time_s,
+                  build_time_s=f.build_time_s, n_vars=m.n_vars, n_binaries=m.n_binaries,
+                  n_rows=m.n_rows, message=r.message, hinted=r.hinted)
+    if not r.status.has_solution or r.x is None:
+        return Plan(states=None, inputs=None, hover=None, arrival_steps=(), objective=np.nan,
+                    **common)
+    x = r.x
+    arrivals = []
+    for name in arrival_blocks:
+        tb = m.block(x, name) > 0.5
+        arrivals.append(int(np.argmax(tb)) if tb.any() else None)
+    hover = m.block(x, "HovBin") > 0.5 if "HovBin" in m.var_blocks else None
+    terms = {}
+    for name, (start, shape) in m.var_blocks.items():
+        size = int(np.prod(shape))
+        contrib = float(m.c[start:start + size] @ x[start:start + size]) / f.scale
+        if m.c[start:start + size].any():
+            terms[name] = contrib
+    terms["offset"] = m.offset / f.scale
+    return Plan(states=m.block(x, "state"), inputs=m.block(x, "input"), hover=hover,
+                arrival_steps=tuple(arrivals), objective=m.objective(x) / f.scale, terms=terms,
+                x=x, **common)

@@ -1,0 +1,155 @@
+"""Single-goal formulation, thesis §2.4.2, eqs. 2.1-2.33 (and the stay variant, eq. 1.19).
+
+minimize   sum_t K (H + 1 - t) (1 - TimeBin[t])          minimum-time arrival
+         + sum_t XYerr[t] + 10 sum_t Zerr[t]               distance to the goal
+         + 100 K vherr + 1000 K vzerr + 100 K aherr + 1000 K azerr   soft limits
+         + 0.001 sum |input|                                energy        eq. (2.33)
+subject to eqs. 2.1-2.23 (``formulation.add_vehicle``), 2.24-2.28 (distances)
+and 2.29-2.32 (arrival). With ``stay`` the arrival binaries are cumulative
+(eq. 1.19): once at the goal the vehicle stays within the margins, which
+ends the plan at rest.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..vehicle import VehicleModel
+from .blocks import BigM, add_arrival, add_distance, add_stay, polygon, polygon_norm
+from .formulation import Formulation, Settings, add_vehicle, hover_flags, input_bound
+from .lp import ModelBuilder
+
+
+@dataclass(frozen=True)
+class SingleGoal:
+    """A single-goal problem: start state, goal, the step's speed bound, arrival margins."""
+
+    vehicle: VehicleModel
+    state0: NDArray
+    goal_ft: NDArray
+    max_speed_h_fps: float | None = None
+    margin_h_ft: float = 0.0
+    margin_z_ft: float = 0.0
+    stay: bool = False
+
+
+def arrival_weights(h: int, k: float) -> NDArray:
+    """K (H + 1 - t) for t = 0..H (eq. 2.33)."""
+    return k * (h + 1 - np.arange(h + 1))
+
+
+def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
+                      name: str = "single_goal") -> Formulation:
+    """Eqs. 2.1-2.33; ``extra(mb, vehicle_vars, big_m, settings)`` may add rows (the baseline)."""
+    t0 = time.perf_counter()
+    mb = ModelBuilder()
+    big_m = BigM(mb, None if s.fast else s.big_m)
+    vmax = p.vehicle.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
+    v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m)
+    h, c = s.horizon, s.polygon_sides
+    pn, pe, pu = v.state[:, 0], v.state[:, 1], v.state[:, 2]
+    xyerr = mb.var("XYerr", h + 1, 0.0)
+    zerr = mb.var("Zerr", h + 1, 0.0)
+    add_distance(mb, "dist", pn, pe, pu, p.goal_ft, xyerr, zerr, c)              # (2.24)-(2.28)
+    timebin = mb.binary("TimeBin", h + 1)
+    add_arrival(mb, "arrive", pn, pe, pu, p.goal_ft, timebin, c, big_m,
+                p.margin_h_ft, p.margin_z_ft, once=not p.stay)                   # (2.29)-(2.32)
+    if p.stay:
+        add_stay(mb, "stay", timebin)                                            # eq. (1.19)
+    if extra is not None:
+        extra(mb, v, big_m, s)
+    w = arrival_weights(h, s.big_m)
+    mb.offset += float(w.sum())
+    mb.minimize(timebin, -w)                                                     # eq. (2.33)
+    mb.minimize(xyerr, 1.0)
+    mb.minimize(zerr, 10.0)
+    scale = 1.0 / s.big_m if s.fast else 1.0
+    model = _scaled(mb, scale)
+    return Formulation(name, model, scale, h, s.fast, time.perf_counter() - t0)
+
+
+def _scaled(mb: ModelBuilder, scale: float):
+    model = mb.freeze()
+    if scale == 1.0:
+        return model
+    from dataclasses import replace
+    return replace(model, c=model.c * scale, offset=model.offset * scale)
+
+
+def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDArray) -> NDArray:
+    """A full, feasible assignment of ``f``'s variables for the given inputs (a warm start).
+
+    The states are simulated from ``p.state0`` in the modes the MILP would
+    choose; every auxiliary variable takes the value the constraints imply.
+    """
+    veh, m = p.vehicle, f.model
+    x = np.zeros(m.n_vars)
+    u = np.asarray(inputs, float)
+    if s.fast:
+        u = np.clip(u, -input_bound(veh, p.state0), input_bound(veh, p.state0))
+    states, hov = _simulate(veh, p.state0, u, s.polygon_sides)
+    _put(m, x, "state", states)
+    _put(m, x, "input", u)
+    _put(m, x, "uabs", np.abs(u))
+    vmax = veh.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
+    fill_vehicle_aux(veh, s, m, x, states, hov, vmax)
+    c = s.polygon_sides
+    d_h = np.maximum(polygon_norm(p.goal_ft[0] - states[:, 0], p.goal_ft[1] - states[:, 1], c), 0)
+    d_z = np.abs(p.goal_ft[2] - states[:, 2])
+    _put(m, x, "XYerr", d_h)
+    _put(m, x, "Zerr", d_z)
+    at = (d_h <= p.margin_h_ft + 1e-9) & (d_z <= p.margin_z_ft + 1e-9)
+    tb = np.zeros(len(at))
+    if p.stay:
+        stays = np.flip(np.logical_and.accumulate(np.flip(at)))
+        tb[stays] = 1.0
+    elif at.any():
+        tb[int(np.argmax(at))] = 1.0
+    _put(m, x, "TimeBin", tb)
+    return x
+
+
+def fill_vehicle_aux(veh: VehicleModel, s: Settings, m, x: NDArray, states: NDArray,
+                     hov: NDArray, vmax: float) -> None:
+    """Mode binaries, CirBin, maxah and the soft-limit slacks implied by ``states``."""
+    ax, c = veh.axes, s.polygon_sides
+    vn = states[:, ax]
+    ve = states[:, ax + 1] if ax == 3 else np.zeros(len(states))
+    an = states[:, 2 * ax]
+    ae = states[:, 2 * ax + 1] if ax == 3 else np.zeros(len(states))
+    vz, az = states[:, 2 * ax - 1], states[:, 3 * ax - 1]
+    if "HovBin" in m.var_blocks:
+        _put(m, x, "HovBin", hov.astype(float))
+        sn, cs = polygon(c)
+        proj = np.multiply.outer(vn, sn) + np.multiply.outer(ve, cs)
+        cir = np.ones(proj.shape)
+        cir[np.arange(len(hov)), np.argmin(proj, axis=1)] = np.where(hov, 1.0, 0.0)
+        _put(m, x, "CirBin", cir)
+    maxah = np.where(hov, veh.hover.max_accel_h_fps2, veh.cruise.max_accel_h_fps2)
+    if "maxah" in m.var_blocks:
+        _put(m, x, "maxah", maxah)
+    _put(m, x, "vherr", np.maximum(polygon_norm(vn, ve, c) - vmax, 0))
+    _put(m, x, "vzerr", np.maximum.reduce([vz - veh.max_speed_z_fps, veh.min_speed_z_fps - vz,
+                                           np.zeros(len(vz))]))
+    _put(m, x, "aherr", np.maximum(polygon_norm(an, ae, c) - maxah, 0))
+    _put(m, x, "azerr", np.maximum.reduce([az - veh.max_accel_z_fps2, veh.min_accel_z_fps2 - az,
+                                           np.zeros(len(az))]))
+
+
+def _simulate(veh: VehicleModel, x0: NDArray, u: NDArray, c: int) -> tuple[NDArray, NDArray]:
+    xs = [np.asarray(x0, float)]
+    flags = []
+    for t in range(len(u)):
+        hv = bool(hover_flags(veh, xs[-1][None], c)[0])
+        flags.append(hv)
+        xs.append(veh.step(xs[-1], u[t], hv))
+    flags.append(bool(hover_flags(veh, xs[-1][None], c)[0]))
+    return np.array(xs), np.array(flags)
+
+
+def _put(m, x: NDArray, name: str, values: NDArray) -> None:
+    x[m.indices(name)] = values

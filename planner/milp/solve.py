@@ -1,0 +1,161 @@
+"""Solve a :class:`MilpModel` with an OR-Tools backend; every outcome is a typed result.
+
+Backends: SCIP (default), HiGHS and CP-SAT through OR-Tools' model builder,
+CBC through pywraplp (loaded from the model's proto). The solver status is
+checked explicitly and mapped to :class:`SolveStatus`; no exception escapes
+:func:`solve_model` (a crash of the backend's Python layer is ``ABNORMAL``).
+
+Reproducibility: one thread, a fixed seed, explicit gaps, and a node limit
+(a deterministic work limit) in addition to the wall-clock safety limit, so
+the same model gives the same solution on any machine unless the wall-clock
+limit is hit (reported as such).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+from .lp import MilpModel
+
+SOLVERS = ("scip", "highs", "cbc", "cp-sat")
+
+
+class SolveStatus(StrEnum):
+    OPTIMAL = "optimal"
+    FEASIBLE = "feasible"          # a limit was hit with an incumbent
+    INFEASIBLE = "infeasible"
+    NO_SOLUTION = "no_solution"    # a limit was hit before any incumbent
+    ABNORMAL = "abnormal"          # invalid model, solver error, unbounded, unavailable
+
+    @property
+    def has_solution(self) -> bool:
+        return self in (SolveStatus.OPTIMAL, SolveStatus.FEASIBLE)
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    solver: str = "scip"
+    time_limit_s: float = 10.0
+    node_limit: int = 100_000
+    relative_gap: float = 0.0
+    absolute_gap: float = 1e-6
+    threads: int = 1
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    status: SolveStatus
+    x: NDArray | None
+    objective: float
+    wall_time_s: float
+    solver: str
+    message: str = ""
+    hinted: bool = False
+
+
+def _specific_parameters(o: SolverOptions) -> str:
+    if o.solver == "scip":
+        return "\n".join([f"limits/gap = {o.relative_gap!r}", f"limits/absgap = {o.absolute_gap!r}",
+                          f"limits/nodes = {o.node_limit}", f"randomization/randomseedshift = {o.seed}",
+                          f"parallel/maxnthreads = {o.threads}"])
+    if o.solver == "highs":
+        return "\n".join([f"mip_rel_gap={o.relative_gap!r}", f"mip_abs_gap={o.absolute_gap!r}",
+                          f"mip_max_nodes={o.node_limit}", f"threads={o.threads}",
+                          f"random_seed={o.seed}"])
+    if o.solver == "cp-sat":
+        return (f"num_workers:{o.threads} relative_gap_limit:{o.relative_gap!r} "
+                f"absolute_gap_limit:{o.absolute_gap!r} random_seed:{o.seed} "
+                f"max_deterministic_time:{max(1.0, o.node_limit / 1000.0)!r}")
+    return ""
+
+
+def solve_model(model: MilpModel, options: SolverOptions = SolverOptions(),
+                hint: NDArray | None = None) -> SolveResult:
+    """Solve ``model``; ``hint`` is a full assignment offered as a starting solution."""
+    t0 = time.perf_counter()
+    try:
+        if options.solver not in SOLVERS:
+            return SolveResult(SolveStatus.ABNORMAL, None, np.nan, 0.0, options.solver,
+                               f"unknown solver {options.solver!r}; expected one of "
+                               f"{', '.join(SOLVERS)}")
+        if options.solver == "cbc":
+            status, x, obj, msg, hinted = _solve_cbc(model, options)
+        else:
+            status, x, obj, msg, hinted = _solve_model_builder(model, options, hint)
+    except Exception as exc:  # noqa: BLE001 - a solver failure must never crash a run
+        status, x, obj, msg, hinted = (SolveStatus.ABNORMAL, None, np.nan,
+                                       f"{type(exc).__name__}: {exc}", False)
+    return SolveResult(status, x, obj, time.perf_counter() - t0, options.solver, msg, hinted)
+
+
+def _model_builder(model: MilpModel):
+    from ortools.linear_solver.python import model_builder as mb
+
+    m = mb.Model()
+    h = m.helper
+    h.fill_model_from_sparse_data(model.lb, model.ub, model.c, model.row_lo, model.row_hi,
+                                  sp.csr_matrix(model.a))
+    for j in np.flatnonzero(model.is_int):
+        h.set_var_integrality(int(j), True)
+    h.set_objective_offset(model.offset)
+    return m
+
+
+def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | None):
+    from ortools.linear_solver.python import model_builder as mb
+
+    m = _model_builder(model)
+    backend = "sat" if o.solver == "cp-sat" else o.solver
+    solver = mb.Solver(backend)
+    if not solver.solver_is_supported():
+        return SolveStatus.ABNORMAL, None, np.nan, f"{o.solver} is not available", False
+    solver.set_time_limit_in_seconds(o.time_limit_s)
+    solver.set_solver_specific_parameters(_specific_parameters(o))
+    # HiGHS crashes (segfault) on hints through OR-Tools 9.15's model builder: never give it one
+    hinted = hint is not None and o.solver != "highs"
+    if hinted:
+        for j, value in enumerate(np.asarray(hint, float)):
+            m.add_hint(m.var_from_index(j), float(value))
+    st = solver.solve(m)
+    status = {mb.SolveStatus.OPTIMAL: SolveStatus.OPTIMAL,
+              mb.SolveStatus.FEASIBLE: SolveStatus.FEASIBLE,
+              mb.SolveStatus.INFEASIBLE: SolveStatus.INFEASIBLE,
+              mb.SolveStatus.NOT_SOLVED: SolveStatus.NO_SOLUTION,
+              mb.SolveStatus.UNKNOWN_STATUS: SolveStatus.NO_SOLUTION}.get(st, SolveStatus.ABNORMAL)
+    msg = "" if status != SolveStatus.ABNORMAL else f"{st.name}: {solver.status_string}"
+    if status.has_solution:
+        x = solver.values(m.get_variables()).to_numpy(dtype=float)
+        return status, x, float(solver.objective_value), msg, hinted
+    return status, None, np.nan, msg, hinted
+
+
+def _solve_cbc(model: MilpModel, o: SolverOptions):
+    from ortools.linear_solver import pywraplp
+
+    proto = _model_builder(model).export_to_proto()
+    solver = pywraplp.Solver.CreateSolver("CBC")
+    if solver is None:
+        return SolveStatus.ABNORMAL, None, np.nan, "cbc is not available", False
+    error = solver.LoadModelFromProto(proto)
+    if error:
+        return SolveStatus.ABNORMAL, None, np.nan, f"cbc rejected the model: {error}", False
+    solver.SetTimeLimit(int(o.time_limit_s * 1000))
+    solver.SetNumThreads(o.threads)
+    params = pywraplp.MPSolverParameters()
+    params.SetDoubleParam(params.RELATIVE_MIP_GAP, o.relative_gap)
+    st = solver.Solve(params)
+    status = {pywraplp.Solver.OPTIMAL: SolveStatus.OPTIMAL,
+              pywraplp.Solver.FEASIBLE: SolveStatus.FEASIBLE,
+              pywraplp.Solver.INFEASIBLE: SolveStatus.INFEASIBLE,
+              pywraplp.Solver.NOT_SOLVED: SolveStatus.NO_SOLUTION}.get(st, SolveStatus.ABNORMAL)
+    if status.has_solution:
+        x = np.array([v.solution_value() for v in solver.variables()])
+        return status, x, float(solver.Objective().Value()), "", False
+    return status, None, np.nan, "" if status != SolveStatus.ABNORMAL else f"cbc status {st}", False

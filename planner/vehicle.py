@@ -1,0 +1,130 @@
+"""The vehicle model of thesis §2.5: positions, velocities and accelerations.
+
+State (9): north, east, up positions (ft); their velocities (ft/s); their
+accelerations (ft/s^2). Inputs (3): acceleration commands, each followed by
+the acceleration through a first-order lag 1 / (tau s + 1) (tau_h for the
+horizontal axes, tau_z for the vertical one).
+
+Continuous dynamics ``x' = A x + B u`` with::
+
+    p' = v,   v' = a,   a' = (u - a) / tau
+
+discretized **exactly** for the planning step (zero-order hold on u): the
+matrix exponential of [[A, B], [0, 0]] dt gives (Ad, Bd), so the plan's states
+are the true states of the model at the step times, not a first-order Euler
+approximation. Hover and cruise are two such LTI modes (their lags may
+differ); the horizontal acceleration limit depends on the mode (§2.4.2).
+
+Index names (``N, E, U, VN, VE, VU, AN, AE, AU``) replace magic slices.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.linalg import expm
+
+from ..missions.params import MilpParams, VehicleParams
+
+N, E, U, VN, VE, VU, AN, AE, AU = range(9)
+POS, VEL, ACC = slice(0, 3), slice(3, 6), slice(6, 9)
+N_STATES, N_INPUTS = 9, 3
+
+
+def continuous(tau_h_s: float, tau_z_s: float, axes: int = 3) -> tuple[NDArray, NDArray]:
+    """(A, B) of the lagged triple integrator on ``axes`` axes (the last one vertical)."""
+    lag = np.array([tau_h_s] * (axes - 1) + [tau_z_s])
+    a = np.zeros((3 * axes, 3 * axes))
+    b = np.zeros((3 * axes, axes))
+    eye = np.eye(axes)
+    a[0:axes, axes:2 * axes] = eye
+    a[axes:2 * axes, 2 * axes:] = eye
+    a[2 * axes:, 2 * axes:] = -np.diag(1.0 / lag)
+    b[2 * axes:, :] = np.diag(1.0 / lag)
+    return a, b
+
+
+def discretize(a: NDArray, b: NDArray, dt_s: float) -> tuple[NDArray, NDArray]:
+    """Exact zero-order-hold discretization: expm([[A, B], [0, 0]] * dt)."""
+    n, m = b.shape
+    aug = np.zeros((n + m, n + m))
+    aug[:n, :n], aug[:n, n:] = a, b
+    phi = expm(aug * dt_s)
+    return phi[:n, :n], phi[:n, n:]
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One LTI mode: discrete (A, B) and its horizontal acceleration limit."""
+
+    a: NDArray
+    b: NDArray
+    max_accel_h_fps2: float
+
+
+@dataclass(frozen=True)
+class VehicleModel:
+    """Hover and cruise modes plus the limits the MILP enforces (soft)."""
+
+    hover: Mode
+    cruise: Mode
+    dt_s: float
+    vlim_fps: float
+    max_speed_h_fps: float
+    min_speed_z_fps: float
+    max_speed_z_fps: float
+    min_accel_z_fps2: float
+    max_accel_z_fps2: float
+    axes: int = 3
+    speed_table: tuple[tuple[float, ...], tuple[float, ...]] = field(default=((0.0,), (1e9,)))
+
+    @classmethod
+    def from_params(cls, v: VehicleParams, milp: MilpParams, axes: int = 3) -> "VehicleModel":
+        """The model of ``v`` for a planning step of ``milp.step_s`` (axes 3, or 2 for contour)."""
+        hover = discretize(*continuous(v.tau_h_s, v.tau_z_s, axes), milp.step_s)
+        cruise = discretize(*continuous(v.tau_h_cruise_s or v.tau_h_s,
+                                        v.tau_z_cruise_s or v.tau_z_s, axes), milp.step_s)
+        return cls(Mode(*hover, v.max_accel_h_hover_fps2), Mode(*cruise, v.max_accel_h_cruise_fps2),
+                   milp.step_s, v.vlim_fps, v.max_speed_h_fps, v.min_speed_z_fps,
+                   v.max_speed_z_fps, v.min_accel_z_fps2, v.max_accel_z_fps2, axes,
+                   (tuple(v.speed_table_ft), tuple(v.speed_table_fps)))
+
+    @property
+    def n_states(self) -> int:
+        return 3 * self.axes
+
+    @property
+    def n_inputs(self) -> int:
+        return self.axes
+
+    @property
+    def modes_coincide(self) -> bool:
+        """Hover and cruise are the same LTI pair with the same limits: no mode binaries needed."""
+        return (np.array_equal(self.hover.a, self.cruise.a)
+                and np.array_equal(self.hover.b, self.cruise.b)
+                and self.hover.max_accel_h_fps2 == self.cruise.max_accel_h_fps2)
+
+    def speed_limit_fps(self, distance_ft: float) -> float:
+        """The §2.4.1 table: speed limit for a local waypoint ``distance_ft`` away."""
+        d, v = self.speed_table
+        return float(np.interp(distance_ft, d, v))
+
+    def step(self, x: NDArray, u: NDArray, hover: bool) -> NDArray:
+        m = self.hover if hover else self.cruise
+        return m.a @ x + m.b @ u
+
+    def simulate(self, x0: NDArray, inputs: NDArray, hover: NDArray | None = None) -> NDArray:
+        """(H+1, n) states from ``x0`` under ``inputs`` (H, m); modes per step
+        (default: chosen from the horizontal speed against vlim)."""
+        xs = [np.asarray(x0, float)]
+        for t, u in enumerate(np.asarray(inputs, float)):
+            h = bool(hover[t]) if hover is not None else self.is_hover(xs[-1])
+            xs.append(self.step(xs[-1], u, h))
+        return np.array(xs)
+
+    def is_hover(self, x: NDArray) -> bool:
+        """Hover when the horizontal speed is at most vlim (the exact norm)."""
+        ax = self.axes
+        return float(np.linalg.norm(x[ax:2 * ax - 1])) <= self.vlim_fps
