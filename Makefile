@@ -29,6 +29,7 @@ test: $(STAMP)
 bench: $(STAMP)
 	mkdir -p bench-results
 	$(BIN)/python tests/bench/run.py --out bench-results
+	$(BIN)/python tests/bench/planner.py --out bench-results
 
 terrain: $(STAMP)
 	$(BIN)/python missions/examples/make_terrain.py

@@ -22,7 +22,9 @@ from .lp import INF, ModelBuilder
 def polygon(c: int) -> tuple[NDArray, NDArray]:
     """(sin, cos) of 2 pi k / C for k = 1..C."""
     th = 2 * np.pi * np.arange(1, c + 1) / c
-    return np.sin(th), np.cos(th)
+    s, co = np.sin(th), np.cos(th)
+    # exact zeros instead of 1e-16 round-off (which solvers warn about, one line each)
+    return np.where(np.abs(s) < 1e-12, 0.0, s), np.where(np.abs(co) < 1e-12, 0.0, co)
 
 
 def polygon_norm(north: NDArray, east: NDArray, c: int) -> NDArray:
@@ -125,6 +127,13 @@ def add_mode_switching(mb: ModelBuilder, vn: NDArray, ve: NDArray, hov: NDArray,
     kk = 1.0 if big_m.k is None else big_m.k      # sum CirBin <= C: M = 1 relaxes it
     mb.rows("mode-cir", np.hstack([cir, hov[:, None]]),
             np.hstack([np.ones(cir.shape), -np.full((len(hov), 1), kk)]), -INF, c - 1)  # eq. (2.9)
+    if big_m.k is None:
+        # symmetry breaking that keeps the optimum: CirBin is irrelevant in hover, so fix
+        # it to 1 there; in cruise exactly one direction carries the speed
+        mb.rows("mode-cir-hover", np.stack([cir.ravel(), np.repeat(hov, c)], 1), [1.0, -1.0],
+                0.0, INF)
+        mb.rows("mode-cir-one", np.hstack([cir, hov[:, None]]),
+                np.hstack([np.ones(cir.shape), -np.ones((len(hov), 1))]), c - 1, c - 1)
 
 
 def add_soft_polygon_limit(mb: ModelBuilder, name: str, north: NDArray, east: NDArray,

@@ -74,7 +74,8 @@ def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
     mb.minimize(zminus, k * h if p.c1 is None else p.c1)
     mb.minimize(zplus, k * h if p.c2 is None else p.c2)
     scale = 1.0 / k if s.fast else 1.0
-    return Formulation("contour", _scaled(mb, scale), scale, h, s.fast, time.perf_counter() - t0)
+    return Formulation("contour", _scaled(mb, scale), scale, h, s.fast, time.perf_counter() - t0,
+                       p.vehicle, np.asarray(p.state0, float))
 
 
 def _add_segments(mb: ModelBuilder, p: Contour, w: NDArray, z: NDArray, zplus: NDArray,

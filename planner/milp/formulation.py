@@ -37,6 +37,8 @@ class Formulation:
     horizon: int
     fast: bool
     build_time_s: float = 0.0
+    vehicle: VehicleModel | None = None
+    state0: NDArray | None = None
 
 
 @dataclass(frozen=True)
@@ -65,20 +67,60 @@ def input_bound(vehicle: VehicleModel, x0: NDArray) -> NDArray:
     return 1.25 * (a_lim + alpha * np.maximum(a_lim, a0)) / (1 - alpha)
 
 
-def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArray
-                 ) -> tuple[NDArray, NDArray]:
-    """(H+1, n) interval bounds of the states reachable with |u| <= u_max, in either mode."""
+def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArray,
+                 max_speed_h_fps: float | None = None, c: int = 16) -> tuple[NDArray, NDArray]:
+    """(H+1, n) interval bounds of the states, for big-M values and the solver's presolve.
+
+    Two boxes are intersected: the states reachable with |u| <= u_max in either
+    mode (interval propagation), and a "never worth it" cap on speeds and
+    accelerations: a soft limit costs 100 K (1000 K vertically) per unit of
+    excess and step while the whole arrival term is worth at most K (H + 1), so
+    an optimal plan exceeds a limit by less than (H + 1) / 100 beyond what its
+    start forces (its speed and the lag of its acceleration). Positions then
+    move at most the capped speed per step. The fast formulation's objective is
+    checked against the as-written one in the tests.
+    """
+    ax = vehicle.axes
+    n = 3 * ax
     lo, hi = [x0.astype(float)], [x0.astype(float)]
+    cap_lo, cap_hi = _caps(vehicle, x0, horizon, max_speed_h_fps, c)
     for _ in range(horizon):
-        c, r = (lo[-1] + hi[-1]) / 2, (hi[-1] - lo[-1]) / 2
-        nlo, nhi = np.full(len(x0), np.inf), np.full(len(x0), -np.inf)
+        cc, r = (lo[-1] + hi[-1]) / 2, (hi[-1] - lo[-1]) / 2
+        nlo, nhi = np.full(n, np.inf), np.full(n, -np.inf)
         for mode in (vehicle.hover, vehicle.cruise):
-            cc = mode.a @ c
+            m = mode.a @ cc
             rr = np.abs(mode.a) @ r + np.abs(mode.b) @ u_max
-            nlo, nhi = np.minimum(nlo, cc - rr), np.maximum(nhi, cc + rr)
+            nlo, nhi = np.minimum(nlo, m - rr), np.maximum(nhi, m + rr)
+        nlo[ax:], nhi[ax:] = np.maximum(nlo[ax:], cap_lo[ax:]), np.minimum(nhi[ax:], cap_hi[ax:])
+        step = np.maximum(np.abs(cap_lo[ax:2 * ax]), np.abs(cap_hi[ax:2 * ax])) * vehicle.dt_s
+        nlo[:ax] = np.maximum(nlo[:ax], lo[-1][:ax] - step)
+        nhi[:ax] = np.minimum(nhi[:ax], hi[-1][:ax] + step)
         lo.append(nlo - 1e-6)
         hi.append(nhi + 1e-6)
     return np.array(lo), np.array(hi)
+
+
+def _caps(vehicle: VehicleModel, x0: NDArray, horizon: int, vmax: float | None, c: int
+          ) -> tuple[NDArray, NDArray]:
+    """Per-component bounds on velocities and accelerations that an optimum respects."""
+    ax = vehicle.axes
+    slack_h, slack_z = (horizon + 1) / 100.0, (horizon + 1) / 1000.0
+    tau = 1.0 / (1.0 - np.diag(vehicle.hover.a)[2 * ax:]).max()          # lag, in steps
+    cosr = np.cos(np.pi / c)
+    v0, a0 = x0[ax:2 * ax], x0[2 * ax:]
+    a_h = max(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
+    a_lim_h = (max(a_h, float(np.linalg.norm(a0[:-1])) / cosr) + slack_h) / cosr
+    v_h = vehicle.max_speed_h_fps if vmax is None else max(vmax, 0.0)
+    v_lim_h = (max(v_h, float(np.linalg.norm(v0[:-1])) / cosr) + a_lim_h * tau + slack_h) / cosr
+    lo, hi = np.full(3 * ax, -np.inf), np.full(3 * ax, np.inf)
+    lo[ax:2 * ax - 1], hi[ax:2 * ax - 1] = -v_lim_h, v_lim_h
+    lo[2 * ax:3 * ax - 1], hi[2 * ax:3 * ax - 1] = -a_lim_h, a_lim_h
+    az_lo = min(vehicle.min_accel_z_fps2, a0[-1]) - slack_z
+    az_hi = max(vehicle.max_accel_z_fps2, a0[-1]) + slack_z
+    lo[3 * ax - 1], hi[3 * ax - 1] = az_lo, az_hi
+    lo[2 * ax - 1] = min(vehicle.min_speed_z_fps, v0[-1]) + min(az_lo, 0) * tau - slack_z
+    hi[2 * ax - 1] = max(vehicle.max_speed_z_fps, v0[-1]) + max(az_hi, 0) * tau + slack_z
+    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -95,7 +137,7 @@ def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_
     h, ax, n = s.horizon, vehicle.axes, vehicle.n_states
     if s.fast:
         u_max = input_bound(vehicle, x0)
-        lo, hi = state_bounds(vehicle, x0, h, u_max)
+        lo, hi = state_bounds(vehicle, x0, h, u_max, max_speed_h_fps, s.polygon_sides)
         state = mb.var("state", (h + 1, n), lo, hi)
         inp = mb.var("input", (h, ax), -u_max, u_max)
     else:

@@ -77,7 +77,8 @@ def build_multi_waypoint(p: MultiWaypoint, s: Settings = Settings()) -> Formulat
     mb.minimize(zerr, 10.0)
     scale = 1.0 / k if s.fast else 1.0
     return Formulation("multi_waypoint", _scaled(mb, scale), scale, h, s.fast,
-                       time.perf_counter() - t0)
+                       time.perf_counter() - t0,
+                       p.vehicle, np.asarray(p.state0, float))
 
 
 def _add_order(mb: ModelBuilder, name: str, first: NDArray, second: NDArray, h: int,

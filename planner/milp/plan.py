@@ -67,6 +67,13 @@ def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] = ("
         tb = m.block(x, name) > 0.5
         arrivals.append(int(np.argmax(tb)) if tb.any() else None)
     hover = m.block(x, "HovBin") > 0.5 if "HovBin" in m.var_blocks else None
+    inputs = m.block(x, "input")
+    states = m.block(x, "state")
+    if f.vehicle is not None and f.state0 is not None:
+        # the solver's states carry big-M leakage (a binary at 1e-7 times M); the plan's
+        # states are the model's own response to its inputs in the chosen (rounded) modes
+        modes = hover if hover is not None else np.ones(len(states), bool)
+        states = f.vehicle.simulate(f.state0, inputs, modes)
     terms = {}
     for name, (start, shape) in m.var_blocks.items():
         size = int(np.prod(shape))
@@ -74,6 +81,6 @@ def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] = ("
         if m.c[start:start + size].any():
             terms[name] = contrib
     terms["offset"] = m.offset / f.scale
-    return Plan(states=m.block(x, "state"), inputs=m.block(x, "input"), hover=hover,
+    return Plan(states=states, inputs=inputs, hover=hover,
                 arrival_steps=tuple(arrivals), objective=m.objective(x) / f.scale, terms=terms,
                 x=x, **common)

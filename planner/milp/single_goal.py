@@ -69,7 +69,8 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
     mb.minimize(zerr, 10.0)
     scale = 1.0 / s.big_m if s.fast else 1.0
     model = _scaled(mb, scale)
-    return Formulation(name, model, scale, h, s.fast, time.perf_counter() - t0)
+    return Formulation(name, model, scale, h, s.fast, time.perf_counter() - t0,
+                       p.vehicle, np.asarray(p.state0, float))
 
 
 def _scaled(mb: ModelBuilder, scale: float):

@@ -1,0 +1,134 @@
+"""Planner benchmarks: build + solve times of the MILP formulations (``make bench``).
+
+Usage: python tests/bench/planner.py [--out DIR] [--instances N] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ctgplan.missions.params import MilpParams, VehicleParams
+from ctgplan.planner.milp.formulation import Settings
+from ctgplan.planner.milp.plan import extract
+from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, complete_single_goal
+from ctgplan.planner.milp.solve import SolverOptions, solve_model
+from ctgplan.planner.vehicle import VehicleModel
+
+SETS = {
+    "identical": VehicleParams(),                                   # thesis §2.5: one LTI pair
+    "distinct": VehicleParams(max_accel_h_hover_fps2=3.0, max_accel_h_cruise_fps2=6.5),
+}
+
+
+def instances(n: int, seed: int = 0) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Seeded starts (random velocity up to 60 ft/s) and local goals 50-600 ft away."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        x0 = np.zeros(9)
+        x0[2] = 100.0
+        speed, heading = rng.uniform(0, 60), rng.uniform(0, 2 * np.pi)
+        x0[3:5] = speed * np.array([np.cos(heading), np.sin(heading)])
+        d, bearing = rng.uniform(50, 600), rng.uniform(0, 2 * np.pi)
+        goal = np.array([d * np.cos(bearing), d * np.sin(bearing), 100 + rng.uniform(-40, 40)])
+        out.append((x0, goal))
+    return out
+
+
+def stats(xs: list[float]) -> dict:
+    a = np.asarray(xs)
+    return {"median_s": float(np.median(a)), "p95_s": float(np.percentile(a, 95)),
+            "max_s": float(a.max()), "n": len(a)}
+
+
+def run_set(vehicle: VehicleModel, insts, horizon: int, fast: bool, options: SolverOptions) -> dict:
+    totals, statuses, objectives = [], {}, []
+    for x0, goal in insts:
+        t0 = time.perf_counter()
+        f = build_single_goal(SingleGoal(vehicle, x0, goal), Settings(horizon=horizon, fast=fast))
+        plan = extract(f, solve_model(f.model, options))
+        totals.append(time.perf_counter() - t0)
+        statuses[plan.status.value] = statuses.get(plan.status.value, 0) + 1
+        objectives.append(plan.objective)
+    return {**stats(totals), "statuses": statuses, "objectives": objectives}
+
+
+def closed_loop(vehicle: VehicleModel, steps: int, warm: bool) -> dict:
+    """A 100+-step receding-horizon run toward a far goal, with or without warm starts."""
+    x = np.zeros(9)
+    x[2] = 100.0
+    goal = np.array([3000.0, 1500.0, 150.0])
+    s = Settings(horizon=15)
+    times, prev, hinted = [], None, 0
+    for _ in range(steps):
+        p = SingleGoal(vehicle, x, goal)
+        t0 = time.perf_counter()
+        f = build_single_goal(p, s)
+        hint = None
+        if warm and prev is not None:
+            shifted = np.vstack([prev[1:], prev[-1:]])
+            hint = complete_single_goal(p, s, f, shifted)
+        plan = extract(f, solve_model(f.model, SolverOptions(), hint))
+        times.append(time.perf_counter() - t0)
+        hinted += int(plan.hinted)
+        prev = plan.inputs
+        x = vehicle.step(x, plan.inputs[0], bool(plan.hover[0]) if plan.hover is not None else True)
+    return {**stats(times), "steps": steps, "hinted": hinted,
+            "final_distance_ft": float(np.linalg.norm(x[:3] - goal))}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path("bench-results"))
+    ap.add_argument("--instances", type=int, default=30)
+    ap.add_argument("--quick", action="store_true", help="H = 15 only, 10 instances")
+    args = ap.parse_args(argv)
+    args.out.mkdir(parents=True, exist_ok=True)
+    n = 10 if args.quick else args.instances
+    insts = instances(n)
+    horizons = (15,) if args.quick else (10, 15, 20)
+    result: dict = {"instances": n, "single_goal": {}, "closed_loop": {}}
+    scip = SolverOptions("scip", time_limit_s=10.0)
+    highs = SolverOptions("highs", time_limit_s=10.0)
+    for set_name, vp in SETS.items():
+        vehicle = VehicleModel.from_params(vp, MilpParams())
+        limit = 10.0 if set_name == "identical" else 3.0
+        for h in horizons:
+            key = f"{set_name}/H{h}"
+            result["single_goal"][key] = {
+                "scip_fast": run_set(vehicle, insts, h, True, SolverOptions("scip", time_limit_s=limit)),
+                "highs_fast": run_set(vehicle, insts, h, True, SolverOptions("highs", time_limit_s=limit)),
+            }
+            print(key, {k: round(v["p95_s"], 3) for k, v in result["single_goal"][key].items()},
+                  flush=True)
+        # as written (K = 10,000 everywhere, both modes, default relative gap 1e-4, as the
+        # baseline was measured), on the first 10 instances at H = 15, for the ratio
+        sub = insts[:10]
+        written = run_set(vehicle, sub, 15, False, SolverOptions("scip", time_limit_s=10.0,
+                                                                 relative_gap=1e-4, absolute_gap=0))
+        fast = run_set(vehicle, sub, 15, True, SolverOptions("scip", time_limit_s=10.0))
+        result["single_goal"][f"{set_name}/H15/as_written_vs_fast"] = {
+            "as_written": written, "fast": fast,
+            "ratio_median": fast["median_s"] / written["median_s"],
+            "objective_fast_minus_written": [a - b for a, b in zip(fast["objectives"],
+                                                                    written["objectives"])]}
+        print(set_name, "fast/as-written median ratio",
+              round(fast["median_s"] / written["median_s"], 4), flush=True)
+    ident = VehicleModel.from_params(SETS["identical"], MilpParams())
+    for warm in (False, True):
+        result["closed_loop"]["warm" if warm else "cold"] = closed_loop(ident, 120, warm)
+    print(json.dumps(result["closed_loop"], indent=1))
+    path = args.out / "planner.json"
+    path.write_text(json.dumps(result, indent=2, default=float))
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

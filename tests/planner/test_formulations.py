@@ -1,0 +1,225 @@
+"""The thesis's formulations: its examples, a hand-derived optimum, and properties."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ctgplan.missions.model import Building
+from ctgplan.missions.params import MilpParams, VehicleParams
+from ctgplan.planner.milp.baseline import build_baseline, building_faces
+from ctgplan.planner.milp.blocks import polygon_norm
+from ctgplan.planner.milp.contour import Contour, build_contour
+from ctgplan.planner.milp.formulation import Settings, hover_flags
+from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
+from ctgplan.planner.milp.plan import extract
+from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, complete_single_goal
+from ctgplan.planner.milp.solve import SolverOptions, SolveStatus, solve_model
+from ctgplan.planner.milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
+from ctgplan.planner.vehicle import VehicleModel
+
+# thesis §3.1.2 / §2.5 values, in the thesis's own units (the MILP is unit-free)
+THESIS = VehicleParams(vlim_fps=5, max_speed_h_fps=40, min_speed_z_fps=-3, max_speed_z_fps=3,
+                       max_accel_h_hover_fps2=2, max_accel_h_cruise_fps2=2,
+                       min_accel_z_fps2=-2, max_accel_z_fps2=2)
+VEH = VehicleModel.from_params(THESIS, MilpParams())
+DISTINCT = VehicleModel.from_params(
+    VehicleParams(max_accel_h_hover_fps2=3.0, max_accel_h_cruise_fps2=6.5), MilpParams())
+RENEGADE = VehicleModel.from_params(VehicleParams(), MilpParams())
+
+
+def solve(f, **kw):
+    return extract(f, solve_model(f.model, SolverOptions(**kw)),
+                   tuple(n for n in f.model.var_blocks if n.startswith("TimeBin")))
+
+
+def start(z=10.0, v=(0.0, 0.0)):
+    x = np.zeros(9)
+    x[2], x[3], x[4] = z, *v
+    return x
+
+
+def assert_dynamics(vehicle, plan, tol=1e-5):
+    for t in range(len(plan.inputs)):
+        hov = plan.hover[t] if plan.hover is not None else True
+        nxt = vehicle.step(plan.states[t], plan.inputs[t], bool(hov))
+        np.testing.assert_allclose(plan.states[t + 1], nxt, atol=tol)
+
+
+def test_hand_checkable_single_goal_minimum_arrival_step():
+    # A vertical climb of 3 from rest, tau_z = dt = 1, |a_z| <= 2, |v_z| <= 3. Exact ZOH with
+    # e = exp(-1): from rest, z1 = (1/2 - e) u0, v1 = e u0, a1 = (1 - e) u0, and
+    # z2 = 0.7325 u0 + 0.1321 u1, v2 = 0.7675 u0 + 0.3679 u1, a2 = 0.2325 u0 + 0.6321 u1.
+    # Keeping a1, a2 <= 2 and v2 <= 3: u0 <= 3.164, then u1 <= (3 - 2.428) / 0.368 = 1.554,
+    # so z2 <= 2.318 + 0.205 = 2.52 < 3 (u0 is the better lever: 0.95 ft of z per unit of
+    # v2 against 0.36 for u1). Two steps cannot do it; three can (v_z = 3 adds up to 3 more),
+    # and since z3 is continuous in u2 the plan can end exactly at 3: the optimum is t = 3.
+    x0 = start(0.0)
+    f = build_single_goal(SingleGoal(VEH, x0, np.array([0.0, 0.0, 3.0])), Settings(horizon=6))
+    plan = solve(f)
+    assert plan.status == SolveStatus.OPTIMAL and plan.arrival_step == 3
+    assert plan.states[2, 2] <= 2.53
+    assert plan.terms["vzerr"] == pytest.approx(0, abs=1e-6)
+    assert plan.terms["azerr"] == pytest.approx(0, abs=1e-6)
+    assert plan.states[3, 2] == pytest.approx(3.0, abs=1e-5)
+    assert_dynamics(VEH, plan)
+
+
+def test_fig_3_1_passes_the_first_waypoint_then_reaches_the_second():
+    # exactly at the points (zero margins) the exact-ZOH model needs 16 steps; a half-unit
+    # arrival margin (eqs. 1.20-1.25) brings the second waypoint inside H = 15
+    p = MultiWaypoint(VEH, start(), np.array([[40, 35, 10], [80, 0, 10.0]]), margin_h_ft=0.5,
+                      margin_z_ft=0.5)
+    plan = solve(build_multi_waypoint(p, Settings(horizon=15)))
+    t1, t2 = plan.arrival_steps
+    assert plan.status == SolveStatus.OPTIMAL and t1 is not None and t2 is not None
+    assert t1 < t2 <= 15
+    assert polygon_norm(*(plan.states[t1, :2] - [40, 35]), 16) <= 0.5 + 1e-6
+    assert polygon_norm(*(plan.states[t2, :2] - [80, 0]), 16) <= 0.5 + 1e-6
+    assert_dynamics(VEH, plan)
+    exact = solve(build_multi_waypoint(MultiWaypoint(VEH, start(), p.goals_ft), Settings(horizon=16)))
+    assert exact.arrival_steps[1] == 16
+
+
+def test_fig_3_2_four_waypoints_by_repeated_two_waypoint_solves():
+    goals = np.array([[30, -30, 10], [60, 0, 15], [90, 30, 20], [120, 0, 15.0]])
+    x, k, reached, t = start(), 0, [], 0
+    while k < len(goals) and t < 80:
+        pair = goals[k:k + 2]
+        plan = solve(build_multi_waypoint(MultiWaypoint(VEH, x, pair, margin_h_ft=1.0,
+                                                        margin_z_ft=1.0), Settings(horizon=15)))
+        assert plan.ok
+        x = VEH.step(x, plan.inputs[0], True)
+        t += 1
+        if polygon_norm(*(x[:2] - goals[k, :2]), 16) <= 1.0 + 1e-6 and abs(x[2] - goals[k, 2]) <= 1.0 + 1e-6:
+            reached.append(t)
+            k += 1
+    assert len(reached) == 4 and reached == sorted(reached)
+    assert t < 60
+
+
+def test_fig_3_3_terrain_fit_is_the_hand_derived_optimum():
+    # 6 points, at most 4 segments: one interior point must lie on the line of its
+    # neighbours. Making point j collinear costs (equal spacing, ends fixed):
+    #   j = 20: z3 >= 2*15 - 10 = 20 (raise 15); j = 40: z3 = (15+10)/2 = 12.5 (raise 7.5);
+    #   j = 60: z4 = (5+20)/2 = 12.5 (raise 2.5); j = 80: z4 >= 2*20 - 15 = 25 (raise 15).
+    # The optimum raises point 4 (w = 60) by 2.5.
+    w, z = np.arange(0, 101, 20.0), np.array([10, 15, 5, 10, 20, 15.0])
+    for fast in (True, False):
+        f = build_terrain_fit(TerrainFit(w, z, 4), Settings(fast=fast))
+        r = solve_model(f.model)
+        zf, alpha = fitted_profile(f, r.x)
+        assert r.status == SolveStatus.OPTIMAL and r.objective == pytest.approx(2.5, abs=1e-6)
+        np.testing.assert_allclose(zf, [10, 15, 5, 12.5, 20, 15], atol=1e-6)
+        assert (zf >= z - 1e-9).all() and zf[0] == 10 and zf[-1] == 15
+        assert np.count_nonzero(np.abs(np.diff(alpha)) > 1e-6) + 1 <= 4
+
+
+def test_fig_3_4_contour_flight_stays_inside_the_band():
+    w = np.arange(0, 101, 20.0)
+    zf = np.array([10, 15, 5, 12.5, 20, 15.0])
+    veh2 = VehicleModel.from_params(THESIS, MilpParams(), axes=2)
+    x0 = np.array([0.0, 10 + 20, 5, 0, 0, 0])
+    plan = solve(build_contour(Contour(veh2, x0, np.array([100, 35.0]), w, zf, 20, 2, 1),
+                               Settings(horizon=12)))
+    assert plan.ok
+    ref = np.interp(plan.states[:, 0], w, zf) + 20
+    dz = plan.states[:, 1] - ref
+    assert (dz <= 2 + 1e-5).all() and (dz >= -1 - 1e-5).all()
+    assert plan.states[-1, 0] > plan.states[0, 0] + 50       # it does head for the goal
+    assert_dynamics(veh2, plan)
+
+
+def test_fast_and_as_written_agree_on_small_instances():
+    for vehicle in (VEH, DISTINCT):
+        p = SingleGoal(vehicle, start(10, (4.0, -3.0)), np.array([30.0, 20.0, 12.0]))
+        fast = solve(build_single_goal(p, Settings(horizon=8)))
+        slow = solve(build_single_goal(p, Settings(horizon=8, fast=False)),
+                     absolute_gap=1e-2, time_limit_s=60)
+        assert slow.status == SolveStatus.OPTIMAL
+        assert fast.objective == pytest.approx(slow.objective, abs=2e-2)
+        assert fast.arrival_step == slow.arrival_step
+
+
+def test_hover_arrival_stays_and_ends_at_rest():
+    p = SingleGoal(RENEGADE, start(10, (20.0, 0.0)), np.array([150.0, 0.0, 10.0]), margin_h_ft=3,
+                   margin_z_ft=3, stay=True)
+    plan = solve(build_single_goal(p, Settings(horizon=15)))
+    t = plan.arrival_step
+    assert t is not None
+    d = np.array([polygon_norm(*(s[:2] - [150, 0]), 16) for s in plan.states[t:]])
+    assert (d <= 3 + 1e-6).all()
+    assert np.linalg.norm(plan.states[-1, 3:6]) < 3.0
+
+
+def test_obstacle_baseline_goes_around_a_building():
+    wall = Building("W", 100, 0, 10, 120, 200, 0)
+    p = SingleGoal(VEH, start(10), np.array([200.0, 0.0, 10.0]))
+    plan = solve(build_baseline(p, [building_faces(wall)], Settings(horizon=20)), time_limit_s=60)
+    assert plan.ok and plan.n_binaries > 20 * 5
+    pts = plan.states[:, :2]
+    inside = (np.abs(pts[:, 0] - 100) < 5) & (np.abs(pts[:, 1]) < 60)
+    assert not inside.any()
+
+
+def test_every_solver_gives_a_typed_result():
+    p = SingleGoal(VEH, start(), np.array([40.0, 0.0, 10.0]))
+    f = build_single_goal(p, Settings(horizon=10))
+    ref = solve_model(f.model, SolverOptions("scip"))
+    for name in ("highs", "cbc", "cp-sat"):
+        r = solve_model(f.model, SolverOptions(name, time_limit_s=20))
+        assert isinstance(r.status, SolveStatus)
+        if r.status == SolveStatus.OPTIMAL:
+            assert r.objective == pytest.approx(ref.objective, abs=1e-3)
+    bad = solve_model(f.model, SolverOptions("gurobi"))
+    assert bad.status == SolveStatus.ABNORMAL and "unknown solver" in bad.message
+
+
+def test_infeasible_and_no_solution_are_statuses_not_exceptions():
+    from dataclasses import replace
+    p = SingleGoal(VEH, start(), np.array([40.0, 0.0, 10.0]))
+    f = build_single_goal(p, Settings(horizon=10))
+    m = f.model
+    lo = m.row_lo.copy()
+    lo[0] = m.row_hi[0] + 1.0          # init row: lo > hi
+    r = solve_model(replace(m, row_lo=lo))
+    assert r.status in (SolveStatus.INFEASIBLE, SolveStatus.ABNORMAL) and r.x is None
+    tiny = solve_model(build_single_goal(SingleGoal(DISTINCT, start(10, (30, 0)),
+                                                    np.array([500.0, 300.0, 50.0])),
+                                         Settings(horizon=20)).model,
+                       SolverOptions(node_limit=1, time_limit_s=5))
+    assert isinstance(tiny.status, SolveStatus)
+
+
+@settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(vn=st.floats(-40, 40), ve=st.floats(-40, 40), dn=st.floats(-600, 600),
+       de=st.floats(-600, 600), dz=st.floats(-40, 40), distinct=st.booleans())
+def test_plans_obey_dynamics_limits_and_modes(vn, ve, dn, de, dz, distinct):
+    vehicle = DISTINCT if distinct else RENEGADE
+    if np.hypot(vn, ve) > vehicle.max_speed_h_fps * 0.95:
+        return
+    p = SingleGoal(vehicle, start(50, (vn, ve)), np.array([dn, de, 50 + dz]))
+    s = Settings(horizon=4 if distinct else 10)   # distinct modes solve slowly (README)
+    f = build_single_goal(p, s)
+    plan = solve(f)
+    assert plan.ok
+    assert_dynamics(vehicle, plan)
+    x = plan.states
+    # start inside the limits -> the soft limits hold at every step
+    assert (polygon_norm(x[:, 3], x[:, 4], 16) <= vehicle.max_speed_h_fps + 1e-4).all()
+    assert (x[:, 5] <= vehicle.max_speed_z_fps + 1e-4).all()
+    assert (x[:, 5] >= vehicle.min_speed_z_fps - 1e-4).all()
+    assert (x[:, 8] <= vehicle.max_accel_z_fps2 + 1e-4).all()
+    if plan.hover is not None:
+        # HovBin = 1 exactly when the polygon speed is at most vlim (either mode on the boundary)
+        speed = polygon_norm(x[:, 3], x[:, 4], 16)
+        assert (speed[plan.hover] <= vehicle.vlim_fps + 1e-3).all()
+        assert (speed[~plan.hover] >= vehicle.vlim_fps - 1e-3).all()
+        lim = np.where(plan.hover, vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
+        assert (polygon_norm(x[:, 6], x[:, 7], 16) <= lim + 1e-4).all()
+    # the warm-start completion of the plan's own inputs is feasible and as good
+    hint = complete_single_goal(p, s, f, plan.inputs)
+    assert f.model.violations(hint, 1e-5) == []
+    assert f.model.objective(hint) / f.scale <= plan.objective * (1 + 1e-6) + 1e-3
