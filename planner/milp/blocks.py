@@ -208,9 +208,10 @@ def add_arrival(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, pu: NDArr
             np.stack([np.ones(len(pu)), mz_lo], 1), -INF, margin_z_ft + goal[2] + mz_lo)   # (2.31)
     if big_m.k is None:     # fast: no arrival where the goal is out of reach of the box
         lb, ub = mb.bounds()
-        out = ((goal[0] < lb[pn] - margin_h_ft) | (goal[0] > ub[pn] + margin_h_ft)
-               | (goal[1] < lb[pe] - margin_h_ft) | (goal[1] > ub[pe] + margin_h_ft)
-               | (goal[2] < lb[pu] - margin_z_ft) | (goal[2] > ub[pu] + margin_z_ft))
+        mh, mz = margin_h_ft + 1e-6, margin_z_ft + 1e-6
+        out = ((goal[0] < lb[pn] - mh) | (goal[0] > ub[pn] + mh)
+               | (goal[1] < lb[pe] - mh) | (goal[1] > ub[pe] + mh)
+               | (goal[2] < lb[pu] - mz) | (goal[2] > ub[pu] + mz))
         mb.tighten_upper(timebin, np.where(out, 0.0, 1.0))
     if once:
         mb.rows(f"{name}-once", timebin[None, :], 1.0, -INF, 1.0)               # eq. (2.32)

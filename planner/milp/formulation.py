@@ -39,6 +39,7 @@ class Formulation:
     build_time_s: float = 0.0
     vehicle: VehicleModel | None = None
     state0: NDArray | None = None
+    moded_steps: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -129,10 +130,35 @@ class VehicleVars:
     input: NDArray
     hov: NDArray | None
     uabs: NDArray
+    moded_steps: tuple[int, ...] = ()
+
+
+def moded_steps_for(vehicle: VehicleModel, s: Settings, lazy_steps: tuple[int, ...] | None
+                    ) -> tuple[tuple[int, ...], bool]:
+    """(steps that carry HovBin, whether the dynamics themselves depend on the mode).
+
+    As written every step has its binaries. The fast build drops them when the
+    modes coincide, and at step 0 (whose mode the start state fixes) when only
+    the acceleration limits differ; then ``lazy_steps`` (default: all others)
+    keep them and the remaining steps are bounded by the larger limit, a
+    relaxation that ``solve_single_goal`` tightens until its plan is feasible
+    for the full model (and therefore optimal).
+    """
+    h = s.horizon
+    same_pair = (np.array_equal(vehicle.hover.a, vehicle.cruise.a)
+                 and np.array_equal(vehicle.hover.b, vehicle.cruise.b))
+    if not s.fast or not same_pair:
+        return tuple(range(h + 1)), not same_pair or not s.fast
+    if vehicle.modes_coincide:
+        return (), False
+    if lazy_steps is None:
+        return tuple(range(1, h + 1)), False
+    return tuple(sorted(set(lazy_steps) - {0})), False
 
 
 def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_h_fps: float,
-                s: Settings, big_m: BigM) -> VehicleVars:
+                s: Settings, big_m: BigM, lazy_steps: tuple[int, ...] | None = None
+                ) -> VehicleVars:
     """Variables and rows of eqs. 2.1-2.23 plus |input| (objective weights included)."""
     h, ax, n = s.horizon, vehicle.axes, vehicle.n_states
     if s.fast:
@@ -143,38 +169,56 @@ def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_
     else:
         state = mb.var("state", (h + 1, n))
         inp = mb.var("input", (h, ax))
-    moded = not (s.fast and vehicle.modes_coincide)
-    hov = mb.binary("HovBin", h + 1) if moded else None
+    steps, moded_dynamics = moded_steps_for(vehicle, s, lazy_steps)
+    idx = np.array(steps, dtype=int)
+    hov_all = mb.binary("HovBin", h + 1) if moded_dynamics else None
+    hov = hov_all if hov_all is not None else (mb.binary("HovBin", len(idx)) if len(idx) else None)
     add_initial_state(mb, state, x0)                                             # eq. (2.1)
-    add_moded_dynamics(mb, state, inp, hov, vehicle.hover, vehicle.cruise, big_m)  # (2.2)-(2.5)
+    add_moded_dynamics(mb, state, inp, hov_all, vehicle.hover, vehicle.cruise, big_m)  # (2.2)-(2.5)
     vel_h = [state[:, ax + i] for i in range(ax - 1)]
     acc_h = [state[:, 2 * ax + i] for i in range(ax - 1)]
     vz, az = state[:, 2 * ax - 1], state[:, 3 * ax - 1]
-    if hov is not None:
-        cir = mb.binary("CirBin", (h + 1, s.polygon_sides))
-        _add_mode_switch(mb, vel_h, hov, cir, vehicle.vlim_fps, s.polygon_sides, big_m)
-        maxah = mb.var("maxah", h + 1, 0.0, max(vehicle.hover.max_accel_h_fps2,
-                                               vehicle.cruise.max_accel_h_fps2))
-        add_moded_value(mb, "maxah", maxah, hov, vehicle.hover.max_accel_h_fps2,
-                        vehicle.cruise.max_accel_h_fps2, big_m)                  # (2.20)-(2.23)
-        accel_limit: NDArray | float = maxah
-    else:
-        accel_limit = vehicle.hover.max_accel_h_fps2
     k = s.big_m
     vherr = mb.var("vherr", h + 1, 0.0)
     vzerr = mb.var("vzerr", h + 1, 0.0)
     aherr = mb.var("aherr", h + 1, 0.0)
     azerr = mb.var("azerr", h + 1, 0.0)
+    free = np.setdiff1d(np.arange(h + 1), idx)
+    if len(idx):
+        cir = mb.binary("CirBin", (len(idx), s.polygon_sides))
+        _add_mode_switch(mb, [v[idx] for v in vel_h], hov, cir, vehicle.vlim_fps,
+                         s.polygon_sides, big_m)                                 # (2.7)-(2.9)
+        maxah = mb.var("maxah", len(idx), 0.0, max(vehicle.hover.max_accel_h_fps2,
+                                                   vehicle.cruise.max_accel_h_fps2))
+        add_moded_value(mb, "maxah", maxah, hov, vehicle.hover.max_accel_h_fps2,
+                        vehicle.cruise.max_accel_h_fps2, big_m)                  # (2.20)-(2.23)
+        _add_limit(mb, "amax-h-moded", [a[idx] for a in acc_h], maxah, aherr[idx],
+                   s.polygon_sides)                                              # (2.15)-(2.16)
+    if len(free):
+        _add_limit(mb, "amax-h", [a[free] for a in acc_h],
+                   _free_accel_limit(vehicle, x0, free, s), aherr[free], s.polygon_sides)
     _add_limit(mb, "vmax-h", vel_h, max_speed_h_fps, vherr, s.polygon_sides)     # (2.10)-(2.11)
     add_soft_range(mb, "vmax-z", vz, vehicle.min_speed_z_fps, vehicle.max_speed_z_fps, vzerr)  # (2.12)-(2.14)
-    _add_limit(mb, "amax-h", acc_h, accel_limit, aherr, s.polygon_sides)         # (2.15)-(2.16)
     add_soft_range(mb, "amax-z", az, vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2, azerr)  # (2.17)-(2.19)
     for name, var in (("vherr", vherr), ("vzerr", vzerr), ("aherr", aherr), ("azerr", azerr)):
         mb.minimize(var, WEIGHTS[name] * k)                                      # eq. (2.33)
     uabs = mb.var("uabs", (h, ax), 0.0)
     add_abs(mb, "uabs", inp, uabs)
     mb.minimize(uabs, INPUT_WEIGHT)                                              # eq. (2.33)
-    return VehicleVars(state, inp, hov, uabs)
+    return VehicleVars(state, inp, hov, uabs, tuple(int(i) for i in idx))
+
+
+def _free_accel_limit(vehicle: VehicleModel, x0: NDArray, steps: NDArray, s: Settings) -> NDArray:
+    """Horizontal acceleration limit at steps without mode binaries.
+
+    Step 0's mode is known from the start state; elsewhere the larger limit
+    (the relaxation of the lazy fast build; with coinciding modes, the limit).
+    """
+    hover, cruise = vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2
+    lim = np.full(len(steps), max(hover, cruise))
+    start_hover = bool(hover_flags(vehicle, x0[None], s.polygon_sides)[0])
+    lim[steps == 0] = hover if start_hover else cruise
+    return lim
 
 
 def _east(mb: ModelBuilder, comps: list[NDArray]) -> NDArray:

@@ -38,6 +38,7 @@ class Plan:
     message: str = ""
     hinted: bool = False
     x: NDArray | None = None
+    iterations: int = 1
 
     @property
     def ok(self) -> bool:
@@ -50,6 +51,22 @@ class Plan:
     @property
     def first_command(self) -> NDArray | None:
         return None if self.inputs is None else self.inputs[0]
+
+
+def _hover(f: Formulation, m, x: NDArray, states: NDArray) -> NDArray | None:
+    """HovBin on every step: from the binaries where there are some, else from the speed."""
+    if f.vehicle is None:
+        return m.block(x, "HovBin") > 0.5 if "HovBin" in m.var_blocks else None
+    from .formulation import hover_flags
+
+    c = int(m.var_blocks["CirBin"][1][1]) if "CirBin" in m.var_blocks else 16
+    flags = hover_flags(f.vehicle, states, c)
+    if "HovBin" in m.var_blocks:
+        hb = m.block(x, "HovBin") > 0.5
+        if len(hb) == len(flags):
+            return hb
+        flags[np.array(f.moded_steps, dtype=int)] = hb
+    return flags
 
 
 def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] = ("TimeBin",)) -> Plan:
@@ -66,9 +83,9 @@ def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] = ("
     for name in arrival_blocks:
         tb = m.block(x, name) > 0.5
         arrivals.append(int(np.argmax(tb)) if tb.any() else None)
-    hover = m.block(x, "HovBin") > 0.5 if "HovBin" in m.var_blocks else None
     inputs = m.block(x, "input")
     states = m.block(x, "state")
+    hover = _hover(f, m, x, states)
     if f.vehicle is not None and f.state0 is not None:
         # the solver's states carry big-M leakage (a binary at 1e-7 times M); the plan's
         # states are the model's own response to its inputs in the chosen (rounded) modes

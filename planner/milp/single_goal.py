@@ -13,7 +13,7 @@ ends the plan at rest.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -22,6 +22,8 @@ from ..vehicle import VehicleModel
 from .blocks import BigM, add_arrival, add_distance, add_stay, polygon, polygon_norm
 from .formulation import Formulation, Settings, add_vehicle, hover_flags, input_bound
 from .lp import ModelBuilder
+from .plan import Plan, extract
+from .solve import solve_model
 
 
 @dataclass(frozen=True)
@@ -43,13 +45,18 @@ def arrival_weights(h: int, k: float) -> NDArray:
 
 
 def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
-                      name: str = "single_goal") -> Formulation:
-    """Eqs. 2.1-2.33; ``extra(mb, vehicle_vars, big_m, settings)`` may add rows (the baseline)."""
+                      name: str = "single_goal", lazy_steps: tuple[int, ...] | None = None
+                      ) -> Formulation:
+    """Eqs. 2.1-2.33; ``extra(mb, vehicle_vars, big_m, settings)`` may add rows (the baseline).
+
+    ``lazy_steps``: the steps that carry mode binaries in the fast build when
+    only the acceleration limits depend on the mode (see ``solve_single_goal``).
+    """
     t0 = time.perf_counter()
     mb = ModelBuilder()
     big_m = BigM(mb, None if s.fast else s.big_m)
     vmax = p.vehicle.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
-    v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m)
+    v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m, lazy_steps)
     h, c = s.horizon, s.polygon_sides
     pn, pe, pu = v.state[:, 0], v.state[:, 1], v.state[:, 2]
     xyerr = mb.var("XYerr", h + 1, 0.0)
@@ -70,7 +77,7 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
     scale = 1.0 / s.big_m if s.fast else 1.0
     model = _scaled(mb, scale)
     return Formulation(name, model, scale, h, s.fast, time.perf_counter() - t0,
-                       p.vehicle, np.asarray(p.state0, float))
+                       p.vehicle, np.asarray(p.state0, float), v.moded_steps)
 
 
 def _scaled(mb: ModelBuilder, scale: float):
@@ -97,7 +104,7 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     _put(m, x, "input", u)
     _put(m, x, "uabs", np.abs(u))
     vmax = veh.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
-    fill_vehicle_aux(veh, s, m, x, states, hov, vmax)
+    fill_vehicle_aux(veh, s, f, x, states, hov, vmax)
     c = s.polygon_sides
     d_h = np.maximum(polygon_norm(p.goal_ft[0] - states[:, 0], p.goal_ft[1] - states[:, 1], c), 0)
     d_z = np.abs(p.goal_ft[2] - states[:, 2])
@@ -114,31 +121,83 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     return x
 
 
-def fill_vehicle_aux(veh: VehicleModel, s: Settings, m, x: NDArray, states: NDArray,
-                     hov: NDArray, vmax: float) -> None:
+def fill_vehicle_aux(veh: VehicleModel, s: Settings, f: Formulation, x: NDArray,
+                     states: NDArray, hov: NDArray, vmax: float) -> None:
     """Mode binaries, CirBin, maxah and the soft-limit slacks implied by ``states``."""
+    m = f.model
     ax, c = veh.axes, s.polygon_sides
     vn = states[:, ax]
     ve = states[:, ax + 1] if ax == 3 else np.zeros(len(states))
     an = states[:, 2 * ax]
     ae = states[:, 2 * ax + 1] if ax == 3 else np.zeros(len(states))
     vz, az = states[:, 2 * ax - 1], states[:, 3 * ax - 1]
+    hover_lim, cruise_lim = veh.hover.max_accel_h_fps2, veh.cruise.max_accel_h_fps2
+    limit = np.full(len(states), max(hover_lim, cruise_lim))
+    limit[0] = hover_lim if hov[0] else cruise_lim
     if "HovBin" in m.var_blocks:
-        _put(m, x, "HovBin", hov.astype(float))
+        steps = np.arange(len(states)) if m.var_blocks["HovBin"][1][0] == len(states) \
+            else np.array(f.moded_steps, dtype=int)
+        # on the vlim boundary either mode is feasible: take cruise, whose limit is larger
+        hs = hov[steps] & (polygon_norm(vn[steps], ve[steps], c) < veh.vlim_fps - 1e-6)
+        if m.var_blocks["HovBin"][1][0] == len(states) and not np.array_equal(veh.hover.a, veh.cruise.a):
+            hs = hov[steps]      # the modes also choose the dynamics: keep the simulated ones
+        _put(m, x, "HovBin", hs.astype(float))
         sn, cs = polygon(c)
-        proj = np.multiply.outer(vn, sn) + np.multiply.outer(ve, cs)
+        proj = np.multiply.outer(vn[steps], sn) + np.multiply.outer(ve[steps], cs)
         cir = np.ones(proj.shape)
-        cir[np.arange(len(hov)), np.argmin(proj, axis=1)] = np.where(hov, 1.0, 0.0)
+        cir[np.arange(len(steps)), np.argmin(proj, axis=1)] = np.where(hs, 1.0, 0.0)
         _put(m, x, "CirBin", cir)
-    maxah = np.where(hov, veh.hover.max_accel_h_fps2, veh.cruise.max_accel_h_fps2)
-    if "maxah" in m.var_blocks:
-        _put(m, x, "maxah", maxah)
+        limit[steps] = np.where(hs, hover_lim, cruise_lim)
+        _put(m, x, "maxah", limit[steps])
     _put(m, x, "vherr", np.maximum(polygon_norm(vn, ve, c) - vmax, 0))
     _put(m, x, "vzerr", np.maximum.reduce([vz - veh.max_speed_z_fps, veh.min_speed_z_fps - vz,
                                            np.zeros(len(vz))]))
-    _put(m, x, "aherr", np.maximum(polygon_norm(an, ae, c) - maxah, 0))
+    _put(m, x, "aherr", np.maximum(polygon_norm(an, ae, c) - limit, 0))
     _put(m, x, "azerr", np.maximum.reduce([az - veh.max_accel_z_fps2, veh.min_accel_z_fps2 - az,
                                            np.zeros(len(az))]))
+
+
+def solve_single_goal(p: SingleGoal, s: Settings, options, hint_inputs: NDArray | None = None
+                      ) -> Plan:
+    """Build, solve and extract; with mode-dependent limits, lazily (exact).
+
+    When hover and cruise share (A, B) but not their acceleration limits, the
+    mode binaries matter only at steps where the plan is slow. The first model
+    has binaries nowhere but step 0 and the larger limit elsewhere (a
+    relaxation); every step where its plan is in hover with more than the
+    hover acceleration gets binaries, and the model is solved again, until the
+    plan is feasible for the full model: then it is that model's optimum.
+    """
+    steps: tuple[int, ...] = ()
+    total_solve = total_build = 0.0
+    lazy = s.fast and not p.vehicle.modes_coincide and np.array_equal(
+        p.vehicle.hover.a, p.vehicle.cruise.a) and np.array_equal(p.vehicle.hover.b,
+                                                                  p.vehicle.cruise.b)
+    inputs = hint_inputs
+    for iteration in range(1, s.horizon + 2):
+        f = build_single_goal(p, s, lazy_steps=steps if lazy else None)
+        hint = complete_single_goal(p, s, f, inputs) if inputs is not None else None
+        r = solve_model(f.model, options, hint)
+        plan = extract(f, r)
+        total_solve += r.wall_time_s
+        total_build += f.build_time_s
+        bad = _hover_violations(p.vehicle, s, plan, steps) if (lazy and plan.ok) else []
+        if not bad:
+            return replace(plan, solve_time_s=total_solve, build_time_s=total_build,
+                           iterations=iteration)
+        steps = tuple(sorted(set(steps) | set(bad)))
+        inputs = plan.inputs
+    return replace(plan, solve_time_s=total_solve, build_time_s=total_build, iterations=iteration)
+
+
+def _hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list[int]:
+    """Steps without binaries where the plan is in hover but uses more than its limit."""
+    x, ax, c = plan.states, veh.axes, s.polygon_sides
+    speed = polygon_norm(x[:, ax], x[:, ax + 1], c)
+    accel = polygon_norm(x[:, 2 * ax], x[:, 2 * ax + 1], c)
+    slow = speed < veh.vlim_fps - 1e-6
+    over = accel > veh.hover.max_accel_h_fps2 + 1e-6
+    return [t for t in np.flatnonzero(slow & over).tolist() if t != 0 and t not in steps]
 
 
 def _simulate(veh: VehicleModel, x0: NDArray, u: NDArray, c: int) -> tuple[NDArray, NDArray]:

@@ -16,7 +16,7 @@ import numpy as np
 from ctgplan.missions.params import MilpParams, VehicleParams
 from ctgplan.planner.milp.formulation import Settings
 from ctgplan.planner.milp.plan import extract
-from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, complete_single_goal
+from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, solve_single_goal
 from ctgplan.planner.milp.solve import SolverOptions, solve_model
 from ctgplan.planner.vehicle import VehicleModel
 
@@ -51,8 +51,12 @@ def run_set(vehicle: VehicleModel, insts, horizon: int, fast: bool, options: Sol
     totals, statuses, objectives = [], {}, []
     for x0, goal in insts:
         t0 = time.perf_counter()
-        f = build_single_goal(SingleGoal(vehicle, x0, goal), Settings(horizon=horizon, fast=fast))
-        plan = extract(f, solve_model(f.model, options))
+        p, s = SingleGoal(vehicle, x0, goal), Settings(horizon=horizon, fast=fast)
+        if fast:
+            plan = solve_single_goal(p, s, options)
+        else:
+            f = build_single_goal(p, s)
+            plan = extract(f, solve_model(f.model, options))
         totals.append(time.perf_counter() - t0)
         statuses[plan.status.value] = statuses.get(plan.status.value, 0) + 1
         objectives.append(plan.objective)
@@ -69,12 +73,8 @@ def closed_loop(vehicle: VehicleModel, steps: int, warm: bool) -> dict:
     for _ in range(steps):
         p = SingleGoal(vehicle, x, goal)
         t0 = time.perf_counter()
-        f = build_single_goal(p, s)
-        hint = None
-        if warm and prev is not None:
-            shifted = np.vstack([prev[1:], prev[-1:]])
-            hint = complete_single_goal(p, s, f, shifted)
-        plan = extract(f, solve_model(f.model, SolverOptions(), hint))
+        shifted = np.vstack([prev[1:], prev[-1:]]) if warm and prev is not None else None
+        plan = solve_single_goal(p, s, SolverOptions(), shifted)
         times.append(time.perf_counter() - t0)
         hinted += int(plan.hinted)
         prev = plan.inputs
@@ -120,9 +120,11 @@ def main(argv: list[str] | None = None) -> int:
                                                                     written["objectives"])]}
         print(set_name, "fast/as-written median ratio",
               round(fast["median_s"] / written["median_s"], 4), flush=True)
-    ident = VehicleModel.from_params(SETS["identical"], MilpParams())
-    for warm in (False, True):
-        result["closed_loop"]["warm" if warm else "cold"] = closed_loop(ident, 120, warm)
+    for set_name, vp in SETS.items():
+        vehicle = VehicleModel.from_params(vp, MilpParams())
+        for warm in (False, True):
+            result["closed_loop"][f"{set_name}/{'warm' if warm else 'cold'}"] = \
+                closed_loop(vehicle, 120, warm)
     print(json.dumps(result["closed_loop"], indent=1))
     path = args.out / "planner.json"
     path.write_text(json.dumps(result, indent=2, default=float))

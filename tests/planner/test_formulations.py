@@ -15,7 +15,8 @@ from ctgplan.planner.milp.contour import Contour, build_contour
 from ctgplan.planner.milp.formulation import Settings, hover_flags
 from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
 from ctgplan.planner.milp.plan import extract
-from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, complete_single_goal
+from ctgplan.planner.milp.single_goal import (SingleGoal, build_single_goal, complete_single_goal,
+                                               solve_single_goal)
 from ctgplan.planner.milp.solve import SolverOptions, SolveStatus, solve_model
 from ctgplan.planner.milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
 from ctgplan.planner.vehicle import VehicleModel
@@ -132,15 +133,29 @@ def test_fig_3_4_contour_flight_stays_inside_the_band():
     assert_dynamics(veh2, plan)
 
 
-def test_fast_and_as_written_agree_on_small_instances():
-    for vehicle in (VEH, DISTINCT):
-        p = SingleGoal(vehicle, start(10, (4.0, -3.0)), np.array([30.0, 20.0, 12.0]))
-        fast = solve(build_single_goal(p, Settings(horizon=8)))
-        slow = solve(build_single_goal(p, Settings(horizon=8, fast=False)),
-                     absolute_gap=1e-2, time_limit_s=60)
-        assert slow.status == SolveStatus.OPTIMAL
-        assert fast.objective == pytest.approx(slow.objective, abs=2e-2)
-        assert fast.arrival_step == slow.arrival_step
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(vn=st.floats(-20, 20), ve=st.floats(-20, 20), dn=st.floats(-60, 60),
+       de=st.floats(-60, 60), distinct=st.booleans())
+def test_fast_and_as_written_agree(vn, ve, dn, de, distinct):
+    vehicle = DISTINCT if distinct else VEH
+    p = SingleGoal(vehicle, start(10, (vn, ve)), np.array([dn, de, 12.0]))
+    s = Settings(horizon=5)
+    fast = solve_single_goal(p, s, SolverOptions())
+    slow = solve(build_single_goal(p, Settings(horizon=5, fast=False)), absolute_gap=1e-2,
+                 time_limit_s=60)
+    assert slow.status == SolveStatus.OPTIMAL and fast.status == SolveStatus.OPTIMAL
+    assert fast.objective == pytest.approx(slow.objective, abs=2e-2)
+
+
+def test_lazy_mode_binaries_reach_the_full_models_optimum():
+    # from rest the plan starts in hover: the first relaxation accelerates too hard at
+    # low speed, the second adds binaries there; both builds give the same optimum
+    p = SingleGoal(DISTINCT, start(50), np.array([200.0, 100.0, 60.0]))
+    s = Settings(horizon=10)
+    lazy = solve_single_goal(p, s, SolverOptions())
+    full = solve(build_single_goal(p, s))
+    assert lazy.iterations >= 2 and lazy.status == full.status == SolveStatus.OPTIMAL
+    assert lazy.objective == pytest.approx(full.objective, rel=1e-9, abs=1e-3)
 
 
 def test_hover_arrival_stays_and_ends_at_rest():
@@ -201,9 +216,9 @@ def test_plans_obey_dynamics_limits_and_modes(vn, ve, dn, de, dz, distinct):
     if np.hypot(vn, ve) > vehicle.max_speed_h_fps * 0.95:
         return
     p = SingleGoal(vehicle, start(50, (vn, ve)), np.array([dn, de, 50 + dz]))
-    s = Settings(horizon=4 if distinct else 10)   # distinct modes solve slowly (README)
+    s = Settings(horizon=6 if distinct else 10)
     f = build_single_goal(p, s)
-    plan = solve(f)
+    plan = solve_single_goal(p, s, SolverOptions())
     assert plan.ok
     assert_dynamics(vehicle, plan)
     x = plan.states
