@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from types import MappingProxyType
-from typing import Annotated, Any, Mapping
+from typing import Annotated, Any, Literal, Mapping
 
 from pydantic import ConfigDict, Field, TypeAdapter, ValidationError
 from pydantic.dataclasses import dataclass
@@ -111,6 +111,15 @@ class VehicleParams:
     speed_table_ft: tuple[float, ...] = (0.0, 50.0, 150.0, 300.0, 600.0)
     speed_table_fps: tuple[float, ...] = (10.0, 20.0, 45.0, 80.0, 131.0)
 
+    def __post_init__(self) -> None:
+        d, v = self.speed_table_ft, self.speed_table_fps
+        if len(d) != len(v) or len(d) == 0:
+            raise ValueError("speed_table_ft and speed_table_fps need the same, non-zero length")
+        if any(b <= a for a, b in zip(d, d[1:])) or any(x <= 0 for x in v):
+            raise ValueError("speed_table_ft must increase and speed_table_fps be positive")
+        if self.min_speed_z_fps >= self.max_speed_z_fps or self.min_accel_z_fps2 >= self.max_accel_z_fps2:
+            raise ValueError("vertical minimum must be below the maximum")
+
 
 @dataclass(frozen=True, config=_CONFIG)
 class MilpParams:
@@ -132,7 +141,7 @@ class MilpParams:
     step_s: Positive = 1.0
     polygon_sides: Annotated[int, Field(ge=4, le=64)] = 16
     big_m: Positive = 10_000.0
-    solver: Annotated[str, Field(pattern="^(scip|highs|cbc|cp-sat)$")] = "scip"
+    solver: Literal["scip", "highs", "cbc", "cp-sat"] = "scip"
     time_limit_s: Positive = 10.0
     node_limit: Annotated[int, Field(gt=0)] = 100_000
     relative_gap: NonNegative = 0.0

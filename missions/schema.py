@@ -10,7 +10,7 @@ See ``missions/SCHEMA.md`` for the user-facing description of each field.
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -65,7 +65,7 @@ class RawOrigin(_Model):
 class RawTerrain(_Model):
     file: str | None = None
     flat_alt_ft: float | None = None
-    vertical_units: Annotated[str, Field(pattern="^(m|ft)$")] | None = None
+    vertical_units: Literal["m", "ft"] | None = None
 
     @model_validator(mode="after")
     def _file_or_flat(self) -> "RawTerrain":

@@ -90,10 +90,15 @@ def horizontal_figure(ctg: CtgMap, costs: np.ndarray, from_ft: np.ndarray, title
         ax.set_title(f"z = {w.z_ft[k]:.0f} ft MSL")
         ax.set_xlabel("east (ft)")
         ax.set_ylabel("north (ft)")
-    for ax in axes[len(layers):]:
+    return _finish(fig, axes, len(layers), im, title)
+
+
+def _finish(fig: Figure, axes, used: int, im, title: str) -> Figure:
+    """Hide the unused panels, add the shared colour bar (seconds) and the title."""
+    for ax in axes[used:]:
         ax.set_visible(False)
     if im is not None:
-        fig.colorbar(im, ax=axes[:len(layers)].tolist(), label="time to goal (s)", shrink=0.8)
+        fig.colorbar(im, ax=axes[:used].tolist(), label="time to goal (s)", shrink=0.8)
     fig.suptitle(title)
     return fig
 
@@ -137,12 +142,7 @@ def vertical_figure(ctg: CtgMap, costs: np.ndarray, title: str,
         ax.set_title(f"north = {w.north_ft[i]:.0f} ft")
         ax.set_xlabel("east (ft)")
         ax.set_ylabel("z (ft MSL)")
-    for ax in axes[len(rows_idx):]:
-        ax.set_visible(False)
-    if im is not None:
-        fig.colorbar(im, ax=axes[:len(rows_idx)].tolist(), label="time to goal (s)", shrink=0.8)
-    fig.suptitle(title)
-    return fig
+    return _finish(fig, axes, len(rows_idx), im, title)
 
 
 def _draw_obstacles_section(ax, ctg: CtgMap, north: float, extent) -> None:
