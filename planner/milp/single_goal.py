@@ -185,7 +185,9 @@ def solve_single_goal(p: SingleGoal, s: Settings, options, hint_inputs: NDArray 
         if not bad:
             return replace(plan, solve_time_s=total_solve, build_time_s=total_build,
                            iterations=iteration)
-        steps = tuple(sorted(set(steps) | set(bad)))
+        # the steps next to a violation usually need their binaries next: add them too
+        grow = {t + d for t in bad for d in (-1, 0, 1) if 0 < t + d <= s.horizon}
+        steps = tuple(sorted(set(steps) | grow))
         inputs = plan.inputs
     return replace(plan, solve_time_s=total_solve, build_time_s=total_build, iterations=iteration)
 
