@@ -13,7 +13,7 @@ import yaml
 
 from .errors import Problem
 from .geodesy import LocalFrame
-from .model import (AddBuilding, AddNoFlyZone, AltRef, Building, DeleteWaypoint, Event,
+from .model import (AddBuilding, AddNoFlyZone, Building, DeleteWaypoint, Event,
                     InsertWaypoint, LaunchPlanner, Mission, MoveWaypoint, NoFlyZone,
                     RemoveObstacle, SetParameters, Start, StopPlanner, TerrainSource,
                     Waypoint, WaypointType, frozen_mapping)
@@ -215,5 +215,3 @@ def _action(ev: RawEvent, frame: LocalFrame, params: Params | None, loc: tuple,
         return SetParameters(frozen_mapping(ev.set_parameters))
     return StopPlanner() if name == "stop_planner" else LaunchPlanner()
 
-
-__all__ = ["to_mission", "AltRef"]

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import time
 from pathlib import Path
 
@@ -64,17 +63,21 @@ def run_set(vehicle: VehicleModel, insts, horizon: int, fast: bool, options: Sol
 
 
 def closed_loop(vehicle: VehicleModel, steps: int, warm: bool) -> dict:
-    """A 100+-step receding-horizon run toward a far goal, with or without warm starts."""
+    """A 100+-step receding-horizon run toward a far hover goal, with or without warm starts.
+
+    The plant is the planning model itself (the closed-loop simulator is `fly`'s);
+    the goal is a hover arrival (stay within 5 ft), so the run ends at rest there.
+    """
     x = np.zeros(9)
     x[2] = 100.0
     goal = np.array([3000.0, 1500.0, 150.0])
     s = Settings(horizon=15)
     times, prev, hinted = [], None, 0
     for _ in range(steps):
-        p = SingleGoal(vehicle, x, goal)
+        p = SingleGoal(vehicle, x, goal, margin_h_ft=5.0, margin_z_ft=5.0, stay=True)
         t0 = time.perf_counter()
         shifted = np.vstack([prev[1:], prev[-1:]]) if warm and prev is not None else None
-        plan = solve_single_goal(p, s, SolverOptions(), shifted)
+        plan = solve_single_goal(p, s, SolverOptions(time_limit_s=3.0), shifted)
         times.append(time.perf_counter() - t0)
         hinted += int(plan.hinted)
         prev = plan.inputs
@@ -94,8 +97,6 @@ def main(argv: list[str] | None = None) -> int:
     insts = instances(n)
     horizons = (15,) if args.quick else (10, 15, 20)
     result: dict = {"instances": n, "single_goal": {}, "closed_loop": {}}
-    scip = SolverOptions("scip", time_limit_s=10.0)
-    highs = SolverOptions("highs", time_limit_s=10.0)
     for set_name, vp in SETS.items():
         vehicle = VehicleModel.from_params(vp, MilpParams())
         limit = 10.0 if set_name == "identical" else 3.0

@@ -12,7 +12,7 @@ from ctgplan.missions.params import MilpParams, VehicleParams
 from ctgplan.planner.milp.baseline import build_baseline, building_faces
 from ctgplan.planner.milp.blocks import polygon_norm
 from ctgplan.planner.milp.contour import Contour, build_contour
-from ctgplan.planner.milp.formulation import Settings, hover_flags
+from ctgplan.planner.milp.formulation import Settings
 from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
 from ctgplan.planner.milp.plan import extract
 from ctgplan.planner.milp.single_goal import (SingleGoal, build_single_goal, complete_single_goal,
