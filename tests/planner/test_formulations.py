@@ -238,3 +238,23 @@ def test_plans_obey_dynamics_limits_and_modes(vn, ve, dn, de, dz, distinct):
     hint = complete_single_goal(p, s, f, plan.inputs)
     assert f.model.violations(hint, 1e-5) == []
     assert f.model.objective(hint) / f.scale <= plan.objective * (1 + 1e-6) + 1e-3
+
+
+def test_fast_and_as_written_agree_for_waypoints_and_contour():
+    p = MultiWaypoint(VEH, start(10, (3, 2)), np.array([[12, 8, 10], [20, 0, 11.0]]),
+                      margin_h_ft=0.5, margin_z_ft=0.5)
+    fast = solve(build_multi_waypoint(p, Settings(horizon=7)))
+    slow = solve(build_multi_waypoint(p, Settings(horizon=7, fast=False)), absolute_gap=1e-2,
+                 time_limit_s=60)
+    assert slow.status == fast.status == SolveStatus.OPTIMAL
+    assert fast.arrival_steps == slow.arrival_steps == (4, 7)
+    assert fast.objective == pytest.approx(slow.objective, abs=2e-2)
+    veh2 = VehicleModel.from_params(THESIS, MilpParams(), axes=2)
+    w, zf = np.arange(0, 101, 20.0), np.array([10, 15, 5, 12.5, 20, 15.0])
+    c = Contour(veh2, np.array([0.0, 30, 5, 0, 0, 0]), np.array([40, 25.0]), w, zf, 20, 2, 1,
+                margin_w_ft=1, margin_z_ft=2)
+    fast = solve(build_contour(c, Settings(horizon=6)))
+    slow = solve(build_contour(c, Settings(horizon=6, fast=False)), absolute_gap=1e-2,
+                 time_limit_s=60)
+    assert slow.status == fast.status == SolveStatus.OPTIMAL
+    assert fast.objective == pytest.approx(slow.objective, abs=2e-2)
