@@ -23,7 +23,7 @@ from .blocks import BigM, add_arrival, add_distance, add_stay, polygon, polygon_
 from .formulation import Formulation, Settings, add_vehicle, hover_flags, input_bound
 from .lp import ModelBuilder
 from .plan import Plan, extract
-from .solve import solve_model
+from .solve import SolveResult, SolveStatus, solve_model
 
 
 @dataclass(frozen=True)
@@ -175,20 +175,29 @@ def solve_single_goal(p: SingleGoal, s: Settings, options, hint_inputs: NDArray 
                                                                   p.vehicle.cruise.b)
     inputs = hint_inputs
     for iteration in range(1, s.horizon + 2):
+        budget = options.time_limit_s - total_solve - total_build
         f = build_single_goal(p, s, lazy_steps=steps if lazy else None)
         hint = complete_single_goal(p, s, f, inputs) if inputs is not None else None
-        r = solve_model(f.model, options, hint)
+        r = solve_model(f.model, replace(options, time_limit_s=max(budget, 0.05)), hint)
         plan = extract(f, r)
         total_solve += r.wall_time_s
         total_build += f.build_time_s
         bad = _hover_violations(p.vehicle, s, plan, steps) if (lazy and plan.ok) else []
         if not bad:
-            return replace(plan, solve_time_s=total_solve, build_time_s=total_build,
-                           iterations=iteration)
+            break
         # the steps next to a violation usually need their binaries next: add them too
         grow = {t + d for t in bad for d in (-1, 0, 1) if 0 < t + d <= s.horizon}
         steps = tuple(sorted(set(steps) | grow))
         inputs = plan.inputs
+        if r.status != SolveStatus.OPTIMAL or total_solve + total_build >= options.time_limit_s:
+            # out of time: the relaxed plan, priced (slacks included) in a model with binaries
+            # at its violations, is a true feasible solution of the full problem
+            f = build_single_goal(p, s, lazy_steps=steps)
+            x = complete_single_goal(p, s, f, inputs)
+            r = SolveResult(SolveStatus.FEASIBLE, x, f.model.objective(x), r.wall_time_s,
+                            options.solver, "time budget spent in the lazy mode rounds")
+            plan = extract(f, r)
+            break
     return replace(plan, solve_time_s=total_solve, build_time_s=total_build, iterations=iteration)
 
 

@@ -258,3 +258,14 @@ def test_fast_and_as_written_agree_for_waypoints_and_contour():
                  time_limit_s=60)
     assert slow.status == fast.status == SolveStatus.OPTIMAL
     assert fast.objective == pytest.approx(slow.objective, abs=2e-2)
+
+
+def test_lazy_rounds_out_of_time_return_a_true_feasible_plan():
+    p = SingleGoal(DISTINCT, start(50), np.array([200.0, 100.0, 60.0]))
+    s = Settings(horizon=10)
+    plan = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01))
+    assert plan.status == SolveStatus.FEASIBLE and "time budget" in plan.message
+    full = build_single_goal(p, s)
+    x = complete_single_goal(p, s, full, plan.inputs)
+    assert full.model.violations(x, 1e-5) == []
+    assert full.model.objective(x) / full.scale == pytest.approx(plan.objective, rel=1e-9)
