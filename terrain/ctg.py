@@ -144,14 +144,41 @@ class CtgMap:
         """(nl, ni, nj) cost on every lattice point: NaN where blocked.
 
         Free points that are not nodes (open space between coarse nodes, far
-        from obstacles) get the one-arc extension without a visibility test.
+        from obstacles, so their arcs are clear) get one fine arc more: the least
+        arc time at the fast speed to a node within ``refine - 1`` fine steps
+        (and one layer) plus that node's cost, computed as a stencil on the grid,
+        or the direct arc to the goal when it is within reach.
         """
         dec = self.decomposition
-        out = np.full(dec.active.shape, np.nan)
+        w = dec.window
+        out = np.full(dec.active.shape, np.inf)
         out[tuple(self.lattice_index.T)] = self.cost_s
-        gaps = np.argwhere(dec.free & ~dec.active)
-        if len(gaps):
-            out[tuple(gaps.T)] = self.cost_at(dec.positions(gaps), check_visibility=False)
+        gaps = dec.free & ~dec.active
+        if gaps.any():
+            r = w.refine - 1
+            pad = np.pad(out, ((1, 1), (r, r), (r, r)), constant_values=np.inf)
+            dz = float(np.diff(w.z_ft)[0]) if len(w.z_ft) > 1 else 0.0
+            best = np.full(out.shape, np.inf)
+            nl, ni, nj = out.shape
+            for dl in (-1, 0, 1):
+                for di in range(-r, r + 1):
+                    for dj in range(-r, r + 1):
+                        if (dl, di, dj) == (0, 0, 0):
+                            continue
+                        t = max(np.hypot(di, dj) * w.fine_ft / self.params.fast_speed_fps,
+                                abs(dl) * dz / self.params.climb_speed_fps)
+                        view = pad[1 + dl:1 + dl + nl, r + di:r + di + ni, r + dj:r + dj + nj]
+                        np.minimum(best, view + t, out=best)
+            idx = np.argwhere(gaps)
+            pts = dec.positions(idx)
+            near_goal = np.linalg.norm(pts - self.goal_ft, axis=1) <= self.query_radius_ft
+            direct = arc_time_s(pts[near_goal], np.repeat(self.goal_ft[None], near_goal.sum(), 0),
+                                np.full(near_goal.sum(), self.params.fast_speed_fps),
+                                self.params.climb_speed_fps)
+            vals = best[gaps]
+            vals[near_goal] = np.minimum(vals[near_goal], direct)     # or straight to the goal
+            out[gaps] = vals
+        out[~dec.free] = np.nan
         return out
 
 
