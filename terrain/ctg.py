@@ -64,8 +64,7 @@ class CtgMap:
     def n_nodes(self) -> int:
         return len(self.cost_s)
 
-    def _candidates(self, points: NDArray, check_visibility: bool
-                    ) -> tuple[NDArray, NDArray]:
+    def _candidates(self, points: NDArray) -> tuple[NDArray, NDArray]:
         """(N, K+1) candidate total costs and node indices (M = goal) for each point."""
         m = self.n_nodes
         k = min(_NEIGHBOURS, m)
@@ -81,23 +80,23 @@ class CtgMap:
         end = np.where(to_goal[:, None], self.goal_ft, self.xyz_ft[target])
         t = arc_time_s(points[pi], end, self.speed_fps[target], self.params.climb_speed_fps)
         t += np.where(to_goal, 0.0, self.cost_s[target])
-        if check_visibility and len(pi):
+        if len(pi):
             t[self.env.segment_blocked(points[pi], end)] = np.inf
         total[pi, ci] = t
         return total, idx
 
-    def cost_at(self, points: ArrayLike, check_visibility: bool = True) -> NDArray:
+    def cost_at(self, points: ArrayLike) -> NDArray:
         """Time to the goal (s) from each point: exact at nodes, one arc more elsewhere.
 
         inf where no node within reach sees the point or none reaches the goal.
         """
-        total, _ = self._candidates(as_points(points), check_visibility)
+        total, _ = self._candidates(as_points(points))
         return total.min(axis=1)
 
     def next_hop(self, points: ArrayLike) -> tuple[NDArray, NDArray]:
         """(N,) node index each point should fly to next (M = the goal, -1 none), and its cost."""
         p = as_points(points)
-        total, idx = self._candidates(p, True)
+        total, idx = self._candidates(p)
         rows = np.arange(len(total))
         best = idx[rows, np.argmin(total, axis=1)]
         cost = total[rows, np.argmin(total, axis=1)]
