@@ -69,8 +69,14 @@ def _hover(f: Formulation, m, x: NDArray, states: NDArray) -> NDArray | None:
     return flags
 
 
-def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] = ("TimeBin",)) -> Plan:
-    """Read states, inputs, modes, arrivals and objective terms from a solve result."""
+def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] | None = None) -> Plan:
+    """Read states, inputs, modes, arrivals and objective terms from a solve result.
+
+    ``arrival_blocks`` default: every TimeBin block of the model, in order
+    (``TimeBin`` for one goal, ``TimeBin1``, ``TimeBin2``, ... for several).
+    """
+    if arrival_blocks is None:
+        arrival_blocks = tuple(n for n in f.model.var_blocks if n.startswith("TimeBin"))
     m = f.model
     common = dict(formulation=f.name, status=r.status, solver=r.solver, solve_time_s=r.wall_time_s,
                   build_time_s=f.build_time_s, n_vars=m.n_vars, n_binaries=m.n_binaries,

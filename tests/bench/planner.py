@@ -13,7 +13,10 @@ from pathlib import Path
 import numpy as np
 
 from ctgplan.missions.params import MilpParams, VehicleParams
+from ctgplan.planner.milp.contour import Contour, build_contour
 from ctgplan.planner.milp.formulation import Settings
+from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
+from ctgplan.planner.milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
 from ctgplan.planner.milp.plan import extract
 from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, solve_single_goal
 from ctgplan.planner.milp.solve import SolverOptions, solve_model
@@ -86,12 +89,55 @@ def closed_loop(vehicle: VehicleModel, steps: int, warm: bool) -> dict:
             "final_distance_ft": float(np.linalg.norm(x[:3] - goal))}
 
 
+def other_formulations(n: int, options: SolverOptions) -> dict:
+    """Multi-waypoint (two goals), terrain fit (12 points, 4 segments) and contour, H = 15."""
+    vehicle = VehicleModel.from_params(SETS["identical"], MilpParams())
+    plane = VehicleModel.from_params(SETS["identical"], MilpParams(), axes=2)
+    rng = np.random.default_rng(7)
+    times: dict[str, list[float]] = {"multi_waypoint": [], "terrain_fit": [], "contour": []}
+    statuses: dict[str, dict[str, int]] = {k: {} for k in times}
+    for x0, goal in instances(n, 3):
+        second = goal + np.array([*rng.uniform(-300, 300, 2), 0.0])
+        jobs = [("multi_waypoint", build_multi_waypoint(
+            MultiWaypoint(vehicle, x0, np.array([goal, second]), margin_h_ft=5, margin_z_ft=5),
+            Settings(horizon=15)))]
+        w = np.linspace(0, 1200, 12)
+        z = np.cumsum(rng.uniform(-25, 25, 12)) + 500
+        t0 = time.perf_counter()
+        fit = build_terrain_fit(TerrainFit(w, z, 4))
+        r = solve_model(fit.model, options)
+        times["terrain_fit"].append(time.perf_counter() - t0)
+        statuses["terrain_fit"][r.status.value] = statuses["terrain_fit"].get(r.status.value, 0) + 1
+        zf = fitted_profile(fit, r.x)[0] if r.x is not None else z
+        s0 = np.array([0.0, zf[0] + 150, rng.uniform(0, 60), 0, 0, 0])
+        jobs.append(("contour", build_contour(Contour(plane, s0, np.array([600.0, zf[6] + 150]), w,
+                                                      zf, 150, 20, 10), Settings(horizon=15))))
+        for name, f in jobs:
+            t0 = time.perf_counter()
+            plan = extract(f, solve_model(f.model, options))
+            times[name].append(time.perf_counter() - t0 + f.build_time_s)
+            statuses[name][plan.status.value] = statuses[name].get(plan.status.value, 0) + 1
+    return {k: {**stats(v), "statuses": statuses[k]} for k, v in times.items()}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("bench-results"))
     ap.add_argument("--instances", type=int, default=30)
     ap.add_argument("--quick", action="store_true", help="H = 15 only, 10 instances")
+    ap.add_argument("--formulations-only", action="store_true",
+                    help="only the multi-waypoint, terrain-fit and contour figures, merged "
+                         "into an existing planner.json")
     args = ap.parse_args(argv)
+    if args.formulations_only:
+        path = args.out / "planner.json"
+        result = json.loads(path.read_text()) if path.exists() else {}
+        result["other_formulations"] = {
+            solver: other_formulations(args.instances, SolverOptions(solver, time_limit_s=10.0))
+            for solver in ("scip", "highs")}
+        path.write_text(json.dumps(result, indent=2, default=float))
+        print(json.dumps(result["other_formulations"], indent=1))
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     n = 10 if args.quick else args.instances
     insts = instances(n)
@@ -126,6 +172,9 @@ def main(argv: list[str] | None = None) -> int:
         for warm in (False, True):
             result["closed_loop"][f"{set_name}/{'warm' if warm else 'cold'}"] = \
                 closed_loop(vehicle, 120, warm)
+    result["other_formulations"] = {
+        solver: other_formulations(n, SolverOptions(solver, time_limit_s=10.0))
+        for solver in ("scip", "highs")}
     print(json.dumps(result["closed_loop"], indent=1))
     path = args.out / "planner.json"
     path.write_text(json.dumps(result, indent=2, default=float))
