@@ -110,7 +110,9 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     d_z = np.abs(p.goal_ft[2] - states[:, 2])
     _put(m, x, "XYerr", d_h)
     _put(m, x, "Zerr", d_z)
-    at = (d_h <= p.margin_h_ft + 1e-9) & (d_z <= p.margin_z_ft + 1e-9)
+    # within the solvers' feasibility tolerance: the re-simulated states of a plan that
+    # arrives may sit 1e-7 ft off the goal
+    at = (d_h <= p.margin_h_ft + 1e-6) & (d_z <= p.margin_z_ft + 1e-6)
     tb = np.zeros(len(at))
     if p.stay:
         stays = np.flip(np.logical_and.accumulate(np.flip(at)))
