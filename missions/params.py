@@ -14,6 +14,8 @@ from types import MappingProxyType
 from typing import Annotated, Any, Literal, Mapping
 
 from pydantic import ConfigDict, Field, TypeAdapter, ValidationError
+
+from .geodesy import FT_PER_M
 from pydantic.dataclasses import dataclass
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, strict=False)
@@ -77,7 +79,7 @@ class CtgParams:
         return self.terrain if environment == "terrain" else self.urban
 
 
-M_TO_FT = 1.0 / 0.3048
+M_TO_FT = FT_PER_M
 
 
 @dataclass(frozen=True, config=_CONFIG)

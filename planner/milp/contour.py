@@ -21,9 +21,8 @@ from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
 from .blocks import BigM
-from .formulation import Formulation, Settings, add_vehicle
+from .formulation import Formulation, Settings, add_vehicle, arrival_weights, scaled
 from .lp import INF, ModelBuilder
-from .single_goal import _scaled, arrival_weights
 
 
 @dataclass(frozen=True)
@@ -74,7 +73,7 @@ def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
     mb.minimize(zminus, k * h if p.c1 is None else p.c1)
     mb.minimize(zplus, k * h if p.c2 is None else p.c2)
     scale = 1.0 / k if s.fast else 1.0
-    return Formulation("contour", _scaled(mb, scale), scale, h, s.fast, time.perf_counter() - t0,
+    return Formulation("contour", scaled(mb, scale), scale, h, s.fast, time.perf_counter() - t0,
                        p.vehicle, np.asarray(p.state0, float))
 
 

@@ -9,7 +9,7 @@ of axes (3 in space, 2 in the contour plane). The goal-specific parts
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -248,3 +248,16 @@ def hover_flags(vehicle: VehicleModel, states: NDArray, c: int) -> NDArray:
     vn = states[:, ax]
     ve = states[:, ax + 1] if ax == 3 else np.zeros(len(states))
     return polygon_norm(vn, ve, c) <= vehicle.vlim_fps
+
+
+def arrival_weights(h: int, k: float) -> NDArray:
+    """K (H + 1 - t) for t = 0..H (eq. 2.33)."""
+    return k * (h + 1 - np.arange(h + 1))
+
+
+def scaled(mb: ModelBuilder, scale: float) -> MilpModel:
+    """The frozen model with its objective multiplied by ``scale``."""
+    model = mb.freeze()
+    if scale == 1.0:
+        return model
+    return replace(model, c=model.c * scale, offset=model.offset * scale)

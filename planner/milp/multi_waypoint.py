@@ -25,9 +25,8 @@ from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
 from .blocks import BigM, _projections, add_arrival, polygon
-from .formulation import Formulation, Settings, add_vehicle
+from .formulation import Formulation, Settings, add_vehicle, arrival_weights, scaled
 from .lp import INF, ModelBuilder
-from .single_goal import _scaled, arrival_weights
 
 
 @dataclass(frozen=True)
@@ -76,7 +75,7 @@ def build_multi_waypoint(p: MultiWaypoint, s: Settings = Settings()) -> Formulat
     mb.minimize(xyerr, 1.0)
     mb.minimize(zerr, 10.0)
     scale = 1.0 / k if s.fast else 1.0
-    return Formulation("multi_waypoint", _scaled(mb, scale), scale, h, s.fast,
+    return Formulation("multi_waypoint", scaled(mb, scale), scale, h, s.fast,
                        time.perf_counter() - t0,
                        p.vehicle, np.asarray(p.state0, float))
 

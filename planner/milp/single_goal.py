@@ -20,7 +20,8 @@ from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
 from .blocks import BigM, add_arrival, add_distance, add_stay, polygon, polygon_norm
-from .formulation import Formulation, Settings, add_vehicle, hover_flags, input_bound
+from .formulation import (Formulation, Settings, add_vehicle, arrival_weights, hover_flags,
+                          input_bound, scaled)
 from .lp import ModelBuilder
 from .plan import Plan, extract
 from .solve import SolveResult, SolveStatus, solve_model
@@ -37,11 +38,6 @@ class SingleGoal:
     margin_h_ft: float = 0.0
     margin_z_ft: float = 0.0
     stay: bool = False
-
-
-def arrival_weights(h: int, k: float) -> NDArray:
-    """K (H + 1 - t) for t = 0..H (eq. 2.33)."""
-    return k * (h + 1 - np.arange(h + 1))
 
 
 def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
@@ -75,17 +71,9 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
     mb.minimize(xyerr, 1.0)
     mb.minimize(zerr, 10.0)
     scale = 1.0 / s.big_m if s.fast else 1.0
-    model = _scaled(mb, scale)
+    model = scaled(mb, scale)
     return Formulation(name, model, scale, h, s.fast, time.perf_counter() - t0,
                        p.vehicle, np.asarray(p.state0, float), v.moded_steps)
-
-
-def _scaled(mb: ModelBuilder, scale: float):
-    model = mb.freeze()
-    if scale == 1.0:
-        return model
-    from dataclasses import replace
-    return replace(model, c=model.c * scale, offset=model.offset * scale)
 
 
 def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDArray) -> NDArray:
