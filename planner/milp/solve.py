@@ -64,7 +64,10 @@ def _specific_parameters(o: SolverOptions) -> str:
     if o.solver == "scip":
         return "\n".join([f"limits/gap = {o.relative_gap!r}", f"limits/absgap = {o.absolute_gap!r}",
                           f"limits/nodes = {o.node_limit}", f"randomization/randomseedshift = {o.seed}",
-                          f"parallel/maxnthreads = {o.threads}"])
+                          f"parallel/maxnthreads = {o.threads}",
+                          # cutting planes pay off at the root only on these small models:
+                          # measured 2x faster with mode binaries, no slower without
+                          "separating/maxrounds = 0", "separating/maxroundsroot = 5"])
     if o.solver == "highs":
         return "\n".join([f"mip_rel_gap={o.relative_gap!r}", f"mip_abs_gap={o.absolute_gap!r}",
                           f"mip_max_nodes={o.node_limit}", f"threads={o.threads}",

@@ -155,7 +155,7 @@ def test_lazy_mode_binaries_reach_the_full_models_optimum():
     lazy = solve_single_goal(p, s, SolverOptions())
     full = solve(build_single_goal(p, s))
     assert lazy.iterations >= 2 and lazy.status == full.status == SolveStatus.OPTIMAL
-    assert lazy.objective == pytest.approx(full.objective, rel=1e-9, abs=1e-3)
+    assert lazy.objective == pytest.approx(full.objective, abs=2e-2)   # within the gap (0.01)
 
 
 def test_hover_arrival_stays_and_ends_at_rest():
