@@ -123,17 +123,16 @@ class ModelBuilder:
 
     def tighten_upper(self, idx: NDArray, ub: ArrayLike) -> None:
         """Lower the upper bounds of variables ``idx`` (a presolve that holds the optimum)."""
-        lb, cur = self.bounds()
-        new = np.minimum(cur[np.asarray(idx).ravel()], np.broadcast_to(ub, np.shape(idx)).ravel())
         flat = np.asarray(idx).ravel()
-        for block, (start, shape) in self._vars.items():
-            size = int(np.prod(shape))
-            sel = (flat >= start) & (flat < start + size)
-            if sel.any():
-                k = list(self._vars).index(block)
-                arr = self._ub[k].copy()
-                arr[flat[sel] - start] = new[sel]
-                self._ub[k] = arr
+        new = np.broadcast_to(np.asarray(ub, float), np.shape(idx)).ravel()
+        starts = np.array([start for start, _ in self._vars.values()])
+        owner = np.searchsorted(starts, flat, side="right") - 1    # blocks are contiguous
+        for k in np.unique(owner):
+            sel = owner == k
+            arr = self._ub[k].copy()
+            local = flat[sel] - starts[k]
+            arr[local] = np.minimum(arr[local], new[sel])
+            self._ub[k] = arr
 
     def binary(self, name: str, shape: tuple[int, ...] | int) -> NDArray:
         return self.var(name, shape, 0.0, 1.0, integer=True)
