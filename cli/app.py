@@ -2,7 +2,9 @@
 
 Exit codes: 0 success, 1 internal error, 2 invalid input (mission file,
 option, missing file), 3 planning or terrain failure (window too large, goal
-blocked or unreachable, terrain not covering a point), 130 interrupted.
+blocked or unreachable, terrain not covering a point) or, for ``fly``, a
+mission completed with fallbacks or incursions, 5 mission aborted or timed
+out, 130 interrupted.
 """
 
 from __future__ import annotations
@@ -11,14 +13,16 @@ from importlib.metadata import PackageNotFoundError, version
 
 import typer
 
-from . import ctg_map
+from . import ctg_map, fly
 from .context import RunContext, configure_logging
 
 app = typer.Typer(
     name="ctgplan",
     help="Batch mission planner and analysis tool for autonomous helicopters "
          "(MILP receding-horizon planning on global cost-to-go maps, Toupet 2006).\n\n"
-         "Example: ctgplan ctg-map missions/examples/city_block.yaml --out out/ctg",
+         "Examples:\n\n"
+         "  ctgplan fly missions/examples/city_block.yaml --out out/city\n\n"
+         "  ctgplan ctg-map missions/examples/city_block.yaml --out out/ctg",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
@@ -53,6 +57,7 @@ def main_options(
     ctx.obj = RunContext(verbosity=verbosity, debug=debug)
 
 
+app.command("fly")(fly.fly)
 app.command("ctg-map")(ctg_map.ctg_map)
 
 

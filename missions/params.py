@@ -188,6 +188,72 @@ class LandingParams:
 
 
 @dataclass(frozen=True, config=_CONFIG)
+class GuidanceParams:
+    """The mission sequencer and the local waypoint (thesis §2.4.1, §4.3.2).
+
+    hover_margin_h_ft, hover_margin_z_ft: arrival margins of hover waypoints
+        (types 0, 1, 2, 4), ft; a hover waypoint is reached inside them at rest.
+    rest_speed_fps: "at rest": horizontal and vertical speed below this, ft/s.
+    transition_margin_h_ft, transition_margin_z_ft: the larger arrival margins
+        of transition waypoints (types 3, 5, 6, 7), ft.
+    next_map_distance_ft: the next waypoint's CTG map is computed when the
+        vehicle is this close to the current goal (thesis: 300 ft).
+    contour_lookahead_ft: the contour local goal is at most this far ahead on
+        the line to the waypoint (thesis: 600 ft).
+    contour_margin_plus_ft, contour_margin_minus_ft: the contour band around
+        the waypoint's height AGL above the modelled terrain, ft.
+    contour_sample_ft: spacing of the terrain points along the contour line, ft.
+    contour_max_segments: alpha_nbrlim of the terrain fit (eq. 3.27).
+    contour_cross_gain_per_s: gain of the command that damps the velocity
+        across the contour plane (the plane's MILP cannot see it), 1/s.
+    max_consecutive_failures: abort after this many failed solves in a row.
+    """
+
+    hover_margin_h_ft: Positive = 10.0
+    hover_margin_z_ft: Positive = 5.0
+    rest_speed_fps: Positive = 1.5
+    transition_margin_h_ft: Positive = 60.0
+    transition_margin_z_ft: Positive = 20.0
+    next_map_distance_ft: NonNegative = 300.0
+    contour_lookahead_ft: Positive = 600.0
+    contour_margin_plus_ft: NonNegative = 25.0
+    contour_margin_minus_ft: NonNegative = 15.0
+    contour_sample_ft: Positive = 50.0
+    contour_max_segments: Annotated[int, Field(ge=1, le=20)] = 5
+    contour_cross_gain_per_s: NonNegative = 0.5
+    max_consecutive_failures: Annotated[int, Field(ge=1)] = 5
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class SimulationParams:
+    """The closed-loop simulation: truth dynamics and disturbances (all seeded).
+
+    substep_s: truth integration step, s (the planner runs every milp.step_s).
+    wind_speed_fps, wind_from_deg: steady wind, ft/s, blowing from this bearing
+        (degrees clockwise from north).
+    gust_fps: standard deviation of the gusts (first-order Gauss-Markov per
+        horizontal axis), ft/s; gust_tau_s their correlation time, s.
+    drag_per_s: the wind pushes the vehicle with drag_per_s * wind ft/s^2.
+    truth_tau_h_s, truth_tau_z_s: the truth's command lags when they differ
+        from the planner's (model mismatch); None = the planner's values.
+    max_sim_s: simulated-time limit of a mission, s (then: timed out).
+    fail_solves_at_s: fault injection for drills and tests: the solves of
+        these planning times report a solver failure.
+    """
+
+    substep_s: Positive = 0.1
+    wind_speed_fps: NonNegative = 0.0
+    wind_from_deg: float = 0.0
+    gust_fps: NonNegative = 0.0
+    gust_tau_s: Positive = 5.0
+    drag_per_s: NonNegative = 0.1
+    truth_tau_h_s: Positive | None = None
+    truth_tau_z_s: Positive | None = None
+    max_sim_s: Positive = 3600.0
+    fail_solves_at_s: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True, config=_CONFIG)
 class Params:
     """Every tunable of the planner, grouped by subsystem."""
 
@@ -196,6 +262,8 @@ class Params:
     milp: MilpParams = MilpParams()
     takeoff: TakeoffParams = TakeoffParams()
     landing: LandingParams = LandingParams()
+    guidance: GuidanceParams = GuidanceParams()
+    simulation: SimulationParams = SimulationParams()
 
 
 PARAMETER_SETS: Mapping[str, Params] = MappingProxyType({"renegade": Params()})

@@ -46,8 +46,12 @@ class World:
         prev = self.mission.waypoints[k - 1] if k > 0 else self.mission.start
         return self.position_ft(prev)
 
-    def ctg_map(self, name: str, environment: str | None = None) -> CtgMap:
+    def ctg_map(self, name: str, environment: str | None = None,
+                from_ft: NDArray | None = None) -> CtgMap:
         """The CTG map toward waypoint ``name`` over the window of its leg.
+
+        The window spans the leg's start (or ``from_ft``: the vehicle's position
+        when a map is computed mid-leg) and the waypoint.
 
         ``environment`` ('urban' or 'terrain') defaults to the waypoint type's;
         simple and contour waypoints fly without a map, so asking for theirs
@@ -64,5 +68,6 @@ class World:
             # thesis §4.3.1: urban waypoints fly over flat ground, here the ground at the waypoint
             ground = float(self.terrain.height_ft(wp.north_ft, wp.east_ft))
             env = Environment(FlatTerrain(ground), self.env.buildings, self.env.zones)
-        return build_ctg_map(env, self.leg_start_ft(name), self.position_ft(wp),
+        start = self.leg_start_ft(name) if from_ft is None else np.asarray(from_ft, float)
+        return build_ctg_map(env, start, self.position_ft(wp),
                              self.mission.params.ctg, kind)

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import BigM
+from .blocks import BigM, add_stay
 from .formulation import Formulation, Settings, add_vehicle, arrival_weights, scaled
 from .lp import INF, ModelBuilder
 
@@ -40,6 +40,7 @@ class Contour:
     max_speed_h_fps: float | None = None
     margin_w_ft: float = 0.0       # arrival margins (0: exactly at the goal, as written)
     margin_z_ft: float = 0.0
+    stay: bool = False             # hover waypoint: arrive and stay (eq. 1.19)
 
 
 def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
@@ -59,7 +60,10 @@ def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
             m = big_m.upper(var[:, None], np.full((h + 1, 1), sign), sign * g + margin)
             mb.rows(f"{name}-{side}", np.stack([var, timebin], 1),
                     np.stack([np.full(h + 1, sign), m], 1), -INF, sign * g + margin + m)  # (3.30)-(3.33)
-    mb.rows("arrive-once", timebin[None, :], 1.0, -INF, 1.0)
+    if p.stay:
+        add_stay(mb, "stay", timebin)                                            # eq. (1.19)
+    else:
+        mb.rows("arrive-once", timebin[None, :], 1.0, -INF, 1.0)
     werr = mb.var("werr", h + 1, 0.0)
     mb.rows("werr-upper", np.stack([w, werr], 1), [1.0, -1.0], -INF, gw)         # eq. (3.34)
     mb.rows("werr-lower", np.stack([w, werr], 1), [-1.0, -1.0], -INF, -gw)       # eq. (3.35)

@@ -1,0 +1,114 @@
+"""``ctgplan fly``: fly a whole mission in closed loop; write run.mcap and summary.json."""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+from enum import Enum
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from ..reports.run import FlyOptions, Progress, fly_mission
+from ..reports.summary import exit_status
+from .context import RunContext, guarded, run_context
+
+
+class SolverChoice(str, Enum):
+    scip = "scip"
+    highs = "highs"
+    cbc = "cbc"
+    cp_sat = "cp-sat"
+
+
+class _Progress:
+    """One status line on stderr: rewritten in place on a terminal, every 10 s otherwise."""
+
+    def __init__(self, run: RunContext) -> None:
+        self.run, self.tty = run, sys.stderr.isatty()
+        self.last = -1e9
+
+    def __call__(self, p: Progress) -> None:
+        if self.run.verbosity < 0:
+            return
+        now = time.monotonic()
+        if now - self.last < (0.5 if self.tty else 10.0):
+            return
+        self.last = now
+        where = p.waypoint or "-"
+        line = (f"t={p.t_s:6.0f} s  {p.phase:<18} -> {where:<10} solves {p.solves:5d}  "
+                f"fallbacks {p.fallbacks:3d}  wall {p.wall_s:6.1f} s  "
+                f"x{p.t_s / max(p.wall_s, 1e-9):5.1f} real time")
+        typer.echo(("\r" + line) if self.tty else line, err=True, nl=not self.tty)
+
+    def close(self) -> None:
+        if self.tty and self.last > 0 and self.run.verbosity >= 0:
+            typer.echo("", err=True)
+
+
+def _sigterm_as_interrupt(signum, frame):   # noqa: ARG001 - signal handler signature
+    raise KeyboardInterrupt
+
+
+def fly(
+    ctx: typer.Context,
+    mission_file: Path = typer.Argument(..., metavar="MISSION", help="Mission YAML file."),
+    out: Optional[Path] = typer.Option(None, "--out", "-o",
+                                       help="Output folder (default: out/fly-<mission file name>)."),
+    seed: int = typer.Option(0, "--seed", help="Seed of the disturbances (gusts)."),
+    solver: Optional[SolverChoice] = typer.Option(None, "--solver",
+                                                  help="MILP solver (default: the mission's, scip)."),
+    horizon: Optional[int] = typer.Option(None, "--horizon", min=2, max=60,
+                                          help="Planning horizon H, steps."),
+    max_sim_s: Optional[float] = typer.Option(None, "--max-sim-s", min=1.0,
+                                              help="Simulated-time limit, s (then: timed out)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run in --out."),
+    as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+) -> None:
+    """Fly a mission in closed-loop simulation: one MILP per 1 s planning step.
+
+    Writes OUT/run.mcap (the log: states, plans, solves, events; Foxglove
+    topics for a viewer) and OUT/summary.json. Exit codes: 0 completed,
+    3 completed with fallbacks or incursions, 5 aborted or timed out,
+    2 bad input, 130 interrupted (the log and summary are still written).
+
+    Examples:
+
+        ctgplan fly missions/examples/city_block.yaml --out out/city
+
+        ctgplan fly missions/examples/jacksboro.yaml --seed 3 --solver highs -o out/j3 --overwrite
+    """
+    run = run_context(ctx)
+    folder = out or Path("out") / f"fly-{mission_file.stem}"
+    progress = _Progress(run)
+    old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    try:
+        with guarded(run):
+            try:
+                summary = fly_mission(mission_file, folder, FlyOptions(
+                    seed, solver.value if solver else None, horizon, max_sim_s, overwrite), progress)
+            finally:
+                progress.close()
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    if as_json:
+        typer.echo(json.dumps(summary, indent=2))
+    else:
+        run.echo(_one_line(summary, folder))
+    raise typer.Exit(exit_status(summary))
+
+
+def _one_line(s: dict, folder: Path) -> str:
+    st = s["solve_time_s"]
+    clear = s["min_clearance"]
+    fmt = (lambda v: "-" if v is None else f"{v:.0f} ft")
+    solve = "-" if st["p95"] is None else f"median {st['median']:.3f} s, p95 {st['p95']:.3f} s"
+    return (f"{s['mission']}: {s['outcome']}{(' (' + s['reason'] + ')') if s['reason'] else ''} "
+            f"at t={s['mission_time_s']:.0f} s; {s['solves']} solves ({solve}), "
+            f"{s['fallbacks']} fallbacks, {s['incursions']} incursions; clearance buildings "
+            f"{fmt(clear['buildings_ft'])}, zones {fmt(clear['no_fly_zones_ft'])}, terrain "
+            f"{fmt(clear['terrain_ft'])}; x{s['real_time_factor'] or 0:.1f} real time\n"
+            f"  wrote {folder / 'run.mcap'}\n  wrote {folder / 'summary.json'}")

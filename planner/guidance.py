@@ -1,0 +1,175 @@
+"""One planning step: a task from the sequencer -> built, solved and read-back MILPs.
+
+Tasks are frozen descriptions of what the step must achieve:
+
+- :class:`GoTask`: one goal (single-goal MILP, eqs. 2.1-2.33; ``stay`` for
+  hover arrivals, eq. 1.19), optionally with a vertical speed range (take-off
+  and landing rates, §4.3.1);
+- :class:`ThroughTask`: pass the goals in order (multi-waypoint MILP, §3.1);
+- :class:`ContourTask`: the terrain fit (§3.2.1) of the points along the
+  line to the local goal, then the contour MILP (§3.2.2) in that plane.
+
+:func:`solve_task` never raises for a solver outcome: a :class:`StepPlan`
+carries every plan (for the log) and, when one succeeded, the 3-D states and
+commands over the horizon.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .milp.contour import Contour, build_contour
+from .milp.formulation import Settings
+from .milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
+from .milp.plan import Plan, extract
+from .milp.single_goal import SingleGoal, solve_single_goal
+from .milp.solve import SolverOptions, solve_model
+from .milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
+from .vehicle import VehicleModel
+
+
+@dataclass(frozen=True)
+class GoTask:
+    goal_ft: NDArray
+    max_speed_fps: float
+    margin_h_ft: float
+    margin_z_ft: float
+    stay: bool
+    vz_range_fps: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class ThroughTask:
+    goals_ft: NDArray             # (n, 3)
+    max_speed_fps: float
+    margin_h_ft: float
+    margin_z_ft: float
+
+
+@dataclass(frozen=True)
+class ContourTask:
+    origin_ne_ft: NDArray         # the plane starts at the predicted position
+    direction_ne: NDArray         # unit vector toward the local goal
+    goal_w_ft: float
+    w_ft: NDArray                 # terrain points along the line
+    ground_ft: NDArray
+    height_ft: float              # above the modelled terrain
+    margin_plus_ft: float
+    margin_minus_ft: float
+    max_segments: int
+    max_speed_fps: float
+    margin_w_ft: float
+    margin_z_ft: float
+    stay: bool
+    cross_gain_per_s: float
+
+    @property
+    def goal_ft(self) -> NDArray:
+        ne = self.origin_ne_ft + self.goal_w_ft * self.direction_ne
+        return np.array([ne[0], ne[1], float(self.ground_ft[-1]) + self.height_ft])
+
+
+Task = GoTask | ThroughTask | ContourTask
+
+
+@dataclass(frozen=True)
+class StepPlan:
+    """What one step's solves produced: every plan, and the 3-D result when one succeeded."""
+
+    plans: tuple[Plan, ...]
+    states: NDArray | None        # (H+1, 9)
+    inputs: NDArray | None        # (H, 3)
+    message: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.inputs is not None
+
+
+def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0: NDArray,
+               settings: Settings, options: SolverOptions, hint: NDArray | None = None
+               ) -> StepPlan:
+    """Solve ``task`` from ``state0``; ``vehicle2`` is the two-axis model for contour flight."""
+    if isinstance(task, GoTask):
+        veh = vehicle if task.vz_range_fps is None else replace(
+            vehicle, min_speed_z_fps=task.vz_range_fps[0], max_speed_z_fps=task.vz_range_fps[1])
+        p = SingleGoal(veh, state0, np.asarray(task.goal_ft, float), task.max_speed_fps,
+                       task.margin_h_ft, task.margin_z_ft, task.stay)
+        return _as_step((solve_single_goal(p, settings, options, hint),))
+    if isinstance(task, ThroughTask):
+        p = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,
+                          task.margin_h_ft, task.margin_z_ft)
+        f = build_multi_waypoint(p, settings)
+        return _as_step((extract(f, solve_model(f.model, options)),))
+    return _solve_contour(task, vehicle2, state0, settings, options)
+
+
+def _as_step(plans: tuple[Plan, ...]) -> StepPlan:
+    last = plans[-1]
+    if not last.ok:
+        return StepPlan(plans, None, None, f"{last.formulation}: {last.status} {last.message}".strip())
+    return StepPlan(plans, last.states, last.inputs)
+
+
+def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
+                   settings: Settings, options: SolverOptions) -> StepPlan:
+    fit_f = build_terrain_fit(TerrainFit(task.w_ft, task.ground_ft, task.max_segments), settings)
+    fit_r = solve_model(fit_f.model, options)
+    fit = extract(fit_f, fit_r, ())
+    if not fit.ok:
+        return StepPlan((fit,), None, None, f"terrain fit failed: {fit.status} {fit.message}".strip())
+    z_model, _ = fitted_profile(fit_f, fit_r.x)
+    d = task.direction_ne
+    x2 = _to_plane(state0, task.origin_ne_ft, d)
+    goal_z = float(z_model[-1]) + task.height_ft
+    p = Contour(vehicle2, x2, np.array([task.goal_w_ft, goal_z]), task.w_ft, z_model,
+                task.height_ft, task.margin_plus_ft, task.margin_minus_ft,
+                max_speed_h_fps=task.max_speed_fps, margin_w_ft=task.margin_w_ft,
+                margin_z_ft=task.margin_z_ft, stay=task.stay)
+    f = build_contour(p, settings)
+    plan = extract(f, solve_model(f.model, options))
+    if not plan.ok:
+        return StepPlan((fit, plan), None, None,
+                        f"contour: {plan.status} {plan.message}".strip())
+    states, inputs = _from_plane(plan.states, plan.inputs, state0, task, vehicle2)
+    return StepPlan((fit, plan), states, inputs)
+
+
+def _to_plane(x: NDArray, origin: NDArray, d: NDArray) -> NDArray:
+    """(w, z, vw, vz, aw, az) of a 9-state in the plane through ``origin`` along ``d``."""
+    w = (x[0:2] - origin) @ d
+    return np.array([w, x[2], x[3:5] @ d, x[5], x[6:8] @ d, x[8]])
+
+
+def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: ContourTask,
+                vehicle2: VehicleModel) -> tuple[NDArray, NDArray]:
+    """3-D states and commands: the plane's plan plus a damped motion across the plane.
+
+    The contour MILP cannot see the velocity across its plane; a command of
+    ``-gain * v_cross`` (held per step) brings it to rest while the plane is
+    re-aimed at every step. The across-plane motion is predicted with the
+    plane model's own horizontal axis (exact, hover mode).
+    """
+    d = task.direction_ne
+    c = np.array([-d[1], d[0]])
+    h = len(inputs2)
+    x = np.array([(state0[0:2] - task.origin_ne_ft) @ c, 0.0, state0[3:5] @ c, 0.0,
+                  state0[6:8] @ c, 0.0])
+    cross = [x]
+    u_cross = np.zeros(h)
+    for t in range(h):
+        u_cross[t] = -task.cross_gain_per_s * cross[-1][2]
+        cross.append(vehicle2.step(cross[-1], np.array([u_cross[t], 0.0]), True))
+    cross = np.array(cross)
+    states = np.zeros((h + 1, 9))
+    for k in range(3):          # position, velocity, acceleration
+        states[:, 3 * k:3 * k + 2] = np.outer(states2[:, 2 * k], d) + np.outer(cross[:, 2 * k], c)
+        states[:, 3 * k + 2] = states2[:, 2 * k + 1]
+    states[:, 0:2] += task.origin_ne_ft
+    inputs = np.zeros((h, 3))
+    inputs[:, 0:2] = np.outer(inputs2[:, 0], d) + np.outer(u_cross, c)
+    inputs[:, 2] = inputs2[:, 1]
+    return states, inputs

@@ -1,0 +1,93 @@
+"""The local waypoint of each planning step and its speed bound (thesis §2.4.1, §4.3.2).
+
+CTG waypoints (types 1, 2, 6, 7): from the predicted position follow the
+cost-to-go descent (the chain of next nodes) up to the edge of the largest
+obstacle-free disc around the vehicle, or up to the distance the horizon can
+cover, whichever is nearer; the point reached is the MILP's goal. The MILP
+itself knows no obstacle: inside the free disc the straight way is safe, and
+the CTG map carries the rest of the route.
+
+Contour waypoints (types 4, 5): at most ``lookahead_ft`` ahead on the line to
+the waypoint, at the waypoint's height above the ground there.
+
+Either way the step's speed bound is the §2.4.1 table read at the distance
+to the local waypoint (``speed_limit``: ``VehicleModel.speed_limit_fps``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..terrain.ctg import CtgMap
+from ..terrain.obstacles import Environment
+
+
+@dataclass(frozen=True)
+class LocalGoal:
+    """The goal of one solve: where, how fast at most, and why there."""
+
+    goal_ft: NDArray               # (3,) north, east, alt MSL
+    max_speed_fps: float           # from the distance/speed table
+    distance_ft: float             # from the predicted position
+    disc_radius_ft: float          # radius of the free disc (inf for straight legs)
+    final: bool                    # the goal is the waypoint itself
+
+
+def point_along(path: NDArray, start: NDArray, radius_ft: float) -> tuple[NDArray, bool]:
+    """The last point of ``path`` within ``radius_ft`` (horizontally) of ``start``.
+
+    The polyline is cut where it first leaves the disc; returns the point and
+    whether the path's end (the goal) lies inside the disc.
+    """
+    d = np.linalg.norm(path[:, :2] - start[:2], axis=1)
+    outside = np.flatnonzero(d > radius_ft + 1e-9)
+    if not len(outside):
+        return path[-1], True
+    k = int(outside[0])
+    if k == 0:
+        return path[0], False
+    a, b = path[k - 1], path[k]
+    # solve |a + s (b - a) - start|_h = radius for s in [0, 1]
+    ab, ap = (b - a)[:2], (a - start)[:2]
+    qa, qb, qc = ab @ ab, 2 * ab @ ap, ap @ ap - radius_ft ** 2
+    s = 0.0 if qa <= 0 else (-qb + np.sqrt(max(qb * qb - 4 * qa * qc, 0.0))) / (2 * qa)
+    return a + np.clip(s, 0.0, 1.0) * (b - a), False
+
+
+def ctg_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft: float,
+                   speed_limit: Callable[[float], float], clearance_ft: float, terrain_clearance_ft: float,
+                   min_radius_ft: float = 20.0) -> LocalGoal | None:
+    """§2.4.1 on a CTG map; None when the map cannot lead from ``position_ft`` to its goal."""
+    p = np.asarray(position_ft, float)
+    path = ctg.path_to_goal(p)
+    if len(path) < 2:
+        return None
+    disc = float(env.free_disc_radius_ft(p[None], reach_ft, clearance_ft, terrain_clearance_ft)[0])
+    # never less than the distance to the first node: the map's arcs are obstacle-free
+    first = float(np.linalg.norm(path[1, :2] - p[:2]))
+    radius = min(max(disc, min(first, reach_ft), min_radius_ft), reach_ft)
+    goal, final = point_along(path, p, radius)
+    dist = float(np.linalg.norm(goal - p))
+    return LocalGoal(goal, speed_limit(dist), dist, disc, final)
+
+
+def straight_local_goal(position_ft: NDArray, target_ft: NDArray,
+                        speed_limit: Callable[[float], float]) -> LocalGoal:
+    """Types 0 and 3: the waypoint itself, obstacles ignored (thesis §4.3.2)."""
+    dist = float(np.linalg.norm(np.asarray(target_ft) - position_ft))
+    return LocalGoal(np.asarray(target_ft, float), speed_limit(dist), dist, np.inf, True)
+
+
+def contour_local_goal(position_ft: NDArray, target_ne_ft: NDArray, lookahead_ft: float
+                       ) -> tuple[NDArray, bool]:
+    """Types 4 and 5: (north, east) at most ``lookahead_ft`` ahead on the line, and final?"""
+    p = np.asarray(position_ft, float)[:2]
+    d = np.asarray(target_ne_ft, float) - p
+    dist = float(np.linalg.norm(d))
+    if dist <= lookahead_ft:
+        return np.asarray(target_ne_ft, float), True
+    return p + d * (lookahead_ft / dist), False

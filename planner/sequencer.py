@@ -1,0 +1,304 @@
+"""The mission sequencer (thesis §4.3.2): one state machine over take-off, legs, landing.
+
+Phases: ``takeoff`` -> ``leg`` (one per waypoint, by type) -> ``landing``
+(stages approach, descend, recentre, low, climb_back, final) -> ``done``;
+``hold`` while the planner is stopped. :meth:`Sequencer.advance` moves the
+machine on the measured state (arrivals, landing stages, touchdown);
+:meth:`Sequencer.task` turns the predicted state into the step's task:
+
+- types 0, 3 (simple): straight to the waypoint; type 3 passes it on the way
+  to the next one (multi-waypoint MILP);
+- types 1, 6 (urban) and 2, 7 (terrain): the local waypoint on the CTG map
+  (§2.4.1); types 5, 6, 7 compute the next map when within
+  ``next_map_distance_ft`` of the goal;
+- types 4, 5 (contour): the local goal up to ``contour_lookahead_ft`` ahead,
+  terrain fit then contour MILP at the waypoint's height above the ground;
+- hover types end at rest inside the hover margins (``stay``); transition
+  types are passed inside the larger transition margins.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..missions.model import LandingMode, TakeoffMode, Waypoint, WaypointType
+from ..terrain.world import World
+from .ctg_cache import CtgCache
+from .events import Change
+from .guidance import ContourTask, GoTask, Task, ThroughTask
+from .local_goal import contour_local_goal, ctg_local_goal, straight_local_goal
+from .vehicle import VehicleModel
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A change of phase, for the log: arrivals, landing stages, touchdown."""
+
+    kind: str              # arrival | phase | touchdown
+    name: str              # waypoint name or phase/stage
+    detail: str = ""
+
+
+@dataclass(frozen=True)
+class NoTask:
+    """The step has nothing the MILP can do (no CTG route): a planning failure."""
+
+    reason: str
+
+
+@dataclass
+class Progress:
+    phase: str = "leg"
+    index: int = 0
+    stage: str = ""
+    hold_ft: NDArray | None = None
+    resume: tuple[str, int, str] | None = None
+    transitions: list[Transition] = field(default_factory=list)
+
+
+class Sequencer:
+    def __init__(self, world: World, cache: CtgCache) -> None:
+        m = world.mission
+        self.cache = cache
+        self.start_ft = world.position_ft(m.start)
+        self.start_ground_ft = float(world.terrain.height_ft(m.start.north_ft, m.start.east_ft))
+        self.p = Progress(phase="takeoff" if m.takeoff != TakeoffMode.NONE else "leg")
+
+    # -- the state machine, on the measured state ------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.p.phase == "done"
+
+    @property
+    def phase(self) -> str:
+        return self.p.phase + (f":{self.p.stage}" if self.p.stage else "")
+
+    def current(self, world: World) -> Waypoint | None:
+        wps = world.mission.waypoints
+        return wps[self.p.index] if self.p.phase == "leg" and self.p.index < len(wps) else None
+
+    def advance(self, world: World, x: NDArray) -> list[Transition]:
+        self.p.transitions = []
+        if self.p.phase == "takeoff":
+            self._advance_takeoff(world, x)
+        elif self.p.phase == "leg":
+            self._advance_leg(world, x)
+        elif self.p.phase == "landing":
+            self._advance_landing(world, x)
+        return self.p.transitions
+
+    def _note(self, kind: str, name: str, detail: str = "") -> None:
+        self.p.transitions.append(Transition(kind, name, detail))
+
+    def _advance_takeoff(self, world: World, x: NDArray) -> None:
+        m, tp = world.mission, world.mission.params.takeoff
+        agl = x[2] - self.start_ground_ft
+        if m.takeoff == TakeoffMode.FAST:
+            if agl >= tp.fast_height_ft - 1.0:
+                self._next_leg(world, 0, "take-off (fast) complete")
+        elif abs(agl - tp.normal_height_ft) <= m.params.guidance.hover_margin_z_ft and _at_rest(
+                x, m.params.guidance.rest_speed_fps):
+            self._next_leg(world, 0, "take-off complete")
+
+    def _next_leg(self, world: World, index: int, detail: str) -> None:
+        self.p.phase, self.p.index, self.p.stage = "leg", index, ""
+        self._note("phase", "leg", detail)
+        if index >= len(world.mission.waypoints):
+            self._finish(world)
+
+    def _finish(self, world: World) -> None:
+        if world.mission.landing != LandingMode.NONE and world.mission.waypoints:
+            self.p.phase, self.p.stage = "landing", "approach"
+            self.p.index = len(world.mission.waypoints) - 1
+            self._note("phase", "landing:approach")
+        else:
+            self.p.phase, self.p.stage = "done", ""
+            self._note("phase", "done", "mission complete")
+
+    def _advance_leg(self, world: World, x: NDArray) -> None:
+        wp = self.current(world)
+        if wp is None:
+            self._finish(world)
+            return
+        g = world.mission.params.guidance
+        target = world.position_ft(wp)
+        dh, dz = float(np.linalg.norm(x[:2] - target[:2])), abs(float(x[2] - target[2]))
+        if wp.type.hover:
+            arrived = dh <= g.hover_margin_h_ft and dz <= g.hover_margin_z_ft and _at_rest(
+                x, g.rest_speed_fps)
+        else:
+            arrived = dh <= g.transition_margin_h_ft and dz <= g.transition_margin_z_ft
+        if arrived:
+            self._note("arrival", wp.name, f"type {int(wp.type)}, {dh:.1f} ft off, "
+                       f"{float(np.linalg.norm(x[3:5])):.1f} ft/s")
+            self.p.index += 1
+            if self.p.index >= len(world.mission.waypoints):
+                self._finish(world)
+
+    def _advance_landing(self, world: World, x: NDArray) -> None:
+        lp, st = world.mission.params.landing, self.p.stage
+        wp = world.mission.waypoints[-1]
+        ground = float(world.terrain.height_ft(wp.north_ft, wp.east_ft))
+        agl, radial = float(x[2] - ground), float(np.hypot(x[0] - wp.north_ft, x[1] - wp.east_ft))
+        g = world.mission.params.guidance
+        approach = lp.fast_approach_height_ft if world.mission.landing == LandingMode.FAST \
+            else lp.approach_height_ft
+        new = st
+        if st == "approach" and radial <= g.hover_margin_h_ft and abs(agl - approach) <= \
+                g.hover_margin_z_ft and _at_rest(x, g.rest_speed_fps):
+            new = "descend"
+        elif st in ("descend", "recentre") and agl <= lp.recentre_top_ft + 1.0:
+            new = "low" if radial <= lp.recentre_radius_ft else "recentre"
+        elif st == "low" and agl <= lp.final_height_ft + 0.5:
+            new = "final"
+        elif st == "low" and radial > lp.recentre_radius_ft:
+            new = "climb_back"
+        elif st == "climb_back" and agl >= lp.climb_back_height_ft - 1.0:
+            new = "descend"
+        elif st == "final" and agl <= 0.5:
+            self.p.phase, self.p.stage = "done", ""
+            self._note("touchdown", wp.name, f"{radial:.1f} ft from the waypoint")
+            return
+        if new != st:
+            self.p.stage = new
+            self._note("phase", f"landing:{new}", f"{agl:.1f} ft AGL, {radial:.1f} ft off")
+
+    # -- events ------------------------------------------------------------------------------
+    def on_change(self, world: World, change: Change, x: NDArray) -> None:
+        if change.inserted_at is not None and change.inserted_at < self.p.index:
+            self.p.index += 1
+        if change.deleted_at is not None and change.deleted_at < self.p.index:
+            self.p.index -= 1
+        if change.stop and self.p.phase != "hold":
+            self.p.resume = (self.p.phase, self.p.index, self.p.stage)
+            self.p.phase, self.p.stage, self.p.hold_ft = "hold", "", np.array(x[:3], float)
+        if change.launch and self.p.phase == "hold" and self.p.resume is not None:
+            self.p.phase, self.p.index, self.p.stage = self.p.resume
+            self.p.resume = None
+        if self.p.phase == "leg" and self.p.index >= len(world.mission.waypoints):
+            self._finish(world)
+
+    # -- the step's task, on the predicted state ---------------------------------------------
+    def task(self, world: World, xp: NDArray, vehicle: VehicleModel) -> Task | NoTask:
+        m = world.mission
+        g, h = m.params.guidance, m.params.milp.horizon_steps * m.params.milp.step_s
+        if self.p.phase == "hold":
+            return GoTask(self.p.hold_ft, vehicle.vlim_fps, g.hover_margin_h_ft,
+                          g.hover_margin_z_ft, True)
+        if self.p.phase == "takeoff":
+            return self._takeoff_task(world, vehicle)
+        if self.p.phase == "landing":
+            return self._landing_task(world, xp, vehicle)
+        wp = self.current(world)
+        if wp is None:       # done: stay where we are
+            return GoTask(np.array(xp[:3]), vehicle.vlim_fps, g.hover_margin_h_ft,
+                          g.hover_margin_z_ft, True)
+        target = world.position_ft(wp)
+        self._precompute(world, wp, xp, target)
+        reach = h * vehicle.max_speed_h_fps
+        env = wp.type.environment
+        margins = (g.hover_margin_h_ft, g.hover_margin_z_ft) if wp.type.hover else \
+            (g.transition_margin_h_ft, g.transition_margin_z_ft)
+        if env == "simple":
+            nxt = self._next_waypoint(world)
+            if wp.type == WaypointType.SIMPLE_TRANSITION and nxt is not None:
+                goals = np.array([target, world.position_ft(nxt)])
+                d = float(np.linalg.norm(goals[-1] - xp[:3]))
+                return ThroughTask(goals, vehicle.speed_limit_fps(d), *margins)
+            lg = straight_local_goal(xp[:3], target, vehicle.speed_limit_fps)
+            return GoTask(lg.goal_ft, lg.max_speed_fps, *margins, wp.type.hover)
+        if env == "contour":
+            return self._contour_task(world, wp, xp, target, margins, vehicle)
+        ctg = self.cache.get(world, wp.name, xp[:3], "leg")
+        c = m.params.ctg
+        lg = ctg_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
+                            c.clearance_ft, c.terrain_clearance_ft)
+        if lg is None:      # off the map's window (after a detour or an event): map again here
+            self.cache.drop(world, wp.name)
+            ctg = self.cache.get(world, wp.name, xp[:3], "vehicle outside the window")
+            lg = ctg_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
+                                c.clearance_ft, c.terrain_clearance_ft)
+        if lg is None:
+            return NoTask(f"no route on the CTG map of {wp.name} from north {xp[0]:.0f} ft, "
+                          f"east {xp[1]:.0f} ft, alt {xp[2]:.0f} ft")
+        if lg.final:
+            return GoTask(lg.goal_ft, lg.max_speed_fps, *margins, wp.type.hover)
+        return GoTask(lg.goal_ft, lg.max_speed_fps, g.hover_margin_h_ft, g.hover_margin_z_ft, False)
+
+    def _next_waypoint(self, world: World) -> Waypoint | None:
+        wps = world.mission.waypoints
+        return wps[self.p.index + 1] if self.p.index + 1 < len(wps) else None
+
+    def _precompute(self, world: World, wp: Waypoint, xp: NDArray, target: NDArray) -> None:
+        """Types 5, 6, 7: the next map, when within next_map_distance_ft of the goal."""
+        nxt = self._next_waypoint(world)
+        g = world.mission.params.guidance
+        if (nxt is not None and nxt.type.uses_ctg and not wp.type.hover
+                and float(np.linalg.norm(xp[:2] - target[:2])) <= g.next_map_distance_ft
+                and not self.cache.has(world, nxt.name)):
+            self.cache.get(world, nxt.name, target, f"next map, near {wp.name}")
+
+    def _takeoff_task(self, world: World, vehicle: VehicleModel) -> Task:
+        m, tp, g = world.mission, world.mission.params.takeoff, world.mission.params.guidance
+        fast = m.takeoff == TakeoffMode.FAST
+        climb, height = (tp.fast_climb_fps, tp.fast_height_ft) if fast else \
+            (tp.normal_climb_fps, tp.normal_height_ft)
+        if fast and m.waypoints and m.waypoints[0].type.uses_ctg and not self.cache.has(
+                world, m.waypoints[0].name):
+            self.cache.get(world, m.waypoints[0].name, None, "fast take-off: first leg")
+        goal = np.array([self.start_ft[0], self.start_ft[1], self.start_ground_ft + height])
+        if fast:     # aim past the transition height so that the climb does not slow down
+            goal[2] += 2 * g.hover_margin_z_ft
+        return GoTask(goal, vehicle.vlim_fps, g.hover_margin_h_ft, g.hover_margin_z_ft, True,
+                      (vehicle.min_speed_z_fps, climb))
+
+    def _landing_task(self, world: World, xp: NDArray, vehicle: VehicleModel) -> Task:
+        m, lp, g = world.mission, world.mission.params.landing, world.mission.params.guidance
+        fast = m.landing == LandingMode.FAST
+        wp = m.waypoints[-1]
+        ground = float(world.terrain.height_ft(wp.north_ft, wp.east_ft))
+        st = self.p.stage
+        descent = lp.fast_descent_fps if fast else lp.descent_fps
+        climb = lp.fast_climb_back_fps if fast else lp.climb_back_fps
+        if st == "approach":
+            height = lp.fast_approach_height_ft if fast else lp.approach_height_ft
+            goal = np.array([wp.north_ft, wp.east_ft, ground + height])
+            d = float(np.linalg.norm(goal - xp[:3]))
+            return GoTask(goal, vehicle.speed_limit_fps(d), g.hover_margin_h_ft,
+                          g.hover_margin_z_ft, True)
+        height, rate = {"descend": (lp.recentre_top_ft, (-descent, vehicle.max_speed_z_fps)),
+                        "recentre": (max(xp[2] - ground, lp.final_height_ft), (-0.1, 0.1)),
+                        "low": (lp.final_height_ft, (-descent, vehicle.max_speed_z_fps)),
+                        "climb_back": (lp.climb_back_height_ft, (-descent, climb)),
+                        "final": (0.0, (-lp.final_descent_fps, vehicle.max_speed_z_fps))}[st]
+        goal = np.array([wp.north_ft, wp.east_ft, ground + height])
+        return GoTask(goal, vehicle.vlim_fps, 1.0, 0.25, True, rate)
+
+    def _contour_task(self, world: World, wp: Waypoint, xp: NDArray, target: NDArray,
+                      margins: tuple[float, float], vehicle: VehicleModel) -> Task | NoTask:
+        g = world.mission.params.guidance
+        height = float(target[2] - world.terrain.height_ft(wp.north_ft, wp.east_ft))
+        dist = float(np.linalg.norm(xp[:2] - target[:2]))
+        if dist <= 2 * g.hover_margin_h_ft:      # at the waypoint: no plane to fly in
+            return GoTask(target, vehicle.speed_limit_fps(dist), *margins, wp.type.hover)
+        ne, final = contour_local_goal(xp, target[:2], g.contour_lookahead_ft)
+        d = (ne - xp[:2]) / np.linalg.norm(ne - xp[:2])
+        w_goal = float(np.linalg.norm(ne - xp[:2]))
+        n = max(int(np.ceil(w_goal / g.contour_sample_ft)), 1)
+        w = np.linspace(0.0, w_goal, n + 1)
+        pts = xp[:2] + np.outer(w, d)
+        ground = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
+        if np.isnan(ground).any():
+            return NoTask(f"terrain unknown along the contour line to {wp.name}")
+        mh, mz = margins if final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
+        return ContourTask(xp[:2].copy(), d, w_goal, w, ground, height,
+                           g.contour_margin_plus_ft, g.contour_margin_minus_ft,
+                           g.contour_max_segments, vehicle.speed_limit_fps(w_goal), mh, mz,
+                           final and wp.type.hover, g.contour_cross_gain_per_s)
+
+
+def _at_rest(x: NDArray, speed_fps: float) -> bool:
+    return float(np.linalg.norm(x[3:5])) <= speed_fps and abs(float(x[5])) <= speed_fps

@@ -1,0 +1,178 @@
+"""Write a run's records to one MCAP file, safely (DESIGN.md, Logs).
+
+The log is written to ``run.mcap.part`` with zstd chunks and flushed at least
+every ``flush_every_s`` of simulated time, so a killed run leaves every
+flushed chunk readable; :meth:`RunLog.finish` writes the summary section and
+renames the file to ``run.mcap``. The mission file, resolved parameters,
+seed and versions go in as attachments and metadata, and the terrain file
+(when small enough) as an attachment, so that a report needs the log alone.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.schema import register_schema
+
+from ..missions.model import Mission
+from ..missions.params import params_to_dict
+from ..planner.records import (EventRecord, IncursionRecord, MapRecord, Outcome, Record, Samples,
+                               StepRecord, TransitionRecord)
+from ..terrain.world import World
+from . import log_foxglove as fg
+from . import log_topics as lt
+
+MAX_TERRAIN_ATTACHMENT_BYTES = 32 * 1024 * 1024
+
+
+class RunLog:
+    """An MCAP log being written; use as a context manager or call :meth:`finish`."""
+
+    def __init__(self, path: Path, world: World, meta: dict[str, str], flush_every_s: float = 5.0):
+        self.path = Path(path)
+        self.part = self.path.with_name(self.path.name + ".part")
+        self._file = open(self.part, "wb")
+        self._w = Writer(self._file, compression=CompressionType.ZSTD, chunk_size=1 << 20)
+        self._w.start(profile=lt.PROFILE, library=f"ctgplan {meta.get('ctgplan', '')}")
+        self._channels: dict[str, int] = {}
+        self._proto: dict[str, int] = {}
+        self.world = world
+        self.flush_every_s = flush_every_s
+        self._last_flush_s = 0.0
+        self._seq = 0
+        self.topics: dict[str, list[Any]] = {}      # what was written to the JSON topics
+        self._write_header(world.mission, meta)
+        self.finished = False
+
+    # -- set-up --------------------------------------------------------------------------------
+    def _write_header(self, mission: Mission, meta: dict[str, str]) -> None:
+        self._w.add_metadata(lt.METADATA_NAME, {k: str(v) for k, v in meta.items()})
+        if mission.file is not None and Path(mission.file).is_file():
+            self._attach(lt.MISSION_ATTACHMENT, Path(mission.file).read_bytes(), "application/yaml")
+        self._attach(lt.PARAMS_ATTACHMENT, json.dumps(params_to_dict(mission.params), indent=1,
+                                                       default=str).encode(), "application/json")
+        src = mission.terrain.path
+        if src is not None and Path(src).is_file():
+            data = Path(src).read_bytes()
+            self._w.add_metadata("terrain", {"file": Path(src).name,
+                                             "sha256": hashlib.sha256(data).hexdigest(),
+                                             "bytes": str(len(data))})
+            if len(data) <= MAX_TERRAIN_ATTACHMENT_BYTES:
+                self._attach(lt.TERRAIN_ATTACHMENT_PREFIX + Path(src).name, data,
+                             "application/octet-stream")
+        self.scene(0.0)
+
+    def _attach(self, name: str, data: bytes, media_type: str) -> None:
+        self._w.add_attachment(0, 0, name, media_type, data)
+
+    def _json_channel(self, topic: str) -> int:
+        if topic not in self._channels:
+            sid = self._w.register_schema(topic.rsplit("/", 1)[-1], SchemaEncoding.JSONSchema,
+                                          json.dumps(lt.schema_of(topic)).encode())
+            self._channels[topic] = self._w.register_channel(topic, MessageEncoding.JSON, sid)
+        return self._channels[topic]
+
+    def _proto_channel(self, topic: str, message: Any) -> int:
+        if topic not in self._proto:
+            sid = register_schema(self._w, type(message))
+            self._proto[topic] = self._w.register_channel(topic, MessageEncoding.Protobuf, sid)
+        return self._proto[topic]
+
+    # -- messages ------------------------------------------------------------------------------
+    def _put(self, channel: int, t_s: float, data: bytes) -> None:
+        self._seq += 1
+        self._w.add_message(channel, lt.ns(t_s), data, lt.ns(t_s), self._seq)
+
+    def json(self, topic: str, t_s: float, data: Any) -> None:
+        self._put(self._json_channel(topic), t_s, lt.encode(data))
+        self.topics.setdefault(topic, []).append(data)
+
+    def proto(self, topic: str, t_s: float, message: Any) -> None:
+        self._put(self._proto_channel(topic, message), t_s, message.SerializeToString())
+
+    def scene(self, t_s: float) -> None:
+        m, env = self.world.mission, self.world.env
+        ground = {"buildings": [float(g) for g in env.tops_ft[:len(m.buildings)]
+                                - [b.height_ft for b in m.buildings]],
+                  "zones": [float(self.world.terrain.height_ft(z.north_ft, z.east_ft, strict=False))
+                            for z in m.no_fly_zones],
+                  "waypoints": [self._wp(w) for w in m.waypoints]}
+        self.proto(lt.SCENE, t_s, fg.scene(m, ground, t_s))
+
+    def _wp(self, w) -> tuple[float, float, float]:
+        try:
+            return tuple(float(v) for v in self.world.position_ft(w))
+        except Exception:       # a waypoint off the terrain is reported elsewhere; draw it at 0
+            return (w.north_ft, w.east_ft, w.alt_ft)
+
+    def write(self, r: Record, world: World | None = None) -> None:
+        """One record from the closed loop (``world``: the current one, after events)."""
+        if world is not None:
+            self.world = world
+        t = _time_of(r)
+        data, wall = lt.split_wall(lt.jsonable(r))
+        if isinstance(r, Samples):
+            self.json(lt.STATE, t, data)
+            for fix in fg.location_fixes(self.world.mission, r.t_s, r.states):
+                self.proto(lt.FIX, fix.timestamp.seconds + fix.timestamp.nanos * 1e-9, fix)
+            for tf, ts in zip(fg.transforms(r.t_s, r.states), r.t_s):
+                self.proto(lt.TF, float(ts), tf)
+            self._maybe_flush(float(r.t_s[-1]))
+            return
+        topic = {StepRecord: lt.STEP, EventRecord: lt.EVENT, TransitionRecord: lt.TRANSITION,
+                 MapRecord: lt.MAP, IncursionRecord: lt.INCURSION, Outcome: lt.OUTCOME}[type(r)]
+        self.json(topic, t, data)
+        if wall:
+            self.json(lt.TIMING, t, {"t_s": t, "topic": topic, **wall})
+        self._foxglove_extras(r, t)
+
+    def _foxglove_extras(self, r: Record, t: float) -> None:
+        if isinstance(r, StepRecord):
+            if r.plan_states is not None:
+                self.proto(lt.PLAN, t, fg.plan_poses(t, r.plan_states))
+            if r.fallback:
+                self.proto(lt.LOG, t, fg.log_line(t, "warning", f"fallback ({r.fallback}): {r.message}"))
+        elif isinstance(r, EventRecord):
+            self.proto(lt.LOG, t, fg.log_line(t, "info", f"event: {r.description}"))
+            self.scene(t)
+        elif isinstance(r, TransitionRecord):
+            tr = r.transition
+            self.proto(lt.LOG, t, fg.log_line(t, "info", f"{tr.kind} {tr.name} {tr.detail}".strip()))
+        elif isinstance(r, IncursionRecord):
+            i = r.incursion
+            self.proto(lt.LOG, t, fg.log_line(t, "error", f"incursion: {i.kind} {i.obstacle} "
+                                                            f"({i.clearance_ft:.1f} ft)"))
+        elif isinstance(r, Outcome):
+            self.proto(lt.LOG, t, fg.log_line(t, "info" if r.status == "completed" else "error",
+                                              f"outcome: {r.status} {r.reason}".strip()))
+
+    def _maybe_flush(self, t_s: float) -> None:
+        if t_s - self._last_flush_s >= self.flush_every_s:
+            self._w.flush()
+            os.fsync(self._file.fileno())
+            self._last_flush_s = t_s
+
+    def finish(self) -> Path:
+        """Write the summary section, close, rename ``.part`` to the final name."""
+        if not self.finished:
+            self._w.finish()
+            self._file.close()
+            os.replace(self.part, self.path)
+            self.finished = True
+        return self.path
+
+
+def _time_of(r: Record) -> float:
+    if isinstance(r, Samples):
+        return float(r.t_s[0])
+    if isinstance(r, IncursionRecord):
+        return r.incursion.at_s
+    if isinstance(r, MapRecord):
+        return r.t_s
+    return float(r.t_s)

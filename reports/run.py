@@ -1,0 +1,134 @@
+"""``fly`` as one entry point: mission file -> closed loop -> ``run.mcap`` + ``summary.json``.
+
+Nothing is lost on a crash or a signal: the log is flushed as the run goes
+(``run.mcap.part``), and on KeyboardInterrupt (Ctrl-C, or SIGTERM turned into
+one by the CLI) or an unexpected error the log is finished, the summary
+written with the outcome ``interrupted`` (or ``error``), and the exception
+re-raised for the caller to map to its exit code.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from dataclasses import dataclass, replace
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+from typing import Callable
+
+from ..missions.errors import InputError
+from ..missions.loader import load_mission
+from ..missions.model import Mission
+from ..missions.params import apply_overrides
+from ..planner.closed_loop import Flight
+from ..planner.records import Outcome, StepRecord
+from ..terrain.world import World
+from .log_writer import RunLog
+from .summary import summarize
+
+LOG_NAME, SUMMARY_NAME = "run.mcap", "summary.json"
+
+
+@dataclass(frozen=True)
+class FlyOptions:
+    seed: int = 0
+    solver: str | None = None
+    horizon: int | None = None
+    max_sim_s: float | None = None
+    overwrite: bool = False
+
+
+@dataclass(frozen=True)
+class Progress:
+    """What a progress display needs after each planning step."""
+
+    t_s: float
+    max_sim_s: float
+    phase: str
+    waypoint: str | None
+    solves: int
+    fallbacks: int
+    wall_s: float
+
+
+def _version(name: str) -> str:
+    try:
+        return version(name)
+    except PackageNotFoundError:
+        return "unknown"
+
+
+def with_options(mission: Mission, o: FlyOptions) -> Mission:
+    """The mission with the command line's solver, horizon and time limit applied."""
+    over: dict = {}
+    if o.solver:
+        over.setdefault("milp", {})["solver"] = o.solver
+    if o.horizon:
+        over.setdefault("milp", {})["horizon_steps"] = o.horizon
+    if o.max_sim_s:
+        over.setdefault("simulation", {})["max_sim_s"] = o.max_sim_s
+    if not over:
+        return mission
+    params, problems = apply_overrides(mission.params, over)
+    if params is None:
+        raise InputError("; ".join(f"--{'.'.join(map(str, loc))}: {msg}" for loc, msg, _ in problems))
+    return replace(mission, params=params)
+
+
+def prepare_out(out: Path, overwrite: bool) -> None:
+    existing = [out / n for n in (LOG_NAME, SUMMARY_NAME, LOG_NAME + ".part") if (out / n).exists()]
+    if existing and not overwrite:
+        raise InputError(f"{out}: already holds {existing[0].name}; use --overwrite to replace it")
+    out.mkdir(parents=True, exist_ok=True)
+    for p in existing:
+        p.unlink()
+
+
+def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
+                progress: Callable[[Progress], None] | None = None) -> dict:
+    """Fly a mission file; returns the summary (also written to ``out/summary.json``)."""
+    mission = with_options(load_mission(mission_file), o)
+    prepare_out(out, o.overwrite)
+    world = World.from_mission(mission)
+    meta = {"ctgplan": _version("ctgplan"), "ortools": _version("ortools"),
+            "python": platform.python_version(), "mission": mission.name, "seed": o.seed,
+            "solver": mission.params.milp.solver, "mission_file": str(mission_file)}
+    log = RunLog(out / LOG_NAME, world, meta)
+    flight = Flight(world, o.seed)
+    t0 = time.perf_counter()
+    counts = {"solves": 0, "fallbacks": 0}
+    interrupted = error = None
+    try:
+        for r in flight.records():
+            log.write(r, flight.world)
+            if isinstance(r, StepRecord):
+                counts["solves"] += len(r.solves)
+                counts["fallbacks"] += bool(r.fallback)
+                if progress is not None:
+                    progress(Progress(r.t_s, mission.params.simulation.max_sim_s, r.phase,
+                                      r.waypoint, counts["solves"], counts["fallbacks"],
+                                      time.perf_counter() - t0))
+    except KeyboardInterrupt as exc:
+        interrupted = exc
+    except Exception as exc:  # noqa: BLE001 - finish the log, then let the caller report it
+        error = exc
+    wall = time.perf_counter() - t0
+    if interrupted is not None or error is not None:
+        last = _last_time(log)
+        reason = "interrupted by a signal" if interrupted is not None else \
+            f"internal error: {type(error).__name__}: {error}"
+        log.write(Outcome("interrupted" if interrupted is not None else "error", last, reason))
+    log.finish()
+    summary = summarize(log.topics, meta, wall)
+    (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2) + "\n")
+    if interrupted is not None:
+        raise interrupted
+    if error is not None:
+        raise error
+    return summary
+
+
+def _last_time(log: RunLog) -> float:
+    states = log.topics.get("/ctgplan/state", [])
+    return float(states[-1]["t_s"][-1]) if states else 0.0

@@ -1,0 +1,119 @@
+"""The run summary, computed from the log's topics (so ``fly`` and ``report`` agree).
+
+``summarize`` takes the decoded JSON topics (as written, or read back from an
+MCAP file) and returns the dict written to ``summary.json``. Simulated
+figures (outcome, times, clearances, counts) are reproducible; the wall-clock
+ones (solve times, wall time, real-time factor) are measurements.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from . import log_topics as lt
+
+GROUND_PHASES = ("takeoff", "landing")     # near the ground by design: not en-route terrain clearance
+
+
+def _num(v: Any) -> float:
+    if v is None:
+        return float("nan")
+    if isinstance(v, str):
+        return float(v)
+    return float(v)
+
+
+def _stats(values: list[float]) -> dict[str, float | None]:
+    if not values:
+        return {"median": None, "p95": None, "max": None}
+    a = np.asarray(values, float)
+    return {"median": float(np.median(a)), "p95": float(np.percentile(a, 95)), "max": float(a.max())}
+
+
+def _min_or_none(values) -> float | None:
+    vals = [v for v in values if np.isfinite(v)]
+    return float(min(vals)) if vals else None
+
+
+def step_solve_times(topics: dict[str, list[Any]]) -> list[float]:
+    """Wall-clock build + solve time of every planning step that solved something."""
+    out = []
+    for m in topics.get(lt.TIMING, []):
+        if m.get("topic") != lt.STEP:
+            continue
+        total = sum(float(v) for k, v in m.items() if k.startswith("solves.") and
+                    (k.endswith("wall_solve_s") or k.endswith("wall_build_s")))
+        if any(k.startswith("solves.") for k in m):
+            out.append(total)
+    return out
+
+
+def clearances(topics: dict[str, list[Any]]) -> dict[str, float | None]:
+    b, z, t_all, t_route = [], [], [], []
+    for s in topics.get(lt.STATE, []):
+        b += [_num(v) for v in s["building_ft"]]
+        z += [_num(v) for v in s["zone_ft"]]
+        terr = [_num(v) for v in s["terrain_ft"]]
+        t_all += terr
+        if not str(s["phase"]).startswith(GROUND_PHASES):
+            t_route += terr
+    return {"buildings_ft": _min_or_none(b), "no_fly_zones_ft": _min_or_none(z),
+            "terrain_ft": _min_or_none(t_route), "terrain_all_phases_ft": _min_or_none(t_all)}
+
+
+def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: float | None = None,
+              interrupted: bool = False, truncated: bool = False) -> dict[str, Any]:
+    outcomes = topics.get(lt.OUTCOME, [])
+    outcome = outcomes[-1] if outcomes else None
+    states = topics.get(lt.STATE, [])
+    last_t = float(states[-1]["t_s"][-1]) if states else 0.0
+    status = outcome["status"] if outcome else ("interrupted" if interrupted else "truncated")
+    mission_time = float(outcome["t_s"]) if outcome else last_t
+    steps = topics.get(lt.STEP, [])
+    statuses: dict[str, int] = {}
+    for s in steps:
+        for solve in s["solves"]:
+            statuses[solve["status"]] = statuses.get(solve["status"], 0) + 1
+    arrivals = [{"waypoint": m["transition"]["name"], "t_s": float(m["t_s"])}
+                for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] in
+                ("arrival", "touchdown")]
+    incs = [m["incursion"] for m in topics.get(lt.INCURSION, [])]
+    times = step_solve_times(topics)
+    fallbacks = sum(1 for s in steps if s["fallback"])
+    summary = {
+        "mission": meta.get("mission"),
+        "outcome": status,
+        "reason": outcome["reason"] if outcome else ("interrupted by a signal" if interrupted
+                                                     else "log ends before the outcome"),
+        "mission_time_s": mission_time,
+        "arrivals": arrivals,
+        "planning_steps": len(steps),
+        "solves": sum(statuses.values()),
+        "solve_status": statuses,
+        "fallbacks": fallbacks,
+        "fallback_steps": [float(s["t_s"]) for s in steps if s["fallback"]],
+        "events": len(topics.get(lt.EVENT, [])),
+        "ctg_maps": len(topics.get(lt.MAP, [])),
+        "min_clearance": clearances(topics),
+        "incursions": len(incs),
+        "incursion_list": incs[:100],
+        "solve_time_s": _stats(times),
+        "wall_time_s": wall_time_s,
+        "real_time_factor": (mission_time / wall_time_s) if wall_time_s else None,
+        "seed": meta.get("seed"),
+        "solver": meta.get("solver"),
+        "versions": {k: meta[k] for k in ("ctgplan", "ortools", "python") if k in meta},
+        "truncated": truncated,
+    }
+    return summary
+
+
+def exit_status(summary: dict[str, Any]) -> int:
+    """0 completed cleanly, 3 completed with fallbacks or incursions, 5 aborted or timed out."""
+    if summary["outcome"] == "completed":
+        return 3 if summary["fallbacks"] or summary["incursions"] else 0
+    if summary["outcome"] == "interrupted":
+        return 130
+    return 5
