@@ -66,7 +66,11 @@ def ctg_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft
     path = ctg.path_to_goal(p)
     if len(path) < 2:
         return None
-    disc = float(env.free_disc_radius_ft(p[None], reach_ft, clearance_ft, terrain_clearance_ft)[0])
+    # a vehicle flying lower than the node clearance (thesis city block: 25-33 ft) must not
+    # see flat ground as an obstacle: terrain counts where it rises above what is under it
+    agl = float(p[2] - env.ground_ft(p[None])[0])
+    tc = min(terrain_clearance_ft, agl) if np.isfinite(agl) else terrain_clearance_ft
+    disc = float(env.free_disc_radius_ft(p[None], reach_ft, clearance_ft, max(tc, 0.0))[0])
     # never less than the distance to the first node: the map's arcs are obstacle-free
     first = float(np.linalg.norm(path[1, :2] - p[:2]))
     radius = min(max(disc, min(first, reach_ft), min_radius_ft), reach_ft)

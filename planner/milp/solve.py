@@ -67,11 +67,15 @@ def _specific_parameters(o: SolverOptions) -> str:
                           f"parallel/maxnthreads = {o.threads}",
                           # cutting planes pay off at the root only on these small models:
                           # measured 2x faster with mode binaries, no slower without
-                          "separating/maxrounds = 0", "separating/maxroundsroot = 5"])
+                          "separating/maxrounds = 0", "separating/maxroundsroot = 5",
+                          # presolve costs more than it saves on models whose bounds are
+                          # already tight (the fast build): closed-loop city block 5.7 -> 3.1 s
+                          # of SCIP time over 94 solves, same objectives to 1e-6
+                          "presolving/maxrounds = 0"])
     if o.solver == "highs":
         return "\n".join([f"mip_rel_gap={o.relative_gap!r}", f"mip_abs_gap={o.absolute_gap!r}",
                           f"mip_max_nodes={o.node_limit}", f"threads={o.threads}",
-                          f"random_seed={o.seed}"])
+                          f"random_seed={o.seed}", "output_flag=false", "log_to_console=false"])
     if o.solver == "cp-sat":
         return (f"num_workers:{o.threads} relative_gap_limit:{o.relative_gap!r} "
                 f"absolute_gap_limit:{o.absolute_gap!r} random_seed:{o.seed} "
