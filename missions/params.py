@@ -52,6 +52,8 @@ class CtgParams:
         max(horizontal / node speed, vertical / climb speed) seconds.
     near_obstacle_ft: a node within this horizontal distance of an obstacle
         (one that reaches its altitude) is "near": fine spacing, slow speed.
+    near_above_ft: a node above an obstacle's top by less than this is near it
+        too (flying just over a roof is slow; well above it, not).
     clearance_ft: nodes closer than this to a building or no-fly zone are
         dropped (raised to half the longest arc so that no arc cuts a corner).
     terrain_clearance_ft: nodes less than this above the ground are dropped.
@@ -66,6 +68,7 @@ class CtgParams:
     slow_speed_fps: Positive = 40.0
     climb_speed_fps: Positive = 10.0
     near_obstacle_ft: NonNegative = 100.0
+    near_above_ft: NonNegative = 20.0
     clearance_ft: NonNegative = 20.0
     terrain_clearance_ft: NonNegative = 30.0
     max_window_area_ft2: Positive = 4.0e8
@@ -194,6 +197,8 @@ class GuidanceParams:
     hover_margin_h_ft, hover_margin_z_ft: arrival margins of hover waypoints
         (types 0, 1, 2, 4), ft; a hover waypoint is reached inside them at rest.
     rest_speed_fps: "at rest": horizontal and vertical speed below this, ft/s.
+    brake_accel_fps2: toward a hover waypoint the speed bound is at most
+        sqrt(2 * brake_accel_fps2 * distance left), ft/s^2.
     transition_margin_h_ft, transition_margin_z_ft: the larger arrival margins
         of transition waypoints (types 3, 5, 6, 7), ft.
     next_map_distance_ft: the next waypoint's CTG map is computed when the
@@ -212,6 +217,7 @@ class GuidanceParams:
     hover_margin_h_ft: Positive = 10.0
     hover_margin_z_ft: Positive = 5.0
     rest_speed_fps: Positive = 1.5
+    brake_accel_fps2: Positive = 3.0
     transition_margin_h_ft: Positive = 60.0
     transition_margin_z_ft: Positive = 20.0
     next_map_distance_ft: NonNegative = 300.0

@@ -12,6 +12,10 @@ the waypoint, at the waypoint's height above the ground there.
 
 Either way the step's speed bound is the §2.4.1 table read at the distance
 to the local waypoint (``speed_limit``: ``VehicleModel.speed_limit_fps``).
+Toward a hover waypoint the sequencer also caps it with the braking speed
+for the distance left along the route (:func:`approach_speed_fps`): the
+table alone, read at a local waypoint short of the goal, lets the vehicle
+arrive too fast to stop when the goal enters the free disc late.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ class LocalGoal:
     distance_ft: float             # from the predicted position
     disc_radius_ft: float          # radius of the free disc (inf for straight legs)
     final: bool                    # the goal is the waypoint itself
+    remaining_ft: float = np.inf   # along the route, from the predicted position to the waypoint
 
 
 def point_along(path: NDArray, start: NDArray, radius_ft: float) -> tuple[NDArray, bool]:
@@ -75,15 +80,21 @@ def ctg_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft
     first = float(np.linalg.norm(path[1, :2] - p[:2]))
     radius = min(max(disc, min(first, reach_ft), min_radius_ft), reach_ft)
     goal, final = point_along(path, p, radius)
+    # the disc is horizontal, at the vehicle's altitude: a route that climbs or descends
+    # past an obstacle's top needs the straight way to the local waypoint checked too
+    while radius > min_radius_ft and env.segment_blocked(p[None], goal[None], clearance_ft, 0.0)[0]:
+        radius *= 0.7
+        goal, final = point_along(path, p, radius)
     dist = float(np.linalg.norm(goal - p))
-    return LocalGoal(goal, speed_limit(dist), dist, disc, final)
+    remaining = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    return LocalGoal(goal, speed_limit(dist), dist, disc, final, remaining)
 
 
 def straight_local_goal(position_ft: NDArray, target_ft: NDArray,
                         speed_limit: Callable[[float], float]) -> LocalGoal:
     """Types 0 and 3: the waypoint itself, obstacles ignored (thesis §4.3.2)."""
     dist = float(np.linalg.norm(np.asarray(target_ft) - position_ft))
-    return LocalGoal(np.asarray(target_ft, float), speed_limit(dist), dist, np.inf, True)
+    return LocalGoal(np.asarray(target_ft, float), speed_limit(dist), dist, np.inf, True, dist)
 
 
 def contour_local_goal(position_ft: NDArray, target_ne_ft: NDArray, lookahead_ft: float
@@ -95,3 +106,10 @@ def contour_local_goal(position_ft: NDArray, target_ne_ft: NDArray, lookahead_ft
     if dist <= lookahead_ft:
         return np.asarray(target_ne_ft, float), True
     return p + d * (lookahead_ft / dist), False
+
+
+def approach_speed_fps(remaining_ft: float, brake_accel_fps2: float,
+                       speed_limit: Callable[[float], float]) -> float:
+    """Speed from which a vehicle can still stop in ``remaining_ft``: min(table, sqrt(2 a d))."""
+    d = max(float(remaining_ft), 0.0)
+    return min(speed_limit(d), float(np.sqrt(2.0 * brake_accel_fps2 * d)) + 1.0)

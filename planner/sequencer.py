@@ -29,7 +29,8 @@ from ..terrain.world import World
 from .ctg_cache import CtgCache
 from .events import Change
 from .guidance import ContourTask, GoTask, Task, ThroughTask
-from .local_goal import contour_local_goal, ctg_local_goal, straight_local_goal
+from .local_goal import (approach_speed_fps, contour_local_goal, ctg_local_goal,
+                         straight_local_goal)
 from .vehicle import VehicleModel
 
 
@@ -209,7 +210,9 @@ class Sequencer:
                 d = float(np.linalg.norm(goals[-1] - xp[:3]))
                 return ThroughTask(goals, vehicle.speed_limit_fps(d), *margins)
             lg = straight_local_goal(xp[:3], target, vehicle.speed_limit_fps)
-            return GoTask(lg.goal_ft, lg.max_speed_fps, *margins, wp.type.hover)
+            bound = approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
+                                       vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
+            return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
         if env == "contour":
             return self._contour_task(world, wp, xp, target, margins, vehicle)
         ctg = self.cache.get(world, wp.name, xp[:3], "leg")
@@ -224,9 +227,13 @@ class Sequencer:
         if lg is None:
             return NoTask(f"no route on the CTG map of {wp.name} from north {xp[0]:.0f} ft, "
                           f"east {xp[1]:.0f} ft, alt {xp[2]:.0f} ft")
+        bound = lg.max_speed_fps
+        if wp.type.hover:
+            bound = min(bound, approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
+                                                  vehicle.speed_limit_fps))
         if lg.final:
-            return GoTask(lg.goal_ft, lg.max_speed_fps, *margins, wp.type.hover)
-        return GoTask(lg.goal_ft, lg.max_speed_fps, g.hover_margin_h_ft, g.hover_margin_z_ft, False)
+            return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
+        return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False)
 
     def _next_waypoint(self, world: World) -> Waypoint | None:
         wps = world.mission.waypoints

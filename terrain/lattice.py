@@ -179,7 +179,7 @@ def decompose_on_ground(env: Environment, window: Window, ctg: CtgParams,
     with np.errstate(invalid="ignore"):
         above_ground = z >= ground[None] + ctg.terrain_clearance_ft   # NaN ground -> False
     free = above_ground & (z > top_block[None] + clearance)
-    near = z <= top_near[None] + ctg.near_obstacle_ft
+    near = z <= top_near[None] + ctg.near_above_ft
     r = window.refine
     coarse = ((np.arange(window.ni) % r) == 0)[:, None] & ((np.arange(window.nj) % r) == 0)[None]
     active = free & (coarse[None] | near)

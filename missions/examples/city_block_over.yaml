@@ -11,7 +11,7 @@ buildings:
   - {name: T1, north_ft: 1900, east_ft: 900, length_ft: 500, width_ft: 300, height_ft: 200, heading_deg: 30}
   - {name: T2, north_ft: 1600, east_ft: 1500, length_ft: 400, width_ft: 250, height_ft: 180, heading_deg: 0}
   - {name: T3, north_ft: 2200, east_ft: 1950, length_ft: 300, width_ft: 300, height_ft: 160, heading_deg: 45}
-  - {name: L1, north_ft: 600, east_ft: 1000, length_ft: 450, width_ft: 250, height_ft: 35, heading_deg: 0}
-  - {name: L2, north_ft: 800, east_ft: 1700, length_ft: 300, width_ft: 200, height_ft: 40, heading_deg: 15}
+  - {name: L1, north_ft: 650, east_ft: 950, length_ft: 1400, width_ft: 150, height_ft: 35, heading_deg: 157}
+  - {name: L2, north_ft: 800, east_ft: 1850, length_ft: 1000, width_ft: 150, height_ft: 40, heading_deg: 157}
 waypoints:
   - {name: GOAL, type: 1, north_ft: 1150, east_ft: 2300, alt_ft: 32.8, alt_ref: msl}
