@@ -88,7 +88,7 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None) -> Iterator[R
     seq = Sequencer(world, cache)
     wind = Wind(world.mission.params, seed)
     events = sorted(world.mission.events, key=lambda e: e.at_s)
-    x, command = initial_state(world), np.zeros(3)
+    x, command, recent = initial_state(world), np.zeros(3), None
     last_good: tuple[int, NDArray] | None = None      # (step it was solved at, its inputs)
     failures, k = 0, 0
     while True:
@@ -108,7 +108,7 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None) -> Iterator[R
                 wind.reconfigure(world.mission.params)
             seq.on_change(world, change, x)
             yield EventRecord(t, change.description, tuple(dropped))
-        for tr in seq.advance(world, x):
+        for tr in seq.advance(world, x, recent):
             yield TransitionRecord(t, tr)
         if seq.done:
             yield Outcome("completed", t)
@@ -141,6 +141,7 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None) -> Iterator[R
                           f"(last: {step.message})")
             return
         x, samples = _integrate(models.truth, wind, x, command, t, dt, seq.phase)
+        recent = samples.states
         c = clearances(world.env, samples.states)
         samples = replace(samples, building_ft=c.building_ft, zone_ft=c.zone_ft,
                           terrain_ft=c.terrain_ft)
@@ -164,8 +165,11 @@ def _plan_step(world: World, seq: Sequencer, models: _Models, xp: NDArray, t: fl
         shift = k - j + 1
         if shift < len(inputs):
             hint = np.vstack([inputs[shift:], np.repeat(inputs[-1:], shift, axis=0)])
-    return solve_task(task, models.vehicle, models.vehicle2, xp, models.settings,
-                      models.options, hint), task
+    try:
+        return solve_task(task, models.vehicle, models.vehicle2, xp, models.settings,
+                          models.options, hint), task
+    except Exception as exc:  # noqa: BLE001 - a failed step falls back; it never ends the run
+        return StepPlan((), None, None, f"planning error: {type(exc).__name__}: {exc}"), task
 
 
 def _fallback(last_good, k: int, xp: NDArray, models: _Models) -> tuple[NDArray, str]:

@@ -81,12 +81,14 @@ class Sequencer:
         wps = world.mission.waypoints
         return wps[self.p.index] if self.p.phase == "leg" and self.p.index < len(wps) else None
 
-    def advance(self, world: World, x: NDArray) -> list[Transition]:
+    def advance(self, world: World, x: NDArray, recent: NDArray | None = None) -> list[Transition]:
+        """Move on, on the measured state ``x`` (and ``recent`` truth samples, (n, 9), for
+        transition waypoints passed at speed between two planning steps)."""
         self.p.transitions = []
         if self.p.phase == "takeoff":
             self._advance_takeoff(world, x)
         elif self.p.phase == "leg":
-            self._advance_leg(world, x)
+            self._advance_leg(world, x, recent)
         elif self.p.phase == "landing":
             self._advance_landing(world, x)
         return self.p.transitions
@@ -119,7 +121,7 @@ class Sequencer:
             self.p.phase, self.p.stage = "done", ""
             self._note("phase", "done", "mission complete")
 
-    def _advance_leg(self, world: World, x: NDArray) -> None:
+    def _advance_leg(self, world: World, x: NDArray, recent: NDArray | None) -> None:
         wp = self.current(world)
         if wp is None:
             self._finish(world)
@@ -131,7 +133,10 @@ class Sequencer:
             arrived = dh <= g.hover_margin_h_ft and dz <= g.hover_margin_z_ft and _at_rest(
                 x, g.rest_speed_fps)
         else:
-            arrived = dh <= g.transition_margin_h_ft and dz <= g.transition_margin_z_ft
+            pts = x[None, :3] if recent is None else np.vstack([recent[:, :3], x[None, :3]])
+            inside = (np.linalg.norm(pts[:, :2] - target[:2], axis=1) <= g.transition_margin_h_ft) \
+                & (np.abs(pts[:, 2] - target[2]) <= g.transition_margin_z_ft)
+            arrived = bool(inside.any())
         if arrived:
             self._note("arrival", wp.name, f"type {int(wp.type)}, {dh:.1f} ft off, "
                        f"{float(np.linalg.norm(x[3:5])):.1f} ft/s")
@@ -207,8 +212,12 @@ class Sequencer:
             nxt = self._next_waypoint(world)
             if wp.type == WaypointType.SIMPLE_TRANSITION and nxt is not None:
                 goals = np.array([target, world.position_ft(nxt)])
-                d = float(np.linalg.norm(goals[-1] - xp[:3]))
-                return ThroughTask(goals, vehicle.speed_limit_fps(d), *margins)
+                route = float(np.linalg.norm(goals[0] - xp[:3]) + np.linalg.norm(goals[1] - goals[0]))
+                # eq. 3.21 rewards only the second arrival: with the second waypoint beyond the
+                # horizon's reach every plan passes the first "later", and the closed loop
+                # never gets there; then fly to the first alone (and pass it)
+                if route <= reach:
+                    return ThroughTask(goals, vehicle.speed_limit_fps(route), *margins)
             lg = straight_local_goal(xp[:3], target, vehicle.speed_limit_fps)
             bound = approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
                                        vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps

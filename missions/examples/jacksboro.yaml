@@ -24,5 +24,5 @@ waypoints:
   - {name: HOME, type: 0, lat: 36.5790, lon: -84.1680, alt_ft: 200, alt_ref: agl}
 landing: normal
 events:
-  - {at_s: 90, add_no_fly_zone: {name: Z2, lat: 36.6010, lon: -84.1250, radius_ft: 400}}
+  - {at_s: 170, add_no_fly_zone: {name: Z2, lat: 36.6018, lon: -84.1386, radius_ft: 400}}
   - {at_s: 150, move_waypoint: {name: W4, lat: 36.5760, lon: -84.1220, alt_ft: 150, alt_ref: agl}}
