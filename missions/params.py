@@ -211,6 +211,9 @@ class GuidanceParams:
     contour_max_segments: alpha_nbrlim of the terrain fit (eq. 3.27).
     contour_cross_gain_per_s: gain of the command that damps the velocity
         across the contour plane (the plane's MILP cannot see it), 1/s.
+    contour_slope_lookahead_ft: how far ahead the terrain sets the contour speed
+        bound (the climb or descent the vehicle can still fly), ft.
+    contour_min_speed_fps: that bound is never below this, ft/s.
     max_consecutive_failures: abort after this many failed solves in a row.
     """
 
@@ -227,6 +230,8 @@ class GuidanceParams:
     contour_sample_ft: Positive = 50.0
     contour_max_segments: Annotated[int, Field(ge=1, le=20)] = 5
     contour_cross_gain_per_s: NonNegative = 0.5
+    contour_slope_lookahead_ft: Positive = 2000.0
+    contour_min_speed_fps: Positive = 10.0
     max_consecutive_failures: Annotated[int, Field(ge=1)] = 5
 
 

@@ -124,11 +124,12 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
                n_binaries=m.n_binaries, n_rows=m.n_rows, message=fit_r.message)
     if not fit.ok:
         return StepPlan((fit,), None, None, f"terrain fit failed: {fit.status} {fit.message}".strip())
-    z_model, _ = fitted_profile(fit_f, fit_r.x)
+    z_fit, slopes = fitted_profile(fit_f, fit_r.x)
+    w_model, z_model = breakpoints(task.w_ft, z_fit, slopes)
     d = task.direction_ne
     x2 = _to_plane(state0, task.origin_ne_ft, d)
     goal_z = float(z_model[-1]) + task.height_ft
-    p = Contour(vehicle2, x2, np.array([task.goal_w_ft, goal_z]), task.w_ft, z_model,
+    p = Contour(vehicle2, x2, np.array([task.goal_w_ft, goal_z]), w_model, z_model,
                 task.height_ft, task.margin_plus_ft, task.margin_minus_ft,
                 max_speed_h_fps=task.max_speed_fps, margin_w_ft=task.margin_w_ft,
                 margin_z_ft=task.margin_z_ft, stay=task.stay)
@@ -139,6 +140,18 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
                         f"contour: {plan.status} {plan.message}".strip())
     states, inputs = _from_plane(plan.states, plan.inputs, state0, task, vehicle2)
     return StepPlan((fit, plan), states, inputs)
+
+
+def breakpoints(w: NDArray, z: NDArray, slopes: NDArray, tol: float = 1e-6
+                ) -> tuple[NDArray, NDArray]:
+    """The fitted profile's ends and slope changes only (thesis: "selects 6 points").
+
+    The contour MILP needs one location binary per segment and step, so it is
+    given the at most alpha_nbrlim + 1 points that define the fitted model.
+    """
+    change = np.abs(np.diff(slopes)) > tol * np.maximum(1.0, np.abs(slopes[1:]))
+    keep = np.concatenate([[True], change, [True]])
+    return np.asarray(w)[keep], np.asarray(z)[keep]
 
 
 def _to_plane(x: NDArray, origin: NDArray, d: NDArray) -> NDArray:

@@ -310,10 +310,39 @@ class Sequencer:
         if np.isnan(ground).any():
             return NoTask(f"terrain unknown along the contour line to {wp.name}")
         mh, mz = margins if final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
+        bound = min(vehicle.speed_limit_fps(w_goal),
+                    self._climb_bound_fps(world, xp, target, height, vehicle))
+        if wp.type.hover:
+            bound = min(bound, approach_speed_fps(dist, g.brake_accel_fps2, vehicle.speed_limit_fps))
         return ContourTask(xp[:2].copy(), d, w_goal, w, ground, height,
                            g.contour_margin_plus_ft, g.contour_margin_minus_ft,
-                           g.contour_max_segments, vehicle.speed_limit_fps(w_goal), mh, mz,
+                           g.contour_max_segments, bound, mh, mz,
                            final and wp.type.hover, g.contour_cross_gain_per_s)
+
+    def _climb_bound_fps(self, world: World, xp: NDArray, target: NDArray, height: float,
+                         vehicle: VehicleModel) -> float:
+        """Contour: the speed at which the climb or descent ahead can still be flown.
+
+        Every point at distance s ahead on the line (up to contour_slope_lookahead_ft)
+        needs |dz| - margin of altitude change; at the vertical speed limit that
+        takes (|dz| - margin) / vz, so the horizontal speed is at most
+        s * vz / (|dz| - margin). The thesis's table alone lets the vehicle meet a
+        valley or a ridge of the real DEM faster than it can follow it.
+        """
+        g = world.mission.params.guidance
+        d = target[:2] - xp[:2]
+        span = min(float(np.linalg.norm(d)), g.contour_slope_lookahead_ft)
+        if span < g.contour_sample_ft:
+            return np.inf
+        s = np.arange(g.contour_sample_ft, span + 1e-9, g.contour_sample_ft)
+        pts = xp[:2] + np.outer(s, d / np.linalg.norm(d))
+        dz = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False) + height - xp[2]
+        need = np.where(dz > 0, dz - g.contour_margin_plus_ft, -dz - g.contour_margin_minus_ft)
+        vz = np.where(dz > 0, vehicle.max_speed_z_fps, -vehicle.min_speed_z_fps)
+        ok = np.isfinite(need) & (need > 0)
+        if not ok.any():
+            return np.inf
+        return max(float(np.min(s[ok] * vz[ok] / need[ok])), g.contour_min_speed_fps)
 
 
 def _at_rest(x: NDArray, speed_fps: float) -> bool:

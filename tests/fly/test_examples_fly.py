@@ -1,0 +1,87 @@
+"""Every example mission flies to completion, safely, doing what its file says."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from ctgplan.missions.loader import load_mission
+from ctgplan.terrain.obstacles import building_footprint
+
+from .conftest import EXAMPLES
+
+ALL = ["city_block.yaml", "city_block_over.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml"]
+
+
+@pytest.mark.parametrize("mission", ALL)
+def test_example_completes_with_zero_incursions(flown, mission):
+    f = flown(mission)
+    assert f.exit_code == 0, f.output
+    s = f.summary
+    assert s["outcome"] == "completed" and s["incursions"] == 0 and s["fallbacks"] == 0
+    assert s["solve_status"] == {"optimal": s["solves"]}
+    # the summary agrees with the log it was computed from
+    assert not f.log.truncated and f.log.outcome["status"] == "completed"
+    assert f.log.outcome["t_s"] == s["mission_time_s"]
+    assert len(f.log.messages("/ctgplan/incursion")) == 0
+    names = {a["waypoint"] for a in s["arrivals"]}
+    assert {w.name for w in load_mission(EXAMPLES / mission).waypoints} <= names
+
+
+def _inside(states, b):
+    fp = building_footprint(b)
+    return shapely.contains_xy(fp, states[:, 0], states[:, 1])
+
+
+def test_city_block_from_eq_2_34_goes_around_the_tall_buildings(flown):
+    f = flown("city_block.yaml")
+    m = load_mission(EXAMPLES / "city_block.yaml")
+    x = f.states()
+    for b in m.buildings:
+        if b.name.startswith("T"):
+            assert not _inside(x, b).any(), f"flew over tall building {b.name}"
+    assert x[:, 2].max() < min(b.height_ft for b in m.buildings if b.name.startswith("T"))
+    assert f.summary["min_clearance"]["buildings_ft"] > m.params.ctg.clearance_ft
+
+
+def test_city_block_from_eq_2_35_flies_over_the_low_buildings(flown):
+    f = flown("city_block_over.yaml")
+    m = load_mission(EXAMPLES / "city_block_over.yaml")
+    x = f.states()
+    for b in m.buildings:
+        if b.name.startswith("L"):
+            over = _inside(x, b)
+            assert over.any(), f"went around low building {b.name}"
+            assert (x[over, 2] > b.height_ft + 10.0).all()
+    assert f.summary["min_clearance"]["buildings_ft"] > 10.0
+
+
+def test_goal_behind_a_u_shaped_building_is_reached(flown):
+    m = load_mission(EXAMPLES / "u_trap.yaml")
+    start = np.array([m.start.north_ft, m.start.east_ft])
+    goal = np.array([m.waypoints[0].north_ft, m.waypoints[0].east_ft])
+    base = next(b for b in m.buildings if b.name == "BASE")
+    # heading straight for the goal runs into the pocket of the U
+    assert shapely.intersects(shapely.LineString([start, goal]), building_footprint(base))
+    f = flown("u_trap.yaml")
+    assert f.summary["outcome"] == "completed" and f.summary["incursions"] == 0
+    x = f.states()
+    assert np.hypot(*(x[-1, :2] - goal)) <= m.params.guidance.hover_margin_h_ft
+    # it went around an arm: somewhere beside the U, farther out than the arms
+    assert np.abs(x[:, 1]).max() > 310 + 40
+
+
+def test_pop_up_building_drops_the_map_and_is_avoided(flown):
+    f = flown("city_tour.yaml")
+    events = f.log.messages("/ctgplan/event")
+    assert [e["description"] for e in events] == ["add building POP"]
+    assert events[0]["maps_dropped"] == ["E2"]
+    maps = f.log.messages("/ctgplan/map")
+    assert any(m["note"]["waypoint"] == "E2" and m["t_s"] == events[0]["t_s"] for m in maps)
+    m = load_mission(EXAMPLES / "city_tour.yaml")
+    pop = m.events[0].action.building
+    x, t = f.states(), f.times()
+    after = t >= m.events[0].at_s
+    d = shapely.distance(building_footprint(pop), shapely.points(x[after, :2]))
+    assert d.min() > m.params.ctg.clearance_ft
