@@ -1,0 +1,122 @@
+"""What each waypoint type, take-off and landing mode does, read from the flown logs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ctgplan.missions.loader import load_mission
+from ctgplan.missions.model import WaypointType
+
+from .conftest import EXAMPLES
+
+
+def _state_at(f, t_s):
+    t, x = f.times(), f.states()
+    return x[np.searchsorted(t, t_s - 1e-9)]
+
+
+@pytest.mark.parametrize("mission", ["jacksboro.yaml", "city_tour.yaml"])
+def test_hover_waypoints_end_at_rest_and_transitions_pass_at_speed(flown, mission):
+    f = flown(mission)
+    m = load_mission(EXAMPLES / mission)
+    g = m.params.guidance
+    types = {w.name: w.type for w in m.waypoints}
+    arrivals = f.transitions("arrival")
+    assert [a["transition"]["name"] for a in arrivals] == [w.name for w in m.waypoints]
+    for a in arrivals:
+        x = _state_at(f, a["t_s"])
+        speed = float(np.hypot(x[3], x[4]))
+        if types[a["transition"]["name"]].hover:
+            assert speed <= g.rest_speed_fps and abs(x[5]) <= g.rest_speed_fps, a
+        else:
+            assert speed > 20.0, a          # passed without stopping
+
+
+def test_contour_legs_stay_in_their_band_above_the_ground(flown):
+    f = flown("jacksboro.yaml")
+    m = load_mission(EXAMPLES / "jacksboro.yaml")
+    g = m.params.guidance
+    steps = f.log.messages("/ctgplan/step")
+    states = f.log.messages("/ctgplan/state")
+    contour = {w.name: w for w in m.waypoints if w.type in (WaypointType.CONTOUR_HOVER,
+                                                           WaypointType.CONTOUR_TRANSITION)}
+    assert len(contour) == 2
+    for name, w in contour.items():
+        leg = [(s, st) for s, st in zip(steps, states) if s["waypoint"] == name]
+        assert all(s["task"] in ("contour", "go") for s, _ in leg)
+        assert sum(s["task"] == "contour" for s, _ in leg) > 20
+        t0 = leg[0][0]["t_s"]
+        agl = np.concatenate([[float(v) for v in st["terrain_ft"]] for s, st in leg
+                              if s["t_s"] >= t0 + 10 and s["task"] == "contour"])
+        # the band is soft and flown over the fitted (raised) model: 5 ft of slack
+        assert agl.min() >= w.alt_ft - g.contour_margin_minus_ft - 5.0, name
+        assert agl.max() <= w.alt_ft + g.contour_margin_plus_ft + 5.0, name
+        # and every contour step fitted the terrain and flew the contour MILP
+        forms = {q["formulation"] for s, _ in leg for q in s["solves"] if s["task"] == "contour"}
+        assert forms == {"terrain_fit", "contour"}
+
+
+def _phase_rows(f, prefix):
+    ph = f.phases()
+    return np.char.startswith(ph.astype(str), prefix)
+
+
+def _assert_rate(f, sel, lo, hi, settle_s=0.0):
+    """The MILP bounds the vertical speed at its planning steps (whole seconds); between
+    them the lagged acceleration overshoots a little (40 %, at least 0.5 ft/s). ``settle_s``:
+    the time a new stage needs to slow from the previous stage's rate."""
+    x, t = f.states(), f.times()
+    sel = sel & (t >= t[sel][0] + settle_s)
+    whole = np.isclose(t, np.round(t))
+    vz = x[sel & whole, 5]
+    assert vz.min() >= lo - 0.05 and vz.max() <= hi + 0.05
+    slack = max(0.4 * max(abs(lo), abs(hi)), 0.5)
+    assert x[sel, 5].min() >= lo - slack and x[sel, 5].max() <= hi + slack
+
+
+def test_normal_take_off_climbs_at_2_fps_to_100_ft_and_hovers(flown):
+    f = flown("jacksboro.yaml")
+    tp = load_mission(EXAMPLES / "jacksboro.yaml").params.takeoff
+    x, sel = f.states(), _phase_rows(f, "takeoff")
+    _assert_rate(f, sel, -0.1, tp.normal_climb_fps)
+    end = f.transitions("phase")[0]
+    assert end["transition"]["detail"] == "take-off complete"
+    last = _state_at(f, end["t_s"])
+    ground0 = x[0, 2]
+    assert abs(last[2] - ground0 - tp.normal_height_ft) <= 5.0 and abs(last[5]) < 1.5
+    assert end["t_s"] >= tp.normal_height_ft / tp.normal_climb_fps
+
+
+def test_fast_take_off_goes_straight_on_at_50_ft(flown):
+    f = flown("city_tour.yaml")
+    tp = load_mission(EXAMPLES / "city_tour.yaml").params.takeoff
+    x, sel = f.states(), _phase_rows(f, "takeoff")
+    _assert_rate(f, sel, -0.1, tp.fast_climb_fps)
+    end = f.transitions("phase")[0]
+    assert end["transition"]["detail"] == "take-off (fast) complete"
+    assert _state_at(f, end["t_s"])[2] >= tp.fast_height_ft - 1.0
+    # the first leg's map was computed during the climb
+    maps = f.log.messages("/ctgplan/map")
+    assert maps[0]["note"]["reason"].startswith("fast take-off") and maps[0]["t_s"] < end["t_s"]
+
+
+@pytest.mark.parametrize("mission,fast", [("jacksboro.yaml", False), ("city_tour.yaml", True)])
+def test_landing_stages_rates_and_touchdown(flown, mission, fast):
+    f = flown(mission)
+    m = load_mission(EXAMPLES / mission)
+    lp = m.params.landing
+    stages = [p["transition"]["name"] for p in f.transitions("phase") if
+              p["transition"]["name"].startswith("landing")]
+    assert stages[:4] == ["landing:approach", "landing:descend", "landing:low", "landing:final"]
+    x, ph = f.states(), f.phases().astype(str)
+    descent = lp.fast_descent_fps if fast else lp.descent_fps
+    for stage, rate in (("landing:descend", descent), ("landing:low", descent),
+                        ("landing:final", lp.final_descent_fps)):
+        _assert_rate(f, ph == stage, -rate, 0.5, settle_s=3.0)
+    touch = f.transitions("touchdown")
+    assert len(touch) == 1
+    last = x[-1]
+    wp = m.waypoints[-1]
+    assert np.hypot(last[0] - wp.north_ft, last[1] - wp.east_ft) <= lp.recentre_radius_ft
+    assert f.summary["min_clearance"]["terrain_all_phases_ft"] >= -0.5
