@@ -60,7 +60,10 @@ class BigM:
         top, _ = row_big_m(lb, ub, cols, coefs)
         if not np.all(np.isfinite(top)):
             raise ValueError("a relaxed row has unbounded variables: give them bounds")
-        return np.maximum(top - rhs, 0.0) + 1e-6
+        # a row the box already satisfies needs no M: 0 takes the binary out of it (an M
+        # of 1e-6 next to O(1) coefficients gave SCIP "unresolved numerical troubles")
+        m = top - rhs
+        return np.where(m > 0.0, m + 1e-6, 0.0)
 
 
 def add_initial_state(mb: ModelBuilder, state: NDArray, state0: NDArray) -> None:

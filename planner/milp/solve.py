@@ -14,7 +14,7 @@ limit is hit (reported as such).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 
 import numpy as np
@@ -60,7 +60,14 @@ class SolveResult:
     hinted: bool = False
 
 
-def _specific_parameters(o: SolverOptions) -> str:
+# Presolve costs more than it saves on models with few binaries whose bounds the fast
+# build already tightened: closed-loop city block 5.7 -> 3.1 s of SCIP time over 94
+# solves (16 arrival binaries each), same objectives to 1e-6. With mode binaries
+# (hundreds) presolve pays off: without it distinct-mode solves run into their budget.
+PRESOLVE_MIN_BINARIES = 48
+
+
+def _specific_parameters(o: SolverOptions, presolve: bool = True) -> str:
     if o.solver == "scip":
         return "\n".join([f"limits/gap = {o.relative_gap!r}", f"limits/absgap = {o.absolute_gap!r}",
                           f"limits/nodes = {o.node_limit}", f"randomization/randomseedshift = {o.seed}",
@@ -68,10 +75,10 @@ def _specific_parameters(o: SolverOptions) -> str:
                           # cutting planes pay off at the root only on these small models:
                           # measured 2x faster with mode binaries, no slower without
                           "separating/maxrounds = 0", "separating/maxroundsroot = 5",
-                          # presolve costs more than it saves on models whose bounds are
-                          # already tight (the fast build): closed-loop city block 5.7 -> 3.1 s
-                          # of SCIP time over 94 solves, same objectives to 1e-6
-                          "presolving/maxrounds = 0"])
+                          # Ctrl-C belongs to ctgplan (finish the log, exit 130): SCIP would
+                          # swallow it and just end the solve in progress
+                          "misc/catchctrlc = FALSE"]
+                         + ([] if presolve else ["presolving/maxrounds = 0"]))
     if o.solver == "highs":
         return "\n".join([f"mip_rel_gap={o.relative_gap!r}", f"mip_abs_gap={o.absolute_gap!r}",
                           f"mip_max_nodes={o.node_limit}", f"threads={o.threads}",
@@ -96,10 +103,22 @@ def solve_model(model: MilpModel, options: SolverOptions = SolverOptions(),
             status, x, obj, msg, hinted = _solve_cbc(model, options)
         else:
             status, x, obj, msg, hinted = _solve_model_builder(model, options, hint)
+            if hinted and status in (SolveStatus.NO_SOLUTION, SolveStatus.ABNORMAL):
+                # SCIP can stop on "unresolved numerical troubles" along the path a hint
+                # sends it down (seen in closed loop); the same model solves cold
+                spent = time.perf_counter() - t0
+                retry = replace(options, time_limit_s=max(options.time_limit_s - spent, 0.05))
+                status, x, obj, msg2, hinted = _solve_model_builder(model, retry, None)
+                msg = f"hinted solve failed ({status_name(msg) or 'no solution'}); solved again " \
+                      f"without the hint" + (f": {msg2}" if msg2 else "")
     except Exception as exc:  # noqa: BLE001 - a solver failure must never crash a run
         status, x, obj, msg, hinted = (SolveStatus.ABNORMAL, None, np.nan,
                                        f"{type(exc).__name__}: {exc}", False)
     return SolveResult(status, x, obj, time.perf_counter() - t0, options.solver, msg, hinted)
+
+
+def status_name(message: str) -> str:
+    return message.split(":")[0] if message else ""
 
 
 def _model_builder(model: MilpModel):
@@ -124,7 +143,8 @@ def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | Non
     if not solver.solver_is_supported():
         return SolveStatus.ABNORMAL, None, np.nan, f"{o.solver} is not available", False
     solver.set_time_limit_in_seconds(o.time_limit_s)
-    solver.set_solver_specific_parameters(_specific_parameters(o))
+    solver.set_solver_specific_parameters(
+        _specific_parameters(o, presolve=model.n_binaries >= PRESOLVE_MIN_BINARIES))
     # HiGHS crashes (segfault) on hints through OR-Tools 9.15's model builder: never give it one
     hinted = hint is not None and o.solver != "highs"
     if hinted:

@@ -1,0 +1,165 @@
+"""``ctgplan fly`` as a user and a CI pipeline run it: reproducibility, failures, signals."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ctgplan.reports import log_topics as lt
+from ctgplan.reports.log_reader import read_log
+
+from ctgplan.cli.app import app
+
+from .conftest import EXAMPLES, runner
+
+WINDY = """
+planner:
+  simulation: {wind_speed_fps: 15, wind_from_deg: 250, gust_fps: 6, gust_tau_s: 4}
+"""
+
+
+def _mission(tmp_path: Path, base: str, extra: str, name: str = "m.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text((EXAMPLES / base).read_text() + extra)
+    return path
+
+
+def _fly_file(out: Path, mission: Path, *args: str):
+    result = runner.invoke(app, ["fly", str(mission), "--out", str(out), *args])
+    summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
+    return result, summary, out
+
+
+@pytest.fixture(scope="module")
+def windy(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("windy")
+    mission = _mission(tmp, "u_trap.yaml", WINDY)
+    runs = {}
+    for label, seed in (("a", 7), ("b", 7), ("c", 8)):
+        runs[label] = _fly_file(tmp / label, mission, "--seed", str(seed))
+    return runs
+
+
+def test_same_seed_gives_the_same_flight_bit_for_bit(windy):
+    (ra, sa, oa), (rb, sb, ob) = windy["a"], windy["b"]
+    assert ra.exit_code == rb.exit_code == 0, ra.output
+    la, lb = read_log(oa / "run.mcap"), read_log(ob / "run.mcap")
+    for topic in lt.DETERMINISTIC_TOPICS:
+        assert la.messages(topic) == lb.messages(topic), topic
+    assert len(la.messages(lt.STATE)) > 30
+    # the wall-clock measurements are on their own topic, and they do differ
+    assert la.messages(lt.TIMING) != lb.messages(lt.TIMING)
+    assert sa["mission_time_s"] == sb["mission_time_s"] and sa["arrivals"] == sb["arrivals"]
+
+
+def test_another_seed_changes_the_gusts_and_the_flight(windy):
+    la, lc = read_log(windy["a"][2] / "run.mcap"), read_log(windy["c"][2] / "run.mcap")
+    wa = np.concatenate([m["wind_fps"] for m in la.messages(lt.STATE)])
+    wc = np.concatenate([m["wind_fps"] for m in lc.messages(lt.STATE)])
+    n = min(len(wa), len(wc))
+    assert not np.allclose(wa[:n], wc[:n])
+    # steady wind from 250 deg blows toward 70 deg: positive north and east components
+    assert wa[:, 0].mean() > 0 and wa[:, 1].mean() > 0
+    assert windy["c"][1]["outcome"] == "completed" and windy["c"][1]["incursions"] == 0
+
+
+def test_forced_solver_failures_fall_back_and_the_run_goes_on(tmp_path):
+    mission = _mission(tmp_path, "u_trap.yaml",
+                       "\nplanner:\n  simulation: {fail_solves_at_s: [10, 11, 12]}\n")
+    result, s, _ = _fly_file(tmp_path / "out", mission)
+    assert result.exit_code == 3, result.output          # completed, with fallbacks
+    assert s["outcome"] == "completed" and s["fallbacks"] == 3
+    assert s["fallback_steps"] == [10.0, 11.0, 12.0]
+    log = read_log(tmp_path / "out" / "run.mcap")
+    steps = {m["t_s"]: m for m in log.messages(lt.STEP)}
+    for t in (10.0, 11.0, 12.0):
+        assert steps[t]["fallback"] == "plan" and steps[t]["message"] == "injected solver failure"
+    # the rest of the last good plan (solved at t = 9) is flown: its commands 1, 2, 3
+    plan9 = steps[9.0]
+    assert steps[10.0]["command"] != plan9["command"]
+
+
+def test_too_many_failures_abort_with_exit_5(tmp_path):
+    fails = ", ".join(str(t) for t in range(3, 30))
+    mission = _mission(tmp_path, "u_trap.yaml", f"\nplanner:\n  simulation: {{fail_solves_at_s: [{fails}]}}\n")
+    result, s, _ = _fly_file(tmp_path / "out", mission)
+    assert result.exit_code == 5, result.output
+    assert s["outcome"] == "aborted" and "5 planning failures in a row" in s["reason"]
+    steps = read_log(tmp_path / "out" / "run.mcap").messages(lt.STEP)
+    # 15 plan steps of the last good plan would be available: the abort comes first
+    assert [m["fallback"] for m in steps[-5:]] == ["plan"] * 5
+
+
+def test_refuses_to_overwrite_without_the_flag(tmp_path, flown):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "run.mcap").write_bytes(b"old")
+    result = runner.invoke(app, ["fly", str(EXAMPLES / "u_trap.yaml"), "--out", str(out)])
+    assert result.exit_code == 2
+    assert "--overwrite" in result.stderr and (out / "run.mcap").read_bytes() == b"old"
+
+
+def test_json_summary_and_options(tmp_path):
+    result = runner.invoke(app, ["fly", str(EXAMPLES / "u_trap.yaml"), "--out", str(tmp_path),
+                                 "--json", "--horizon", "10", "--max-sim-s", "20"])
+    assert result.exit_code == 5                            # timed out
+    s = json.loads(result.stdout)
+    assert s["outcome"] == "timed_out" and s["mission_time_s"] == 20.0
+    assert s == json.loads((tmp_path / "summary.json").read_text())
+    log = read_log(tmp_path / "run.mcap")
+    params = json.loads(log.attachments["params.json"])
+    assert params["milp"]["horizon_steps"] == 10 and params["simulation"]["max_sim_s"] == 20.0
+    assert log.attachments["mission.yaml"] == (EXAMPLES / "u_trap.yaml").read_bytes()
+    assert all(len(m["plan_states"]) == 11 for m in log.messages(lt.STEP))
+
+
+def test_bad_mission_exits_2_with_one_line(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nstart: {north_ft: 0, east_ft: 0, alt_ft: 10}\nwaypoints:\n"
+                   "  - {name: A, type: 8, north_ft: 10, east_ft: 0, alt_ft: 10}\n")
+    result = runner.invoke(app, ["fly", str(bad), "--out", str(tmp_path / "o")])
+    assert result.exit_code == 2
+    assert "waypoints[0] (A)" in result.stderr and "type" in result.stderr
+    assert not (tmp_path / "o" / "run.mcap").exists()
+
+
+def test_help_has_examples():
+    result = runner.invoke(app, ["fly", "--help"])
+    assert result.exit_code == 0
+    assert "ctgplan fly missions/examples/city_block.yaml" in result.output
+    assert "--seed" in result.output and "--overwrite" in result.output
+
+
+def test_interrupted_run_leaves_a_readable_log_and_summary(tmp_path):
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "fly",
+                             str(EXAMPLES / "jacksboro.yaml"), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    part = out / "run.mcap.part"
+    deadline = time.monotonic() + 120
+    # wait until the run is flying: the header (with the terrain attachment) is written,
+    # then flushed chunks of flight make the file grow
+    while time.monotonic() < deadline and not part.exists():
+        time.sleep(0.1)
+    time.sleep(0.5)
+    header = part.stat().st_size
+    while time.monotonic() < deadline and part.stat().st_size < header + 20_000:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err.decode()
+    assert not part.exists()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["outcome"] == "interrupted" and s["reason"] == "interrupted by a signal"
+    log = read_log(out / "run.mcap")
+    assert not log.truncated and log.outcome["status"] == "interrupted"
+    assert s["mission_time_s"] > 0 and s["planning_steps"] == len(log.messages(lt.STEP)) > 0
