@@ -1,4 +1,5 @@
-# ctgplan: `make demo` flies (for now: maps) the default example; `make test` runs the tests.
+# ctgplan: `make demo` flies the default example (log + summary, and its CTG map);
+# `make test` runs the tests.
 # Both create the virtual environment .venv when it is missing.
 
 PYTHON ?= python3
@@ -19,6 +20,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
+	$(BIN)/ctgplan fly $(DEMO_MISSION) --out $(OUT)/demo --overwrite
 	$(BIN)/ctgplan ctg-map $(DEMO_MISSION) --out $(OUT)/demo/ctg
 
 # pytest exits 5 when it collected no test: fail loudly instead of passing.
@@ -30,6 +32,7 @@ bench: $(STAMP)
 	mkdir -p bench-results
 	$(BIN)/python tests/bench/run.py --out bench-results
 	$(BIN)/python tests/bench/planner.py --out bench-results
+	$(BIN)/python tests/bench/fly.py --out bench-results
 
 terrain: $(STAMP)
 	$(BIN)/python missions/examples/make_terrain.py

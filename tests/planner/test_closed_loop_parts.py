@@ -1,0 +1,147 @@
+"""The closed loop's parts on hand-derived cases: local goal, truth and wind, monitor, events."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, strategies as st
+
+from ctgplan.missions.loader import load_mission
+from ctgplan.missions.model import (AddBuilding, Building, DeleteWaypoint, Event, InsertWaypoint,
+                                    MoveWaypoint, RemoveObstacle, Waypoint)
+from ctgplan.missions.params import Params, apply_overrides
+from ctgplan.planner.ctg_cache import CtgCache
+from ctgplan.planner.events import apply_event
+from ctgplan.planner.local_goal import (approach_speed_fps, contour_local_goal, ctg_local_goal,
+                                        point_along, straight_local_goal)
+from ctgplan.planner.monitor import clearances, incursions
+from ctgplan.planner.sequencer import Sequencer
+from ctgplan.planner.truth import TruthModel, Wind
+from ctgplan.planner.vehicle import VehicleModel
+from ctgplan.terrain.dem import FlatTerrain
+from ctgplan.terrain.obstacles import Environment
+from ctgplan.terrain.world import World
+
+from ..conftest import EXAMPLES
+
+
+def test_point_along_cuts_the_path_where_it_leaves_the_disc():
+    path = np.array([[0.0, 0, 10], [30, 0, 10], [30, 40, 10], [100, 40, 10]])
+    # |(30, y) - 0| = 50 at y = 40: exactly the second corner
+    p, final = point_along(path, path[0], 50.0)
+    assert np.allclose(p, [30, 40, 10]) and not final
+    # radius 34: on the second segment where 30^2 + y^2 = 34^2 -> y = 16
+    p, _ = point_along(path, path[0], 34.0)
+    assert np.allclose(p, [30, 16, 10])
+    p, final = point_along(path, path[0], 1000.0)
+    assert np.allclose(p, path[-1]) and final
+
+
+@given(st.floats(1.0, 300.0), st.lists(st.tuples(st.floats(-200, 200), st.floats(-200, 200)),
+                                       min_size=1, max_size=6))
+def test_point_along_never_leaves_the_disc(radius, pts):
+    path = np.array([[0.0, 0.0, 0.0]] + [[a, b, 0.0] for a, b in pts])
+    p, final = point_along(path, path[0], radius)
+    assert np.hypot(p[0], p[1]) <= radius + 1e-6
+    if final:
+        assert np.allclose(p, path[-1])
+
+
+def test_straight_and_contour_local_goals():
+    table = VehicleModel.from_params(Params().vehicle, Params().milp).speed_limit_fps
+    lg = straight_local_goal(np.array([0.0, 0, 0]), np.array([300.0, 400, 0]), table)
+    assert lg.distance_ft == pytest.approx(500) and lg.final
+    # the §2.4.1 table: 300 ft -> 80 ft/s, 600 ft -> 131 ft/s, linear between
+    assert lg.max_speed_fps == pytest.approx(80 + (131 - 80) * 200 / 300)
+    ne, final = contour_local_goal(np.array([0.0, 0, 0]), np.array([0.0, 1000.0]), 600.0)
+    assert np.allclose(ne, [0, 600]) and not final
+    ne, final = contour_local_goal(np.array([0.0, 0, 0]), np.array([0.0, 500.0]), 600.0)
+    assert np.allclose(ne, [0, 500]) and final
+    # braking: sqrt(2 a d) + 1 ft/s below the table
+    assert approach_speed_fps(50.0, 3.0, table) == pytest.approx(np.sqrt(300.0) + 1.0)
+    assert approach_speed_fps(10.0, 3.0, table) == pytest.approx(np.sqrt(60.0) + 1.0)
+
+
+def test_ctg_local_goal_stays_in_the_free_disc_and_the_map_route():
+    world = World.from_mission(load_mission(EXAMPLES / "u_trap.yaml"))
+    ctg = world.ctg_map("GOAL")
+    table = VehicleModel.from_params(world.mission.params.vehicle, world.mission.params.milp).speed_limit_fps
+    c = world.mission.params.ctg
+    for pos in ([0.0, 0, 60], [850, 0, 60], [1000, -450, 60]):
+        p = np.array(pos)
+        lg = ctg_local_goal(ctg, world.env, p, 1965.0, table, c.clearance_ft, c.terrain_clearance_ft)
+        assert lg is not None
+        assert not world.env.segment_blocked(p[None], lg.goal_ft[None], c.clearance_ft)[0]
+        assert lg.remaining_ft >= np.linalg.norm(lg.goal_ft - p) - 1e-6
+        assert lg.max_speed_fps == pytest.approx(table(lg.distance_ft))
+    # inside the U, 50 ft from the base: the disc is small and so is the speed bound
+    p = np.array([1080.0, 0, 60])
+    lg = ctg_local_goal(ctg, world.env, p, 1965.0, table, c.clearance_ft, c.terrain_clearance_ft)
+    assert lg.disc_radius_ft < 200 and lg.max_speed_fps < 60
+
+
+def test_truth_matches_the_planner_model_without_wind_and_wind_pushes():
+    p = Params()
+    truth, veh = TruthModel.from_params(p), VehicleModel.from_params(p.vehicle, p.milp)
+    x0 = np.array([0.0, 0, 100, 20, -5, 1, 1, 0.5, -0.2])
+    u = np.array([2.0, -1.0, 0.5])
+    x = x0.copy()
+    for _ in range(10):
+        x = truth.step(x, u, np.zeros(2))
+    assert np.allclose(x, veh.step(x0, u, veh.is_hover(x0)), atol=1e-9)   # exact ZOH, same lags
+    # a steady 20 ft/s wind from the north (drag 0.1/s) pushes south at 2 ft/s^2:
+    # after 1 s the velocity is 2 ft/s lower and the position 1 ft further south
+    pw, _ = apply_overrides(p, {"simulation": {"wind_speed_fps": 20.0, "wind_from_deg": 0.0}})
+    wind = Wind(pw, seed=0)
+    x = np.zeros(9)
+    for _ in range(10):
+        x = truth.step(x, np.zeros(3), wind.advance())
+    assert x[3] == pytest.approx(-2.0) and x[0] == pytest.approx(-1.0) and x[4] == pytest.approx(0.0)
+
+
+def test_gusts_are_seeded_and_have_their_spread():
+    p, _ = apply_overrides(Params(), {"simulation": {"gust_fps": 5.0, "gust_tau_s": 2.0}})
+    a, b, c = Wind(p, 1), Wind(p, 1), Wind(p, 2)
+    va = np.array([a.advance() for _ in range(20000)])
+    vb = np.array([b.advance() for _ in range(20000)])
+    vc = np.array([c.advance() for _ in range(200)])
+    assert np.array_equal(va, vb) and not np.allclose(va[:200], vc)
+    # push = drag * gust: std 0.1 * 5 = 0.5 ft/s^2 (Gauss-Markov, stationary)
+    assert va.std(axis=0) == pytest.approx([0.5, 0.5], rel=0.15)
+
+
+def test_monitor_clearances_and_incursions():
+    env = Environment(FlatTerrain(100.0),
+                      (Building("B", 0.0, 0.0, 100.0, 50.0, 40.0),),
+                      ())
+    pts = np.array([[0.0, 60.0, 120.0],      # 35 ft beside the 50 ft-wide building
+                    [0.0, 0.0, 170.0],       # 30 ft above its top (140 ft MSL)
+                    [0.0, 0.0, 130.0],       # inside
+                    [500.0, 0.0, 99.0]])     # 1 ft below the ground
+    c = clearances(env, pts)
+    assert c.building_ft[:3] == pytest.approx([35.0, 30.0, 0.0])
+    assert c.terrain_ft == pytest.approx([20.0, 70.0, 30.0, -1.0])
+    inc = incursions(c, np.arange(4.0), pts, ground_contact_ft=0.5)
+    assert [(i.at_s, i.kind, i.obstacle) for i in inc] == [(2.0, "building", "B"), (3.0, "terrain", "ground")]
+
+
+def test_events_edit_the_world_and_keep_the_sequencer_in_place():
+    world = World.from_mission(load_mission(EXAMPLES / "jacksboro.yaml"))
+    seq = Sequencer(world, CtgCache())
+    seq.p.phase, seq.p.index = "leg", 2                     # flying to W3
+    x = np.zeros(9)
+    wp = Waypoint("NEW", world.mission.waypoints[0].type, 0.0, 0.0, 100.0,
+                  world.mission.waypoints[0].alt_ref)
+    for action, expected in ((InsertWaypoint(wp, before="W1"), "W3"),
+                             (DeleteWaypoint("W1"), "W3"),
+                             (DeleteWaypoint("W3"), "W4"),
+                             (MoveWaypoint("W4", 10.0, 20.0), "W4")):
+        world, change = apply_event(world, Event(1.0, action))
+        seq.on_change(world, change, x)
+        assert seq.current(world).name == expected
+    assert (world.mission.waypoint("W4").north_ft, world.mission.waypoint("W4").east_ft) == (10, 20)
+    b = Building("POP", 0.0, 0.0, 10.0, 10.0, 10.0)
+    world, change = apply_event(world, Event(2.0, AddBuilding(b)))
+    assert change.kind == "obstacles" and "POP" in world.env.names
+    world, change = apply_event(world, Event(3.0, RemoveObstacle("POP")))
+    assert "POP" not in world.env.names and len(change.footprints) == 1
