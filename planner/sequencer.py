@@ -180,7 +180,7 @@ class Sequencer:
             self.p.index -= 1
         if change.stop and self.p.phase != "hold":
             self.p.resume = (self.p.phase, self.p.index, self.p.stage)
-            self.p.phase, self.p.stage, self.p.hold_ft = "hold", "", np.array(x[:3], float)
+            self.p.phase, self.p.stage, self.p.hold_ft = "hold", "", None
         if change.launch and self.p.phase == "hold" and self.p.resume is not None:
             self.p.phase, self.p.index, self.p.stage = self.p.resume
             self.p.resume = None
@@ -192,7 +192,12 @@ class Sequencer:
         m = world.mission
         g, h = m.params.guidance, m.params.milp.horizon_steps * m.params.milp.step_s
         if self.p.phase == "hold":
-            return GoTask(self.p.hold_ft, vehicle.vlim_fps, g.hover_margin_h_ft,
+            # brake where it is (the goal moves with the vehicle until it is at rest), then
+            # hold that point
+            if self.p.hold_ft is None and _at_rest(xp, g.rest_speed_fps):
+                self.p.hold_ft = np.array(xp[:3], float)
+            goal = xp[:3] if self.p.hold_ft is None else self.p.hold_ft
+            return GoTask(np.array(goal, float), vehicle.vlim_fps, g.hover_margin_h_ft,
                           g.hover_margin_z_ft, True)
         if self.p.phase == "takeoff":
             return self._takeoff_task(world, vehicle)

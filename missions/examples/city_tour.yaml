@@ -3,7 +3,7 @@
 # building dropped across the second leg while the vehicle flies it, an urban
 # hover waypoint (type 1) and a fast landing there.
 name: city-tour
-description: Fast take-off, urban waypoints of types 6 and 1, a pop-up building, fast landing.
+description: Fast take-off, urban waypoints of types 6 and 1, a pop-up building, wind front, stop/launch, fast landing.
 origin: {lat: 34.6, lon: -117.3}
 terrain: {flat_alt_ft: 0}
 vehicle: renegade
@@ -19,3 +19,8 @@ landing: fast
 events:
   # across the straight way from E1 to E2, dropped once the vehicle is past E1
   - {at_s: 62, add_building: {name: POP, north_ft: 2050, east_ft: 1250, length_ft: 500, width_ft: 120, height_ft: 400, heading_deg: 135}}
+  # a wind front (the thesis's parameter re-init), then the operator stops the
+  # planner (hover where it is) and launches it again
+  - {at_s: 30, set_parameters: {simulation: {wind_speed_fps: 12, wind_from_deg: 90, gust_fps: 3}}}
+  - {at_s: 80, stop_planner: true}
+  - {at_s: 92, launch_planner: true}

@@ -120,3 +120,24 @@ def test_landing_stages_rates_and_touchdown(flown, mission, fast):
     wp = m.waypoints[-1]
     assert np.hypot(last[0] - wp.north_ft, last[1] - wp.east_ft) <= lp.recentre_radius_ft
     assert f.summary["min_clearance"]["terrain_all_phases_ft"] >= -0.5
+
+
+def test_stop_planner_hovers_in_place_until_launched_and_parameters_change_in_flight(flown):
+    f = flown("city_tour.yaml")
+    x, t = f.states(), f.times()
+    events = {e["description"]: e["t_s"] for e in f.log.messages("/ctgplan/event")}
+    stop, launch = events["stop planner"], events["launch planner"]
+    held = (t >= stop + 8) & (t < launch)
+    assert held.any() and np.hypot(x[held, 3], x[held, 4]).max() < 3.0
+    # it stays near where it was stopped (the braking distance from its speed then)
+    at_stop = x[np.searchsorted(t, stop)]
+    assert np.hypot(*(x[held, :2] - at_stop[:2]).T).max() < 250.0
+    after = (t > launch + 5) & (t < launch + 15)
+    assert np.hypot(x[after, 3], x[after, 4]).max() > 10.0
+    phases = set(f.phases()[(t > stop) & (t < launch)])
+    assert phases == {"hold"}
+    # the wind front of set_parameters at 30 s: calm before, 12 ft/s from the east after
+    wind = np.concatenate([m["wind_fps"] for m in f.log.messages("/ctgplan/state")])
+    assert np.allclose(wind[t < events["set parameters simulation"]], 0.0)
+    late = t > events["set parameters simulation"] + 1
+    assert wind[late, 1].mean() == pytest.approx(-12.0, abs=2.0)
