@@ -74,14 +74,13 @@ def test_goal_behind_a_u_shaped_building_is_reached(flown):
 
 def test_pop_up_building_drops_the_map_and_is_avoided(flown):
     f = flown("city_tour.yaml")
-    events = f.log.messages("/ctgplan/event")
-    assert [e["description"] for e in events] == ["add building POP"]
-    assert events[0]["maps_dropped"] == ["E2"]
+    events = [e for e in f.log.messages("/ctgplan/event") if e["description"] == "add building POP"]
+    assert len(events) == 1 and events[0]["maps_dropped"] == ["E2"]
     maps = f.log.messages("/ctgplan/map")
     assert any(m["note"]["waypoint"] == "E2" and m["t_s"] == events[0]["t_s"] for m in maps)
     m = load_mission(EXAMPLES / "city_tour.yaml")
-    pop = m.events[0].action.building
+    pop = next(e.action.building for e in m.events if hasattr(e.action, "building"))
     x, t = f.states(), f.times()
-    after = t >= m.events[0].at_s
+    after = t >= events[0]["t_s"]
     d = shapely.distance(building_footprint(pop), shapely.points(x[after, :2]))
     assert d.min() > m.params.ctg.clearance_ft

@@ -163,3 +163,18 @@ def test_interrupted_run_leaves_a_readable_log_and_summary(tmp_path):
     log = read_log(out / "run.mcap")
     assert not log.truncated and log.outcome["status"] == "interrupted"
     assert s["mission_time_s"] > 0 and s["planning_steps"] == len(log.messages(lt.STEP)) > 0
+
+
+def test_model_mismatch_and_wind_still_reach_the_goal_safely(tmp_path):
+    mission = _mission(tmp_path, "u_trap.yaml", "\nplanner:\n  simulation: {truth_tau_h_s: 1.4, "
+                       "truth_tau_z_s: 0.7, wind_speed_fps: 10, wind_from_deg: 180, gust_fps: 3}\n")
+    result, s, out = _fly_file(tmp_path / "out", mission, "--seed", "2")
+    assert result.exit_code == 0, result.output
+    assert s["outcome"] == "completed" and s["incursions"] == 0
+    steps = read_log(out / "run.mcap").messages(lt.STEP)
+    states = read_log(out / "run.mcap").messages(lt.STATE)
+    # each step's prediction of the state at t + 1 s now misses the truth a little
+    # (wind, and the planner's 1 s lags against the truth's): the closed loop corrects it
+    err = [np.linalg.norm(np.array(st["states"][-1][:6]) - np.array(step["predicted"][:6]))
+           for st, step in zip(states, steps)]
+    assert max(err) > 0.05
