@@ -166,8 +166,8 @@ def test_interrupted_run_leaves_a_readable_log_and_summary(tmp_path):
 
 
 def test_model_mismatch_and_wind_still_reach_the_goal_safely(tmp_path):
-    mission = _mission(tmp_path, "u_trap.yaml", "\nplanner:\n  simulation: {truth_tau_h_s: 1.4, "
-                       "truth_tau_z_s: 0.7, wind_speed_fps: 10, wind_from_deg: 180, gust_fps: 3}\n")
+    mission = _mission(tmp_path, "u_trap.yaml", "\nplanner:\n  simulation: {truth_tau_h_s: 1.2, "
+                       "truth_tau_z_s: 1.2, wind_speed_fps: 10, wind_from_deg: 180, gust_fps: 3}\n")
     result, s, out = _fly_file(tmp_path / "out", mission, "--seed", "2")
     assert result.exit_code == 0, result.output
     assert s["outcome"] == "completed" and s["incursions"] == 0
