@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import json
+import os
 import signal
 import sys
 import time
+from contextlib import contextmanager
 from enum import Enum
 from pathlib import Path
 from typing import Optional
@@ -53,6 +55,23 @@ def _sigterm_as_interrupt(signum, frame):   # noqa: ARG001 - signal handler sign
     raise KeyboardInterrupt
 
 
+@contextmanager
+def _native_stdout_to_stderr(active: bool):
+    """Keep stdout for the JSON summary: some solvers (HiGHS) print to the C stdout."""
+    if not active:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
 def fly(
     ctx: typer.Context,
     mission_file: Path = typer.Argument(..., metavar="MISSION", help="Mission YAML file."),
@@ -86,7 +105,7 @@ def fly(
     progress = _Progress(run)
     old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:
-        with guarded(run):
+        with guarded(run), _native_stdout_to_stderr(as_json):
             try:
                 summary = fly_mission(mission_file, folder, FlyOptions(
                     seed, solver.value if solver else None, horizon, max_sim_s, overwrite), progress)
