@@ -157,6 +157,9 @@ def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | Non
               mb.SolveStatus.NOT_SOLVED: SolveStatus.NO_SOLUTION,
               mb.SolveStatus.UNKNOWN_STATUS: SolveStatus.NO_SOLUTION}.get(st, SolveStatus.ABNORMAL)
     msg = "" if status != SolveStatus.ABNORMAL else f"{st.name}: {solver.status_string}"
+    if o.solver == "cp-sat" and st == mb.SolveStatus.MODEL_INVALID and not model.is_int.all():
+        msg = ("MODEL_INVALID: CP-SAT takes integer variables only and this model has "
+               f"{int((~model.is_int).sum())} continuous ones; use scip, highs or cbc")
     if status.has_solution:
         x = solver.values(m.get_variables()).to_numpy(dtype=float)
         return status, x, float(solver.objective_value), msg, hinted

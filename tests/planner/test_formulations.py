@@ -188,6 +188,10 @@ def test_every_solver_gives_a_typed_result():
         assert isinstance(r.status, SolveStatus)
         if r.status == SolveStatus.OPTIMAL:
             assert r.objective == pytest.approx(ref.objective, abs=1e-3)
+        if name == "cp-sat":        # rejects continuous variables, and says so
+            assert r.status == SolveStatus.ABNORMAL and "continuous" in r.message
+        else:
+            assert r.status == SolveStatus.OPTIMAL
     bad = solve_model(f.model, SolverOptions("gurobi"))
     assert bad.status == SolveStatus.ABNORMAL and "unknown solver" in bad.message
 
