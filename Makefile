@@ -1,4 +1,4 @@
-# ctgplan: `make demo` flies the default example (log + summary, and its CTG map);
+# ctgplan: `make demo` flies the default example (log + summary, its CTG map, the report);
 # `make test` runs the tests.
 # Both create the virtual environment .venv when it is missing.
 
@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 DEMO_MISSION ?= missions/examples/city_block.yaml
 OUT    ?= out
 
-.PHONY: demo test bench terrain venv clean
+.PHONY: demo test bench terrain venv clean browser
 
 venv: $(STAMP)
 
@@ -22,9 +22,18 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(BIN)/ctgplan fly $(DEMO_MISSION) --out $(OUT)/demo --overwrite
 	$(BIN)/ctgplan ctg-map $(DEMO_MISSION) --out $(OUT)/demo/ctg
+	$(BIN)/ctgplan report $(OUT)/demo --out $(OUT)/demo/report --overwrite
+
+# The report test opens a report in headless Chromium (Debian's package): install it
+# where it is missing and we may; otherwise that one test is skipped and says why.
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	(command -v apt-get >/dev/null 2>&1 && (apt-get install -y -q chromium >/dev/null 2>&1 || \
+	 (apt-get update -qq >/dev/null 2>&1 && apt-get install -y -q chromium >/dev/null 2>&1))) || \
+	echo "make test: chromium not installed; the browser test will be skipped" >&2
 
 # pytest exits 5 when it collected no test: fail loudly instead of passing.
-test: $(STAMP)
+test: $(STAMP) browser
 	@$(BIN)/python -m pytest -q; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: no tests were collected" >&2; exit 1; fi; exit $$rc
 

@@ -24,6 +24,7 @@ from ..missions.params import apply_overrides
 from ..planner.closed_loop import Flight
 from ..planner.records import Outcome, StepRecord
 from ..terrain.world import World
+from . import log_topics as lt
 from .log_writer import RunLog
 from .summary import summarize
 
@@ -119,6 +120,7 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
         reason = "interrupted by a signal" if interrupted is not None else \
             f"internal error: {type(error).__name__}: {error}"
         log.write(Outcome("interrupted" if interrupted is not None else "error", last, reason))
+    log.json(lt.TIMING, _last_time(log), {"t_s": _last_time(log), "topic": "run", "wall_time_s": wall})
     log.finish()
     summary = summarize(log.topics, meta, wall)
     (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2) + "\n")

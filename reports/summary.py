@@ -63,6 +63,60 @@ def clearances(topics: dict[str, list[Any]]) -> dict[str, float | None]:
             "terrain_ft": _min_or_none(t_route), "terrain_all_phases_ft": _min_or_none(t_all)}
 
 
+def _samples(topics: dict[str, list[Any]]) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+    states = topics.get(lt.STATE, [])
+    if not states:
+        return np.zeros(0), np.zeros((0, 9)), []
+    t = np.concatenate([np.asarray(m["t_s"], float) for m in states])
+    x = np.concatenate([np.asarray(m["states"], float) for m in states])
+    return t, x, states
+
+
+def legs(topics: dict[str, list[Any]]) -> list[dict[str, Any]]:
+    """One row per waypoint reached: planned vs flown arrival, distance, speed, clearances.
+
+    A leg runs from the previous arrival (or the start) to the waypoint's arrival;
+    its terrain clearance leaves out take-off and landing (near the ground by design).
+    Planned arrival: from the first step of the leg whose plan reached the
+    waypoint itself (not a local waypoint short of it) within its horizon:
+    t + 1 s + its arrival step.
+    """
+    t, x, states = _samples(topics)
+    arrivals = [m for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] == "arrival"]
+    steps = topics.get(lt.STEP, [])
+    clear = {k: np.concatenate([[_num(v) for v in m[k]] for m in states]) if states else np.zeros(0)
+             for k in ("building_ft", "zone_ft", "terrain_ft")}
+    ground = np.concatenate([[str(m["phase"]).startswith(GROUND_PHASES)] * len(m["t_s"])
+                             for m in states]).astype(bool) if states else np.zeros(0, bool)
+    incs = [m["incursion"]["at_s"] for m in topics.get(lt.INCURSION, [])]
+    out, t0 = [], 0.0
+    for a in arrivals:
+        name, t1 = a["transition"]["name"], float(a["t_s"])
+        sel = (t > t0) & (t <= t1)
+        pts = x[sel, :3]
+        dist = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()) if len(pts) > 1 else 0.0
+        planned = None
+        leg_steps = [s for s in steps if t0 <= s["t_s"] < t1 and s["waypoint"] == name]
+        target = next((s["goal_ft"] for s in reversed(leg_steps) if s["goal_ft"] is not None), None)
+        for s in leg_steps:
+            step = s["solves"][-1]["arrival_step"] if s["solves"] else None
+            if step is not None and s["goal_ft"] is not None and np.linalg.norm(
+                    np.subtract(s["goal_ft"], target)) < 1.0:
+                planned = float(s["t_s"]) + 1.0 + float(step)
+                break
+        row = {"waypoint": name, "from_s": t0, "arrival_s": t1, "planned_arrival_s": planned,
+               "duration_s": t1 - t0, "distance_ft": dist,
+               "average_speed_fps": dist / (t1 - t0) if t1 > t0 else None,
+               "min_clearance_buildings_ft": _min_or_none(clear["building_ft"][sel]),
+               "min_clearance_no_fly_zones_ft": _min_or_none(clear["zone_ft"][sel]),
+               "min_clearance_terrain_ft": _min_or_none(clear["terrain_ft"][sel & ~ground]),
+               "incursions": sum(1 for i in incs if t0 < i <= t1),
+               "fallbacks": sum(1 for s in steps if s["fallback"] and t0 <= s["t_s"] < t1)}
+        out.append(row)
+        t0 = t1
+    return out
+
+
 def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: float | None = None,
               interrupted: bool = False, truncated: bool = False) -> dict[str, Any]:
     outcomes = topics.get(lt.OUTCOME, [])
@@ -81,6 +135,9 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
                 ("arrival", "touchdown")]
     incs = [m["incursion"] for m in topics.get(lt.INCURSION, [])]
     times = step_solve_times(topics)
+    if wall_time_s is None:
+        runs = [m for m in topics.get(lt.TIMING, []) if m.get("topic") == "run"]
+        wall_time_s = float(runs[-1]["wall_time_s"]) if runs else None
     fallbacks = sum(1 for s in steps if s["fallback"])
     summary = {
         "mission": meta.get("mission"),
@@ -97,6 +154,7 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "events": len(topics.get(lt.EVENT, [])),
         "ctg_maps": len(topics.get(lt.MAP, [])),
         "min_clearance": clearances(topics),
+        "legs": legs(topics),
         "incursions": len(incs),
         "incursion_list": incs[:100],
         "solve_time_s": _stats(times),

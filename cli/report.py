@@ -1,0 +1,42 @@
+"""``ctgplan report``: HTML and PNG reports from run logs."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+
+from ..missions.errors import InputError
+from ..reports.report_html import write_report
+from .context import guarded, run_context
+
+
+def report(
+    ctx: typer.Context,
+    logs: list[Path] = typer.Argument(..., metavar="RUN.mcap|RUN_DIR ...",
+                                      help="Logs (or run folders) to report; several -> a comparison."),
+    out: Path = typer.Option(Path("out/report"), "--out", "-o", help="Output folder."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing report."),
+) -> None:
+    """Write OUT/index.html (self-contained) and one PNG per figure, from logs alone.
+
+    Exit codes: 0 every log reported, 2 a file is not a ctgplan log (the others
+    are still reported) or OUT holds a report and --overwrite is missing.
+
+    Examples:
+
+        ctgplan report out/city/run.mcap --out out/city/report
+
+        ctgplan report out/scip out/highs --out out/compare
+    """
+    run = run_context(ctx)
+    with guarded(run):
+        if (out / "index.html").exists() and not overwrite:
+            raise InputError(f"{out}: already holds a report; use --overwrite to replace it")
+        rep = write_report(list(logs), out)
+        for err in rep.errors:
+            typer.echo(f"error: {err}", err=True)
+        if rep.runs:
+            run.echo(f"reported {len(rep.runs)} run(s): wrote {rep.index} and {len(rep.pngs)} PNG files")
+        if rep.errors:
+            raise typer.Exit(2)

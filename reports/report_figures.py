@@ -1,0 +1,262 @@
+"""The report's figures of one or several runs (``Figure()`` only, no pyplot state).
+
+plan view (terrain, obstacles, pop-ups, waypoints, local waypoints, track),
+profile (altitude, ground, AGL, contour bands, take-off and landing phases),
+3-D view, speeds and accelerations against their limits and the step's
+speed bound, solve times (per step by status, distribution by formulation,
+model sizes), and a comparison of several runs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.colors import LightSource
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+from matplotlib.patches import Polygon as PolygonPatch
+
+from ..missions.model import AddBuilding, AddNoFlyZone
+from ..terrain.dem import FlatTerrain
+from ..terrain.obstacles import building_footprint
+from .report_data import RunView
+
+STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
+
+
+def _bounds(v: RunView, pad_ft: float = 300.0) -> tuple[float, float, float, float]:
+    pts = [v.x[:, :2]] if len(v.x) else []
+    m = v.mission
+    if m is not None:
+        pts.append(np.array([[w.north_ft, w.east_ft] for w in m.waypoints]))
+        pts.append(np.array([[m.start.north_ft, m.start.east_ft]]))
+    p = np.vstack(pts) if pts else np.zeros((1, 2))
+    return (p[:, 0].min() - pad_ft, p[:, 0].max() + pad_ft, p[:, 1].min() - pad_ft,
+            p[:, 1].max() + pad_ft)
+
+
+def _terrain(ax, v: RunView, b) -> None:
+    if v.world is None or isinstance(v.world.terrain, FlatTerrain):
+        return
+    n = np.linspace(b[0], b[1], 220)
+    e = np.linspace(b[2], b[3], 220)
+    nn, ee = np.meshgrid(n, e, indexing="ij")
+    z = v.world.terrain.height_ft(nn, ee, strict=False)
+    if not np.isfinite(z).any():
+        return
+    zf = np.where(np.isfinite(z), z, np.nanmin(z))
+    shade = LightSource(azdeg=315, altdeg=45).hillshade(zf, vert_exag=2.0, dx=n[1] - n[0],
+                                                        dy=e[1] - e[0])
+    ax.imshow(shade.T, origin="lower", extent=(b[2], b[3], b[0], b[1]), cmap="gray", alpha=0.5)
+    cs = ax.contour(ee, nn, zf, levels=10, colors="#8c6d31", linewidths=0.5, alpha=0.7)
+    ax.clabel(cs, fontsize=6, fmt="%.0f")
+
+
+def _obstacles(ax, v: RunView) -> None:
+    m = v.mission
+    if m is None:
+        return
+    for bld in m.buildings:
+        ax.add_patch(PolygonPatch(np.asarray(building_footprint(bld).exterior.coords)[:, ::-1],
+                                  color="#636363", alpha=0.8))
+        ax.annotate(bld.name, (bld.east_ft, bld.north_ft), fontsize=7, ha="center")
+    for z in m.no_fly_zones:
+        ax.add_patch(Circle((z.east_ft, z.north_ft), z.radius_ft, color="#d7191c", alpha=0.25))
+        ax.annotate(z.name, (z.east_ft, z.north_ft), fontsize=7, ha="center")
+    for ev in m.events:          # pop-ups, with their time of appearance
+        a = ev.action
+        if isinstance(a, AddBuilding):
+            ax.add_patch(PolygonPatch(np.asarray(building_footprint(a.building).exterior.coords)[:, ::-1],
+                                      fill=False, ls="--", color="#636363", lw=1.5))
+            ax.annotate(f"{a.building.name} @ {ev.at_s:g} s", (a.building.east_ft, a.building.north_ft),
+                        fontsize=7, ha="center", color="#252525")
+        elif isinstance(a, AddNoFlyZone):
+            ax.add_patch(Circle((a.zone.east_ft, a.zone.north_ft), a.zone.radius_ft, fill=False,
+                                ls="--", color="#d7191c", lw=1.5))
+            ax.annotate(f"{a.zone.name} @ {ev.at_s:g} s", (a.zone.east_ft, a.zone.north_ft),
+                        fontsize=7, ha="center", color="#d7191c")
+
+
+def plan_view(v: RunView) -> Figure:
+    fig = Figure(figsize=(9, 8))
+    ax = fig.add_subplot()
+    b = _bounds(v)
+    _terrain(ax, v, b)
+    _obstacles(ax, v)
+    goals = np.array([s["goal_ft"] for s in v.steps if s["goal_ft"] is not None])
+    if len(goals):
+        ax.scatter(goals[:, 1], goals[:, 0], s=4, color="#fdae61", label="local waypoints", zorder=3)
+    if len(v.x):
+        sc = ax.scatter(v.x[:, 1], v.x[:, 0], c=v.x[:, 2], s=2, cmap="viridis", zorder=4)
+        fig.colorbar(sc, ax=ax, label="altitude (ft MSL)", shrink=0.8)
+        ax.plot(v.x[0, 1], v.x[0, 0], "g^", ms=10, label="start", zorder=5)
+        ax.plot(v.x[-1, 1], v.x[-1, 0], "ks", ms=8, label="end", zorder=5)
+    if v.mission is not None:
+        for w in v.mission.waypoints:
+            ax.plot(w.east_ft, w.north_ft, "r*", ms=11, zorder=5)
+            ax.annotate(f"{w.name} ({int(w.type)})", (w.east_ft, w.north_ft), xytext=(5, 5),
+                        textcoords="offset points", fontsize=8, color="#b2182b")
+    ax.set_xlim(b[2], b[3])
+    ax.set_ylim(b[0], b[1])
+    ax.set_aspect("equal")
+    ax.set_xlabel("east (ft)")
+    ax.set_ylabel("north (ft)")
+    ax.legend(loc="best", fontsize=7)
+    ax.set_title(f"{v.name}: plan view")
+    return fig
+
+
+def profile(v: RunView) -> Figure:
+    fig = Figure(figsize=(10, 5))
+    ax = fig.add_subplot()
+    if len(v.x):
+        ground = v.x[:, 2] - v.clear["terrain_ft"]
+        ax.plot(v.t, v.x[:, 2], label="altitude (ft MSL)", color="#2c7bb6")
+        ax.fill_between(v.t, np.nanmin(ground) - 20, ground, color="#a6611a", alpha=0.4,
+                        label="ground under the track")
+        for ph, colour in (("takeoff", "#b8e186"), ("landing", "#f1b6da"), ("hold", "#dddddd")):
+            sel = np.char.startswith(v.phase, ph)
+            if sel.any():
+                ax.fill_between(v.t, 0, 1, where=sel, color=colour, alpha=0.5,
+                                transform=ax.get_xaxis_transform(), label=ph)
+        self_agl = ax.twinx()
+        self_agl.plot(v.t, v.clear["terrain_ft"], color="#5e3c99", lw=0.8, label="AGL (ft)")
+        self_agl.set_ylabel("AGL (ft)", color="#5e3c99")
+        _contour_bands(self_agl, v)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("ft MSL")
+    ax.legend(loc="upper left", fontsize=7)
+    ax.set_title(f"{v.name}: altitude profile")
+    return fig
+
+
+def _contour_bands(ax, v: RunView) -> None:
+    m = v.mission
+    if m is None:
+        return
+    g = m.params.guidance
+    contour = {w.name: w for w in m.waypoints if w.type.environment == "contour"}
+    for s in v.steps:
+        w = contour.get(s["waypoint"])
+        if w is not None and s["task"] == "contour":
+            ax.fill_between([s["t_s"], s["t_s"] + 1], w.alt_ft - g.contour_margin_minus_ft,
+                            w.alt_ft + g.contour_margin_plus_ft, color="#5e3c99", alpha=0.12, lw=0)
+
+
+def view_3d(v: RunView) -> Figure:
+    fig = Figure(figsize=(9, 7))
+    ax = fig.add_subplot(projection="3d")
+    m = v.mission
+    if m is not None and v.world is not None:
+        tops = v.world.env.tops_ft
+        for bld, top in zip(m.buildings, tops):
+            c = np.asarray(building_footprint(bld).exterior.coords)
+            base = top - bld.height_ft
+            for z in (base, top):
+                ax.plot(c[:, 1], c[:, 0], z, color="#636363", lw=1)
+            for p in c[:-1]:
+                ax.plot([p[1], p[1]], [p[0], p[0]], [base, top], color="#636363", lw=1)
+        zmax = float(v.x[:, 2].max()) + 100 if len(v.x) else 500.0
+        for z in m.no_fly_zones:
+            a = np.linspace(0, 2 * np.pi, 40)
+            for h in (zmax - 500, zmax):
+                ax.plot(z.east_ft + z.radius_ft * np.sin(a), z.north_ft + z.radius_ft * np.cos(a), h,
+                        color="#d7191c", lw=0.8)
+    if len(v.x):
+        ax.plot(v.x[:, 1], v.x[:, 0], v.x[:, 2], color="#2c7bb6", lw=1.5)
+    ax.set_xlabel("east (ft)")
+    ax.set_ylabel("north (ft)")
+    ax.set_zlabel("alt (ft MSL)")
+    ax.set_title(f"{v.name}: 3-D view")
+    return fig
+
+
+def speeds(v: RunView) -> Figure:
+    fig = Figure(figsize=(10, 8))
+    axs = fig.subplots(3, 1, sharex=True)
+    m = v.mission
+    if len(v.x):
+        vh = np.hypot(v.x[:, 3], v.x[:, 4])
+        axs[0].plot(v.t, vh, label="horizontal speed", color="#2c7bb6")
+        bt = [s["t_s"] + 1 for s in v.steps if s["speed_bound_fps"] is not None]
+        bv = [s["speed_bound_fps"] for s in v.steps if s["speed_bound_fps"] is not None]
+        axs[0].step(bt, bv, where="post", color="#fdae61", label="step's speed bound")
+        axs[1].plot(v.t, v.x[:, 5], label="vertical speed", color="#1a9641")
+        axs[2].plot(v.t, np.hypot(v.x[:, 6], v.x[:, 7]), label="horizontal accel", color="#2c7bb6")
+        axs[2].plot(v.t, v.x[:, 8], label="vertical accel", color="#1a9641")
+        if m is not None:
+            veh = m.params.vehicle
+            axs[0].axhline(veh.max_speed_h_fps, color="k", ls="--", lw=0.8, label="max")
+            axs[0].axhline(veh.vlim_fps, color="grey", ls=":", lw=0.8, label="vlim (hover below)")
+            hover = vh <= veh.vlim_fps
+            axs[0].fill_between(v.t, 0, 1, where=hover, color="#e0e0e0", alpha=0.6,
+                                transform=axs[0].get_xaxis_transform(), label="hover mode")
+            for lim in (veh.min_speed_z_fps, veh.max_speed_z_fps):
+                axs[1].axhline(lim, color="k", ls="--", lw=0.8)
+            axs[2].axhline(veh.max_accel_h_cruise_fps2, color="k", ls="--", lw=0.8)
+            axs[2].axhline(veh.max_accel_h_hover_fps2, color="grey", ls=":", lw=0.8)
+    for ax, label in zip(axs, ("ft/s", "ft/s", "ft/s²")):
+        ax.set_ylabel(label)
+        ax.legend(loc="upper right", fontsize=7)
+    axs[-1].set_xlabel("time (s)")
+    axs[0].set_title(f"{v.name}: speeds and accelerations against their limits")
+    return fig
+
+
+def step_status(s: dict) -> str:
+    if s["fallback"]:
+        return "fallback"
+    return "optimal" if all(q["status"] == "optimal" for q in s["solves"]) else "feasible"
+
+
+def solve_times(v: RunView) -> Figure:
+    fig = Figure(figsize=(11, 8))
+    a1, a2, a3 = fig.add_subplot(2, 1, 1), fig.add_subplot(2, 2, 3), fig.add_subplot(2, 2, 4)
+    t = np.array([s["t_s"] for s in v.steps])
+    st = [step_status(s) for s in v.steps]
+    for name, colour in STATUS_COLOURS.items():
+        sel = np.array([x == name for x in st], bool)
+        if sel.any():
+            a1.scatter(t[sel], v.step_wall_s[sel] * 1000, s=6, color=colour,
+                       label=f"{name} ({sel.sum()})")
+    a1.set_yscale("log")
+    a1.set_xlabel("time (s)")
+    a1.set_ylabel("build + solve (ms)")
+    a1.legend(fontsize=7)
+    a1.set_title(f"{v.name}: solve time per planning step")
+    forms: dict[str, list[float]] = {}
+    for s, w in zip(v.steps, v.step_wall_s):
+        if s["solves"]:
+            forms.setdefault("+".join(q["formulation"] for q in s["solves"]), []).append(w * 1000)
+    if forms:
+        a2.hist(list(forms.values()), bins=30, label=list(forms), stacked=True)
+        a2.legend(fontsize=7)
+    a2.set_xlabel("ms")
+    a2.set_title("distribution by formulation", fontsize=9)
+    nv = [s["solves"][-1]["n_vars"] for s in v.steps if s["solves"]]
+    nb = [s["solves"][-1]["n_binaries"] for s in v.steps if s["solves"]]
+    ts = [s["t_s"] for s in v.steps if s["solves"]]
+    a3.plot(ts, nv, label="variables")
+    a3.plot(ts, nb, label="binaries")
+    a3.set_xlabel("time (s)")
+    a3.legend(fontsize=7)
+    a3.set_title("model size", fontsize=9)
+    return fig
+
+
+def comparison(views: list[RunView]) -> Figure:
+    fig = Figure(figsize=(12, 5))
+    a1, a2 = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    for v in views:
+        if len(v.x):
+            a1.plot(v.x[:, 1], v.x[:, 0], lw=1.2, label=v.data.path.parent.name or v.name)
+    if views and views[0].mission is not None:
+        _obstacles(a1, views[0])
+    a1.set_aspect("equal")
+    a1.legend(fontsize=7)
+    a1.set_title("tracks")
+    data = [v.step_wall_s * 1000 for v in views]
+    a2.boxplot(data, tick_labels=[v.data.path.parent.name or v.name for v in views], showfliers=True)
+    a2.set_yscale("log")
+    a2.set_ylabel("build + solve per step (ms)")
+    a2.set_title("solve times")
+    return fig

@@ -1,0 +1,187 @@
+"""``ctgplan report``: HTML and PNG reports from run logs alone.
+
+``write_report(logs, out)`` reads each log, draws its figures (one PNG each),
+the CTG slices of its mapped waypoints, and writes ``out/index.html``: one
+self-contained page (figures embedded as data URIs, no network access), every
+string that came from a mission file escaped. Several logs add a comparison
+section. A truncated log is reported as far as it goes, under a banner.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..missions.errors import CtgplanError
+from . import report_figures as rf
+from .ctg_figures import horizontal_figure, save, vertical_figure
+from .log_reader import LogError, read_log
+from .report_data import RunView, run_view
+
+FIGURES = (("plan", rf.plan_view), ("profile", rf.profile), ("3d", rf.view_3d),
+           ("speeds", rf.speeds), ("solve_times", rf.solve_times))
+
+
+@dataclass
+class Report:
+    index: Path
+    pngs: list[Path] = field(default_factory=list)
+    errors: list[str] = field(default_factory=list)
+    runs: list[RunView] = field(default_factory=list)
+
+
+def log_path(p: Path) -> Path:
+    """A run folder means its run.mcap (or the .part of a run that was killed)."""
+    if p.is_dir():
+        for name in ("run.mcap", "run.mcap.part"):
+            if (p / name).exists():
+                return p / name
+        raise LogError(f"{p}: no run.mcap in this folder")
+    return p
+
+
+def _e(v) -> str:
+    return html.escape(str(v), quote=True)
+
+
+def _img(path: Path, alt: str) -> str:
+    data = base64.b64encode(path.read_bytes()).decode()
+    return f'<figure><img src="data:image/png;base64,{data}" alt="{_e(alt)}"><figcaption>{_e(alt)}</figcaption></figure>'
+
+
+def _fmt(v, unit: str = "") -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.1f}{unit}" if abs(v) >= 1 or v == 0 else f"{v:.3f}{unit}"
+    return f"{v}{unit}"
+
+
+def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path, str]]:
+    out = []
+    if v.world is None:
+        return out
+    for w in v.world.mission.waypoints:
+        if not w.type.uses_ctg:
+            continue
+        try:
+            ctg = v.world.ctg_map(w.name)
+        except CtgplanError as exc:
+            out.append((None, f"CTG map toward {w.name}: {exc}"))
+            continue
+        costs = ctg.lattice_costs()
+        title = f"{v.name}: time to {w.name}"
+        h = save(horizontal_figure(ctg, costs, v.world.leg_start_ft(w.name), title),
+                 folder / f"{prefix}ctg_{w.name}_horizontal.png")
+        vv = save(vertical_figure(ctg, costs, title), folder / f"{prefix}ctg_{w.name}_vertical.png")
+        out += [(h, f"CTG toward {w.name}, horizontal layers"), (vv, f"CTG toward {w.name}, vertical slices")]
+    return out
+
+
+def _banner(v: RunView) -> str:
+    d = v.data
+    if not d.truncated:
+        return ""
+    last = float(v.t[-1]) if len(v.t) else 0.0
+    return (f'<div class="banner">Truncated log: {d.bytes_read:,} of {d.bytes_total:,} bytes '
+            f'recovered ({100 * d.bytes_read / max(d.bytes_total, 1):.0f} %), flight up to '
+            f't = {last:.1f} s; the run did not finish writing it (no outcome).</div>')
+
+
+def _summary_table(v: RunView) -> str:
+    s, c = v.summary, v.summary["min_clearance"]
+    st = s["solve_time_s"]
+    rows = [("outcome", s["outcome"] + (f" ({s['reason']})" if s["reason"] else "")),
+            ("mission time", _fmt(s["mission_time_s"], " s")),
+            ("real-time factor", _fmt(s["real_time_factor"], "x")),
+            ("planning steps / solves", f"{s['planning_steps']} / {s['solves']}"),
+            ("solve status", ", ".join(f"{k} {n}" for k, n in s["solve_status"].items()) or "-"),
+            ("solve time median / p95 / max", " / ".join(_fmt(st[k], " s") for k in ("median", "p95", "max"))),
+            ("fallbacks", s["fallbacks"]), ("incursions", s["incursions"]),
+            ("min clearance buildings / zones / terrain",
+             " / ".join(_fmt(c[k], " ft") for k in ("buildings_ft", "no_fly_zones_ft", "terrain_ft"))),
+            ("events / CTG maps", f"{s['events']} / {s['ctg_maps']}"),
+            ("seed, solver", f"{s['seed']}, {s['solver']}"),
+            ("versions", ", ".join(f"{k} {x}" for k, x in s["versions"].items()))]
+    body = "".join(f"<tr><th>{_e(k)}</th><td>{_e(x)}</td></tr>" for k, x in rows)
+    return f'<table class="summary">{body}</table>'
+
+
+LEG_COLUMNS = (("waypoint", "waypoint", ""), ("planned_arrival_s", "planned arrival", " s"),
+               ("arrival_s", "flown arrival", " s"), ("distance_ft", "distance", " ft"),
+               ("average_speed_fps", "average speed", " ft/s"),
+               ("min_clearance_buildings_ft", "min clearance buildings", " ft"),
+               ("min_clearance_no_fly_zones_ft", "zones", " ft"),
+               ("min_clearance_terrain_ft", "terrain", " ft"), ("incursions", "incursions", ""),
+               ("fallbacks", "fallbacks", ""))
+
+
+def _legs_table(v: RunView) -> str:
+    head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in LEG_COLUMNS)
+    rows = "".join("<tr>" + "".join(f'<td data-key="{k}">{_e(_fmt(leg[k], u))}</td>'
+                                    for k, _, u in LEG_COLUMNS) + "</tr>"
+                   for leg in v.summary["legs"])
+    return f'<table class="legs"><tr>{head}</tr>{rows}</table>'
+
+
+def _run_section(v: RunView, folder: Path, prefix: str, report: Report) -> str:
+    parts = [f"<h2>{_e(v.name)}</h2>", f"<p class='src'>{_e(v.data.path)}</p>", _banner(v)]
+    if v.world_error:
+        parts.append(f"<p class='warn'>{_e(v.world_error)}; figures without the mission.</p>")
+    parts += ["<h3>Summary</h3>", _summary_table(v), "<h3>Legs</h3>", _legs_table(v)]
+    for key, draw in FIGURES:
+        png = save(draw(v), folder / f"{prefix}{key}.png")
+        report.pngs.append(png)
+        parts.append(_img(png, f"{v.name}: {key.replace('_', ' ')}"))
+    parts.append("<h3>Cost-to-go maps</h3>")
+    for png, caption in _ctg_pngs(v, folder, prefix):
+        if png is None:
+            parts.append(f"<p class='warn'>{_e(caption)}</p>")
+        else:
+            report.pngs.append(png)
+            parts.append(_img(png, caption))
+    params = v.data.attachments.get("params.json", b"{}").decode()
+    parts.append(f"<details><summary>Parameters</summary><pre>{_e(params)}</pre></details>")
+    return "\n".join(parts)
+
+
+CSS = """body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;
+margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left;font-size:13px}
+img{max-width:100%}.banner{background:#fdd;border:2px solid #d7191c;padding:1em;font-weight:bold}
+.warn{color:#b2182b}figure{margin:1em 0}"""
+
+
+def write_report(logs: list[Path], out: Path) -> Report:
+    out.mkdir(parents=True, exist_ok=True)
+    report = Report(out / "index.html")
+    for p in logs:
+        try:
+            report.runs.append(run_view(read_log(log_path(Path(p)))))
+        except LogError as exc:
+            report.errors.append(str(exc))
+    sections = []
+    for i, v in enumerate(report.runs):
+        prefix = f"run{i + 1}_" if len(report.runs) > 1 else ""
+        sections.append(_run_section(v, out, prefix, report))
+    if len(report.runs) > 1:
+        png = save(rf.comparison(report.runs), out / "comparison.png")
+        report.pngs.append(png)
+        rows = "".join(f"<tr><td>{_e(v.data.path)}</td><td>{_e(v.summary['outcome'])}</td>"
+                       f"<td>{_e(_fmt(v.summary['mission_time_s'], ' s'))}</td>"
+                       f"<td>{_e(_fmt(v.summary['solve_time_s']['p95'], ' s'))}</td>"
+                       f"<td>{v.summary['fallbacks']}</td><td>{v.summary['incursions']}</td></tr>"
+                       for v in report.runs)
+        sections.insert(0, "<h2>Comparison</h2><table><tr><th>log</th><th>outcome</th><th>mission"
+                        " time</th><th>solve p95</th><th>fallbacks</th><th>incursions</th></tr>"
+                        f"{rows}</table>" + _img(png, "comparison of the runs"))
+    errors = "".join(f"<p class='warn'>{_e(e)}</p>" for e in report.errors)
+    title = "ctgplan report: " + ", ".join(v.name for v in report.runs)
+    page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(title)}</title>"
+            f"<style>{CSS}</style></head><body><h1>{_e(title)}</h1>{errors}{''.join(sections)}"
+            "</body></html>")
+    report.index.write_text(page, encoding="utf-8")
+    (out / "summaries.json").write_text(json.dumps([v.summary for v in report.runs], indent=1))
+    return report
