@@ -146,6 +146,11 @@ def view_3d(v: RunView) -> Figure:
     fig = Figure(figsize=(9, 7))
     ax = fig.add_subplot(projection="3d")
     m = v.mission
+    if v.world is not None and not isinstance(v.world.terrain, FlatTerrain):
+        b = _bounds(v)
+        nn, ee = np.meshgrid(np.linspace(b[0], b[1], 45), np.linspace(b[2], b[3], 45), indexing="ij")
+        zz = v.world.terrain.height_ft(nn, ee, strict=False)
+        ax.plot_surface(ee, nn, np.ma.masked_invalid(zz), cmap="terrain", alpha=0.35, lw=0)
     if m is not None and v.world is not None:
         tops = v.world.env.tops_ft
         for bld, top in zip(m.buildings, tops):
@@ -156,7 +161,8 @@ def view_3d(v: RunView) -> Figure:
             for p in c[:-1]:
                 ax.plot([p[1], p[1]], [p[0], p[0]], [base, top], color="#636363", lw=1)
         zmax = float(v.x[:, 2].max()) + 100 if len(v.x) else 500.0
-        for z in m.no_fly_zones:
+        popups = [e.action.zone for e in m.events if isinstance(e.action, AddNoFlyZone)]
+        for z in (*m.no_fly_zones, *popups):
             a = np.linspace(0, 2 * np.pi, 40)
             for h in (zmax - 500, zmax):
                 ax.plot(z.east_ft + z.radius_ft * np.sin(a), z.north_ft + z.radius_ft * np.cos(a), h,
