@@ -9,14 +9,13 @@ import shutil
 import subprocess
 from pathlib import Path
 
-import numpy as np
 import pytest
 from matplotlib import image
 
 from ctgplan.cli.app import app
 from ctgplan.reports.report_html import FIGURES, LEG_COLUMNS, _fmt
 
-from .conftest import EXAMPLES, fly, runner
+from .conftest import EXAMPLES, runner
 
 MISSIONS = ["city_block.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml", "city_block_over.yaml"]
 

@@ -91,8 +91,7 @@ def test_normal_take_off_climbs_at_2_fps_to_100_ft_and_hovers(flown):
 def test_fast_take_off_goes_straight_on_at_50_ft(flown):
     f = flown("city_tour.yaml")
     tp = load_mission(EXAMPLES / "city_tour.yaml").params.takeoff
-    x, sel = f.states(), _phase_rows(f, "takeoff")
-    _assert_rate(f, sel, -0.1, tp.fast_climb_fps)
+    _assert_rate(f, _phase_rows(f, "takeoff"), -0.1, tp.fast_climb_fps)
     end = f.transitions("phase")[0]
     assert end["transition"]["detail"] == "take-off (fast) complete"
     assert _state_at(f, end["t_s"])[2] >= tp.fast_height_ft - 1.0
