@@ -13,7 +13,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 import typer
 
-from . import ctg_map, fly, report
+from . import ctg_map, fly, report, validate
 from .context import RunContext, configure_logging
 
 app = typer.Typer(
@@ -60,6 +60,7 @@ def main_options(
 app.command("fly")(fly.fly)
 app.command("ctg-map")(ctg_map.ctg_map)
 app.command("report")(report.report)
+app.command("validate")(validate.validate)
 
 
 def main() -> None:

@@ -85,14 +85,18 @@ def fly(
     max_sim_s: Optional[float] = typer.Option(None, "--max-sim-s", min=1.0,
                                               help="Simulated-time limit, s (then: timed out)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run in --out."),
+    force: bool = typer.Option(False, "--force", help="Fly even when the checks before flight "
+                                                      "(ctgplan validate) find errors."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
 ) -> None:
     """Fly a mission in closed-loop simulation: one MILP per 1 s planning step.
 
     Writes OUT/run.mcap (the log: states, plans, solves, events; Foxglove
-    topics for a viewer) and OUT/summary.json. Exit codes: 0 completed,
-    3 completed with fallbacks or incursions, 5 aborted or timed out,
-    2 bad input, 130 interrupted (the log and summary are still written).
+    topics for a viewer) and OUT/summary.json. The checks of ``ctgplan
+    validate`` run first: a mission with errors is refused (exit 4) unless
+    --force. Exit codes: 0 completed, 3 completed with fallbacks or incursions,
+    4 refused by the checks, 5 aborted or timed out, 2 bad input, 130
+    interrupted (the log and summary are still written).
 
     Examples:
 
@@ -108,7 +112,8 @@ def fly(
         with guarded(run), _native_stdout_to_stderr(as_json):
             try:
                 summary = fly_mission(mission_file, folder, FlyOptions(
-                    seed, solver.value if solver else None, horizon, max_sim_s, overwrite), progress)
+                    seed, solver.value if solver else None, horizon, max_sim_s, overwrite, force),
+                    progress)
             finally:
                 progress.close()
     finally:

@@ -101,3 +101,9 @@ class GoalBlockedError(PlanningError, ValueError):
 
 class GoalUnreachableError(PlanningError, ValueError):
     """No node of the decomposition can connect to the goal."""
+
+
+class InvalidMissionError(CtgplanError):
+    """The mission parses but fails the checks before flight (``ctgplan validate``)."""
+
+    exit_code = 4

@@ -17,12 +17,13 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Callable
 
-from ..missions.errors import InputError
+from ..missions.errors import InputError, InvalidMissionError
 from ..missions.loader import load_mission
 from ..missions.model import Mission
 from ..missions.params import apply_overrides
 from ..planner.closed_loop import Flight
 from ..planner.records import Outcome, StepRecord
+from ..planner.validate import validate
 from ..terrain.world import World
 from . import log_topics as lt
 from .log_writer import RunLog
@@ -38,6 +39,7 @@ class FlyOptions:
     horizon: int | None = None
     max_sim_s: float | None = None
     overwrite: bool = False
+    force: bool = False
 
 
 @dataclass(frozen=True)
@@ -90,8 +92,13 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
                 progress: Callable[[Progress], None] | None = None) -> dict:
     """Fly a mission file; returns the summary (also written to ``out/summary.json``)."""
     mission = with_options(load_mission(mission_file), o)
-    prepare_out(out, o.overwrite)
     world = World.from_mission(mission)
+    errors = [f for f in validate(world) if f.severity == "error"]
+    if errors and not o.force:
+        raise InvalidMissionError(
+            f"{mission_file}: {len(errors)} problems found before flight (use --force to fly "
+            "anyway):\n" + "\n".join(f"  {f.where}.{f.field}: {f.message}" for f in errors))
+    prepare_out(out, o.overwrite)
     meta = {"ctgplan": _version("ctgplan"), "ortools": _version("ortools"),
             "python": platform.python_version(), "mission": mission.name, "seed": o.seed,
             "solver": mission.params.milp.solver, "mission_file": str(mission_file)}
