@@ -16,7 +16,7 @@ venv: $(STAMP)
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,bench]'
+	$(BIN)/python -m pip install --quiet -e '.[test,bench,dask]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -42,6 +42,7 @@ bench: $(STAMP)
 	$(BIN)/python tests/bench/run.py --out bench-results
 	$(BIN)/python tests/bench/planner.py --out bench-results
 	$(BIN)/python tests/bench/fly.py --out bench-results
+	$(BIN)/python tests/bench/batch.py --out bench-results
 
 terrain: $(STAMP)
 	$(BIN)/python missions/examples/make_terrain.py

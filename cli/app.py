@@ -13,7 +13,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 import typer
 
-from . import ctg_map, fly, report, validate
+from . import batch, ctg_map, fly, report, validate
 from .context import RunContext, configure_logging
 
 app = typer.Typer(
@@ -61,6 +61,7 @@ app.command("fly")(fly.fly)
 app.command("ctg-map")(ctg_map.ctg_map)
 app.command("report")(report.report)
 app.command("validate")(validate.validate)
+app.command("batch")(batch.batch)
 
 
 def main() -> None:

@@ -88,6 +88,9 @@ def fly(
     force: bool = typer.Option(False, "--force", help="Fly even when the checks before flight "
                                                       "(ctgplan validate) find errors."),
     as_json: bool = typer.Option(False, "--json", help="Print the summary as JSON on stdout."),
+    overrides: Optional[list[str]] = typer.Option(
+        None, "--set", metavar="KEY=VALUE", help="Override a planner parameter, e.g. "
+        "--set milp.horizon_steps=10 --set simulation.gust_fps=4 (repeatable)."),
 ) -> None:
     """Fly a mission in closed-loop simulation: one MILP per 1 s planning step.
 
@@ -112,7 +115,8 @@ def fly(
         with guarded(run), _native_stdout_to_stderr(as_json):
             try:
                 summary = fly_mission(mission_file, folder, FlyOptions(
-                    seed, solver.value if solver else None, horizon, max_sim_s, overwrite, force),
+                    seed, solver.value if solver else None, horizon, max_sim_s, overwrite, force,
+                    tuple(overrides or ())),
                     progress)
             finally:
                 progress.close()

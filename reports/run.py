@@ -17,6 +17,8 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Callable
 
+import yaml
+
 from ..missions.errors import InputError, InvalidMissionError
 from ..missions.loader import load_mission
 from ..missions.model import Mission
@@ -40,6 +42,7 @@ class FlyOptions:
     max_sim_s: float | None = None
     overwrite: bool = False
     force: bool = False
+    overrides: tuple[str, ...] = ()      # "milp.horizon_steps=10": planner parameters
 
 
 @dataclass(frozen=True)
@@ -71,11 +74,20 @@ def with_options(mission: Mission, o: FlyOptions) -> Mission:
         over.setdefault("milp", {})["horizon_steps"] = o.horizon
     if o.max_sim_s:
         over.setdefault("simulation", {})["max_sim_s"] = o.max_sim_s
+    for item in o.overrides:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. milp.horizon_steps=10")
+        node = over
+        parts = key.strip().removeprefix("planner.").split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+        node[parts[-1]] = yaml.safe_load(value)
     if not over:
         return mission
     params, problems = apply_overrides(mission.params, over)
     if params is None:
-        raise InputError("; ".join(f"--{'.'.join(map(str, loc))}: {msg}" for loc, msg, _ in problems))
+        raise InputError("; ".join(f"planner.{'.'.join(map(str, loc))}: {msg}" for loc, msg, _ in problems))
     return replace(mission, params=params)
 
 

@@ -1,0 +1,206 @@
+"""``ctgplan batch``: many missions x seeds (x parameter sets) in parallel, with CI gates.
+
+Each run is one ``ctgplan fly`` in its own process (so a run that crashes or
+hangs past ``timeout_s`` is killed and recorded, and the batch goes on),
+writing ``OUT/<run>/run.mcap`` and ``summary.json``. Runs whose folder already
+holds a finished summary are skipped (resumable). The runs go to a local pool
+of ``jobs`` worker slots, or to a Dask cluster (``scheduler``: an address, or
+"local" for a LocalCluster): the same function runs either way, so results are
+identical. Writes ``OUT/summary.json``, ``OUT/summary.csv`` and
+``OUT/junit.xml`` (one test case per run, failing when a gate fails).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+from xml.sax.saxutils import escape, quoteattr
+
+import yaml
+
+from ..missions.errors import InputError
+
+FINISHED = ("completed", "aborted", "timed_out")
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    mission: str
+    seed: int
+    overrides: tuple[str, ...] = ()
+    set_name: str = ""
+
+    @property
+    def name(self) -> str:
+        return f"{Path(self.mission).stem}-s{self.seed}" + (f"-{self.set_name}" if self.set_name else "")
+
+
+def plan_runs(missions: list[Path], seeds: int, sets: list[tuple[str, tuple[str, ...]]]) -> list[RunSpec]:
+    sets = sets or [("", ())]
+    return [RunSpec(str(m), s, ov, name) for m in missions for s in range(seeds) for name, ov in sets]
+
+
+def execute(spec: RunSpec, out_dir: str, timeout_s: float) -> dict[str, Any]:
+    """One run in a child process; always returns a row (never raises)."""
+    folder = Path(out_dir) / spec.name
+    cmd = [sys.executable, "-m", "ctgplan.cli", "-q", "fly", spec.mission, "--out", str(folder),
+           "--seed", str(spec.seed), "--overwrite"]
+    for ov in spec.overrides:
+        cmd += ["--set", ov]
+    t0 = time.perf_counter()
+    try:
+        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
+        code, err = proc.returncode, proc.stderr.strip().splitlines()
+    except subprocess.TimeoutExpired:
+        code, err = None, [f"killed after the per-run timeout of {timeout_s:g} s"]
+    summary = folder / "summary.json"
+    s = json.loads(summary.read_text()) if summary.exists() and code is not None else {}
+    if code is None:
+        s = {"outcome": "timeout", "reason": err[-1]}
+    elif not s:
+        s = {"outcome": "error", "reason": err[-1] if err else f"exit code {code}"}
+    return {"run": spec.name, "mission": spec.mission, "seed": spec.seed, "set": spec.set_name,
+            "exit_code": code, "batch_wall_s": time.perf_counter() - t0, "summary": s}
+
+
+def _done(out: Path, spec: RunSpec) -> dict[str, Any] | None:
+    path = out / spec.name / "summary.json"
+    if not path.exists():
+        return None
+    s = json.loads(path.read_text())
+    if s.get("outcome") not in FINISHED:
+        return None
+    return {"run": spec.name, "mission": spec.mission, "seed": spec.seed, "set": spec.set_name,
+            "exit_code": None, "batch_wall_s": 0.0, "summary": s, "resumed": True}
+
+
+def run_batch(specs: list[RunSpec], out: Path, jobs: int = 1, timeout_s: float = 1800.0,
+              scheduler: str | None = None,
+              progress: Callable[[int, int, int, float], None] | None = None) -> list[dict]:
+    out.mkdir(parents=True, exist_ok=True)
+    rows, todo = [], []
+    for spec in specs:
+        done = _done(out, spec)
+        (rows if done else todo).append(done or spec)
+    t0, failed = time.perf_counter(), 0
+
+    def tick(row):
+        nonlocal failed
+        failed += row["summary"].get("outcome") != "completed"
+        rows.append(row)
+        if progress:
+            n_done = len(rows)
+            elapsed = time.perf_counter() - t0
+            per = elapsed / max(n_done - (len(specs) - len(todo)), 1)
+            progress(n_done, len(specs), failed, per * (len(specs) - n_done))
+
+    if scheduler:
+        from dask.distributed import Client, LocalCluster, as_completed as dask_completed
+        cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=False,
+                               dashboard_address=None) if scheduler == "local" else None
+        with Client(cluster if cluster is not None else scheduler) as client:
+            futures = [client.submit(execute, s, str(out), timeout_s, pure=False) for s in todo]
+            for fut in dask_completed(futures):
+                tick(fut.result())
+        if cluster is not None:
+            cluster.close()
+    else:
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            for fut in as_completed([pool.submit(execute, s, str(out), timeout_s) for s in todo]):
+                tick(fut.result())
+    order = {s.name: i for i, s in enumerate(specs)}
+    return sorted(rows, key=lambda r: order[r["run"]])
+
+
+# -- gates ------------------------------------------------------------------------------------
+GATE_KEYS = ("completion_required", "max_incursions", "max_fallbacks", "solve_time_p95_s",
+             "solve_time_max_s", "mission_time_ratio")
+
+
+def load_gates(path: Path) -> dict[str, Any]:
+    try:
+        gates = yaml.safe_load(path.read_text()) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        raise InputError(f"{path}: cannot read the gate file: {exc}") from exc
+    unknown = sorted(set(gates) - set(GATE_KEYS))
+    if unknown:
+        raise InputError(f"{path}: unknown gate {unknown[0]!r}; the gates are {', '.join(GATE_KEYS)}")
+    return gates
+
+
+def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> list[dict]:
+    """Every gate a run fails: {run, gate, value, limit}."""
+    baseline = {}
+    ratio = gates.get("mission_time_ratio")
+    if ratio:
+        bpath = Path(ratio["baseline"])
+        if base is not None and not bpath.is_absolute():
+            bpath = base / bpath
+        baseline = {r["run"]: r["summary"].get("mission_time_s")
+                    for r in json.loads(bpath.read_text())["runs"]}
+    fails = []
+    for r in rows:
+        s = r["summary"]
+
+        def fail(gate, value, limit):
+            fails.append({"run": r["run"], "gate": gate, "value": value, "limit": limit})
+
+        if gates.get("completion_required", True) and s.get("outcome") != "completed":
+            fail("completion_required", s.get("outcome"), "completed")
+            continue
+        for gate, key in (("max_incursions", "incursions"), ("max_fallbacks", "fallbacks")):
+            if gate in gates and s.get(key, 0) > gates[gate]:
+                fail(gate, s.get(key), gates[gate])
+        st = s.get("solve_time_s") or {}
+        for gate, key in (("solve_time_p95_s", "p95"), ("solve_time_max_s", "max")):
+            if gate in gates and st.get(key) is not None and st[key] > gates[gate]:
+                fail(gate, st[key], gates[gate])
+        if ratio and baseline.get(r["run"]):
+            value = s["mission_time_s"] / baseline[r["run"]]
+            if value > ratio["max"]:
+                fail("mission_time_ratio", value, ratio["max"])
+    return fails
+
+
+# -- outputs ----------------------------------------------------------------------------------
+CSV_COLUMNS = ("run", "mission", "seed", "set", "outcome", "mission_time_s", "solves", "fallbacks",
+               "incursions", "solve_p95_s", "solve_max_s", "real_time_factor", "reason")
+
+
+def write_outputs(out: Path, rows: list[dict], fails: list[dict], gates: dict) -> None:
+    (out / "summary.json").write_text(json.dumps({"runs": rows, "gates": gates, "failures": fails},
+                                                 indent=1, default=str) + "\n")
+    with open(out / "summary.csv", "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(CSV_COLUMNS)
+        for r in rows:
+            s, st = r["summary"], r["summary"].get("solve_time_s") or {}
+            w.writerow([r["run"], r["mission"], r["seed"], r["set"], s.get("outcome"),
+                        s.get("mission_time_s"), s.get("solves"), s.get("fallbacks"),
+                        s.get("incursions"), st.get("p95"), st.get("max"),
+                        s.get("real_time_factor"), s.get("reason", "")])
+    by_run: dict[str, list[dict]] = {}
+    for f_ in fails:
+        by_run.setdefault(f_["run"], []).append(f_)
+    cases = []
+    for r in rows:
+        t = r["summary"].get("wall_time_s") or 0.0
+        body = "".join("<failure message=" + quoteattr(gate_message(x)) + ">"
+                       + escape(r["summary"].get("reason", "") or "") + "</failure>"
+                       for x in by_run.get(r["run"], []))
+        cases.append(f'<testcase classname="ctgplan.batch" name={quoteattr(r["run"])} time="{t:.3f}">'
+                     f"{body}</testcase>")
+    (out / "junit.xml").write_text(
+        f'<?xml version="1.0" encoding="utf-8"?>\n<testsuite name="ctgplan batch" tests="{len(rows)}" '
+        f'failures="{len(by_run)}">\n' + "\n".join(cases) + "\n</testsuite>\n")
+
+
+def gate_message(f: dict) -> str:
+    return f"{f['run']}: gate {f['gate']} failed: {f['value']} (limit {f['limit']})"

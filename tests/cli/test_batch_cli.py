@@ -1,0 +1,99 @@
+"""``ctgplan batch``: local pool and Dask give the same runs; gates, JUnit, resume after a kill."""
+
+from __future__ import annotations
+
+import json
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from ctgplan.cli.app import app
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
+SHORT = [str(EXAMPLES / m) for m in ("u_trap.yaml", "city_block.yaml", "city_block_over.yaml")]
+runner = CliRunner()
+SAME = ("outcome", "mission_time_s", "arrivals", "solves", "solve_status", "fallbacks",
+        "incursions", "min_clearance", "legs", "planning_steps")
+
+
+def _batch(out: Path, *args: str):
+    r = runner.invoke(app, ["batch", *args, "--out", str(out), "--no-report"])
+    s = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
+    return r, s
+
+
+@pytest.fixture(scope="module")
+def local(tmp_path_factory):
+    out = tmp_path_factory.mktemp("batch-local")
+    return out, *_batch(out, *SHORT, "--seeds", "3", "--jobs", "2")
+
+
+def test_batch_of_examples_times_seeds_completes(local):
+    out, r, s = local
+    assert r.exit_code == 0, r.output
+    assert [x["run"] for x in s["runs"]] == [f"{Path(m).stem}-s{k}" for m in SHORT for k in range(3)]
+    assert all(x["summary"]["outcome"] == "completed" for x in s["runs"])
+    for x in s["runs"]:
+        assert (out / x["run"] / "run.mcap").exists() and (out / x["run"] / "summary.json").exists()
+    csv = (out / "summary.csv").read_text().splitlines()
+    assert len(csv) == 1 + 9 and csv[0].startswith("run,mission,seed")
+    suite = ET.parse(out / "junit.xml").getroot()
+    assert suite.get("tests") == "9" and suite.get("failures") == "0"
+
+
+def test_dask_local_cluster_gives_the_same_summaries(local, tmp_path):
+    pytest.importorskip("distributed")
+    _, _, s_local = local
+    r, s = _batch(tmp_path / "dask", *SHORT, "--seeds", "3", "--jobs", "2", "--scheduler", "local")
+    assert r.exit_code == 0, r.output
+    for a, b in zip(s_local["runs"], s["runs"]):
+        assert a["run"] == b["run"]
+        assert {k: a["summary"][k] for k in SAME} == {k: b["summary"][k] for k in SAME}
+
+
+def test_a_failing_gate_exits_6_and_names_the_run_in_junit(local, tmp_path):
+    out, _, _ = local
+    gates = tmp_path / "gates.yaml"
+    gates.write_text("max_incursions: 0\nsolve_time_max_s: 0.000001\n")
+    r = runner.invoke(app, ["batch", SHORT[0], "--seeds", "1", "--out", str(out), "--gate",
+                            str(gates), "--no-report"])
+    assert r.exit_code == 6
+    assert "u_trap-s0: gate solve_time_max_s failed" in r.stderr
+    case = ET.parse(out / "junit.xml").getroot().find("testcase")
+    assert case.get("name") == "u_trap-s0"
+    assert case.find("failure").get("message").startswith("u_trap-s0: gate solve_time_max_s failed")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("max_incursion: 0\n")
+    r = runner.invoke(app, ["batch", SHORT[0], "--out", str(out), "--gate", str(bad)])
+    assert r.exit_code == 2 and "unknown gate 'max_incursion'" in r.stderr
+
+
+def test_a_killed_run_is_a_failure_and_a_rerun_completes_only_what_was_missing(tmp_path):
+    out = tmp_path / "b"
+    r, s = _batch(out, SHORT[0], SHORT[1], "--timeout-s", "1.5")
+    assert r.exit_code == 6
+    outcomes = {x["run"]: x["summary"]["outcome"] for x in s["runs"]}
+    assert set(outcomes.values()) == {"timeout"}
+    assert "completion_required" in r.stderr
+    r, s = _batch(out, SHORT[0], "--timeout-s", "600")      # u_trap now finishes
+    assert r.exit_code == 0
+    first = (out / "u_trap-s0" / "summary.json").stat().st_mtime
+    r, s = _batch(out, SHORT[0], SHORT[1], "--timeout-s", "600")
+    assert r.exit_code == 0
+    rows = {x["run"]: x for x in s["runs"]}
+    assert rows["u_trap-s0"].get("resumed") and not rows["city_block-s0"].get("resumed")
+    assert (out / "u_trap-s0" / "summary.json").stat().st_mtime == first
+    assert all(x["summary"]["outcome"] == "completed" for x in s["runs"])
+
+
+def test_parameter_sets_multiply_the_runs(tmp_path):
+    r, s = _batch(tmp_path / "sets", SHORT[0], "--set", "h10:milp.horizon_steps=10",
+                  "--set", "h15:milp.horizon_steps=15")
+    assert r.exit_code == 0, r.output
+    assert [x["run"] for x in s["runs"]] == ["u_trap-s0-h10", "u_trap-s0-h15"]
+    from ctgplan.reports.log_reader import read_log
+    for name, h in (("u_trap-s0-h10", 10), ("u_trap-s0-h15", 15)):
+        log = read_log(tmp_path / "sets" / name / "run.mcap")
+        assert json.loads(log.attachments["params.json"])["milp"]["horizon_steps"] == h
