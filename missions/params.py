@@ -99,6 +99,8 @@ class VehicleParams:
     min_accel_z_fps2, max_accel_z_fps2: vertical acceleration range, ft/s^2.
     speed_table_ft, speed_table_fps: the §2.4.1 table: the speed limit for a
         local waypoint at distance d is interpolated at d (ft -> ft/s).
+    ceiling_ft: highest altitude the vehicle may be sent to, ft MSL (a waypoint
+        above it is an error of ``ctgplan validate``).
     """
 
     tau_h_s: Positive = 1.0
@@ -115,6 +117,7 @@ class VehicleParams:
     max_accel_z_fps2: Positive = 2.0 * M_TO_FT
     speed_table_ft: tuple[float, ...] = (0.0, 50.0, 150.0, 300.0, 600.0)
     speed_table_fps: tuple[float, ...] = (10.0, 20.0, 45.0, 80.0, 131.0)
+    ceiling_ft: Positive = 15_000.0
 
     def __post_init__(self) -> None:
         d, v = self.speed_table_ft, self.speed_table_fps

@@ -5,7 +5,8 @@ a waypoint (or the start) inside a building or no-fly zone, below the ground,
 outside the terrain's coverage or on a void; a straight leg (types 0 and 3,
 which ignore obstacles) that crosses an obstacle or the terrain; a goal that no
 CTG node can reach, or whose window is larger than allowed; a take-off from
-the air or a flight that starts on the ground without one. Warnings: legs
+the air or a flight that starts on the ground without one; an altitude above
+the vehicle's ceiling. Warnings: legs
 whose clearance to obstacles and terrain falls under a threshold (not within a
 buffer of the take-off and landing points, where the ground is meant to be
 close). Nothing here reads files or prints.
@@ -58,6 +59,10 @@ def _point_findings(world: World, where: str, item) -> tuple[list[Finding], np.n
         out.append(Finding("error", where, "position", f"inside building {c.building[0]}"))
     if c.zone_ft[0] <= 0:
         out.append(Finding("error", where, "position", f"inside no-fly zone {c.zone[0]}"))
+    ceiling = world.mission.params.vehicle.ceiling_ft
+    if p[2] > ceiling:
+        out.append(Finding("error", where, "alt_ft", f"{p[2]:.0f} ft MSL is above the vehicle's "
+                           f"ceiling ({ceiling:.0f} ft, planner.vehicle.ceiling_ft)"))
     if p[2] < ground - 1e-6:
         out.append(Finding("error", where, "alt_ft", f"{p[2] - ground:.0f} ft below the ground "
                            f"({ground:.0f} ft MSL)"))

@@ -90,6 +90,14 @@ def test_straight_legs_through_buildings_and_terrain(tmp_path):
     assert any(x["where"] == "leg W5 -> HOME" and "crosses the terrain" in x["message"] for x in f)
 
 
+def test_altitude_above_the_vehicle_ceiling(tmp_path):
+    m = _edit(tmp_path, "u_trap.yaml", extra="planner:\n  vehicle: {ceiling_ft: 50}\n")
+    code, f = _findings(m)
+    assert code == 4
+    assert [(x["where"], x["field"]) for x in f][:2] == [("start", "alt_ft"), ("waypoints[0] (GOAL)", "alt_ft")]
+    assert "above the vehicle's ceiling (50 ft" in f[0]["message"]
+
+
 def test_take_off_and_landing_consistency(tmp_path):
     air = _edit(tmp_path, "u_trap.yaml", ("name: u-trap", "name: u-trap\ntakeoff: normal"))
     code, f = _findings(air)
