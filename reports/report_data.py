@@ -25,7 +25,7 @@ from ..missions.params import Params
 from ..terrain.world import World
 from . import log_topics as lt
 from .log_reader import RunData
-from .summary import summarize
+from .summary import summarize, track
 
 
 @dataclass
@@ -45,10 +45,6 @@ class RunView:
     @property
     def mission(self) -> Mission | None:
         return None if self.world is None else self.world.mission
-
-
-def _num(v) -> float:
-    return float("nan") if v is None else float(v)
 
 
 def load_world(data: RunData) -> tuple[World | None, str]:
@@ -79,15 +75,7 @@ def load_world(data: RunData) -> tuple[World | None, str]:
 
 def run_view(data: RunData) -> RunView:
     topics = data.topics
-    states = topics.get(lt.STATE, [])
-    if states:
-        t = np.concatenate([np.asarray(m["t_s"], float) for m in states])
-        x = np.concatenate([np.asarray(m["states"], float) for m in states])
-        phase = np.concatenate([[m["phase"]] * len(m["t_s"]) for m in states]).astype(str)
-    else:
-        t, x, phase = np.zeros(0), np.zeros((0, 9)), np.zeros(0, str)
-    clear = {k: np.concatenate([[_num(v) for v in m[k]] for m in states]) if states else np.zeros(0)
-             for k in ("building_ft", "zone_ft", "terrain_ft")}
+    tr = track(topics)
     steps = topics.get(lt.STEP, [])
     timing = {m["t_s"]: m for m in topics.get(lt.TIMING, []) if m.get("topic") == lt.STEP}
     wall = np.array([sum(float(v) for k, v in timing.get(s["t_s"], {}).items()
@@ -96,4 +84,4 @@ def run_view(data: RunData) -> RunView:
     summary = summarize(topics, meta, truncated=data.truncated)
     world, why = load_world(data)
     name = meta.get("mission", data.path.stem)
-    return RunView(name, data, summary, t, x, phase, clear, steps, wall, world, why)
+    return RunView(name, data, summary, tr.t, tr.x, tr.phase, tr.clear, steps, wall, world, why)

@@ -8,6 +8,7 @@ ones (solve times, wall time, real-time factor) are measurements.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -51,25 +52,39 @@ def step_solve_times(topics: dict[str, list[Any]]) -> list[float]:
 
 
 def clearances(topics: dict[str, list[Any]]) -> dict[str, float | None]:
-    b, z, t_all, t_route = [], [], [], []
-    for s in topics.get(lt.STATE, []):
-        b += [_num(v) for v in s["building_ft"]]
-        z += [_num(v) for v in s["zone_ft"]]
-        terr = [_num(v) for v in s["terrain_ft"]]
-        t_all += terr
-        if not str(s["phase"]).startswith(GROUND_PHASES):
-            t_route += terr
-    return {"buildings_ft": _min_or_none(b), "no_fly_zones_ft": _min_or_none(z),
-            "terrain_ft": _min_or_none(t_route), "terrain_all_phases_ft": _min_or_none(t_all)}
+    tr = track(topics)
+    c = tr.clear
+    return {"buildings_ft": _min_or_none(c["building_ft"]),
+            "no_fly_zones_ft": _min_or_none(c["zone_ft"]),
+            "terrain_ft": _min_or_none(c["terrain_ft"][~tr.near_ground]),
+            "terrain_all_phases_ft": _min_or_none(c["terrain_ft"])}
 
 
-def _samples(topics: dict[str, list[Any]]) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+@dataclass(frozen=True)
+class Track:
+    """The truth samples of a log as arrays: times, states, phases and clearances."""
+
+    t: np.ndarray              # (N,)
+    x: np.ndarray              # (N, 9)
+    phase: np.ndarray          # (N,) str
+    clear: dict[str, np.ndarray]
+
+    @property
+    def near_ground(self) -> np.ndarray:
+        """Samples of take-off and landing (near the ground by design)."""
+        return np.isin(np.char.partition(self.phase, ":")[:, 0], GROUND_PHASES) if len(self.phase) \
+            else np.zeros(0, bool)
+
+
+def track(topics: dict[str, list[Any]]) -> Track:
     states = topics.get(lt.STATE, [])
+    keys = ("building_ft", "zone_ft", "terrain_ft")
     if not states:
-        return np.zeros(0), np.zeros((0, 9)), []
-    t = np.concatenate([np.asarray(m["t_s"], float) for m in states])
-    x = np.concatenate([np.asarray(m["states"], float) for m in states])
-    return t, x, states
+        return Track(np.zeros(0), np.zeros((0, 9)), np.zeros(0, str), {k: np.zeros(0) for k in keys})
+    return Track(np.concatenate([np.asarray(m["t_s"], float) for m in states]),
+                 np.concatenate([np.asarray(m["states"], float) for m in states]),
+                 np.concatenate([[m["phase"]] * len(m["t_s"]) for m in states]).astype(str),
+                 {k: np.concatenate([[_num(v) for v in m[k]] for m in states]) for k in keys})
 
 
 def legs(topics: dict[str, list[Any]]) -> list[dict[str, Any]]:
@@ -81,13 +96,10 @@ def legs(topics: dict[str, list[Any]]) -> list[dict[str, Any]]:
     waypoint itself (not a local waypoint short of it) within its horizon:
     t + 1 s + its arrival step.
     """
-    t, x, states = _samples(topics)
+    tr = track(topics)
+    t, x, clear, ground = tr.t, tr.x, tr.clear, tr.near_ground
     arrivals = [m for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] == "arrival"]
     steps = topics.get(lt.STEP, [])
-    clear = {k: np.concatenate([[_num(v) for v in m[k]] for m in states]) if states else np.zeros(0)
-             for k in ("building_ft", "zone_ft", "terrain_ft")}
-    ground = np.concatenate([[str(m["phase"]).startswith(GROUND_PHASES)] * len(m["t_s"])
-                             for m in states]).astype(bool) if states else np.zeros(0, bool)
     incs = [m["incursion"]["at_s"] for m in topics.get(lt.INCURSION, [])]
     out, t0 = [], 0.0
     for a in arrivals:
