@@ -180,15 +180,28 @@ def solve_single_goal(p: SingleGoal, s: Settings, options, hint_inputs: NDArray 
         steps = tuple(sorted(set(steps) | grow))
         inputs = plan.inputs
         if r.status != SolveStatus.OPTIMAL or total_solve + total_build >= options.time_limit_s:
-            # out of time: the relaxed plan, priced (slacks included) in a model with binaries
-            # at its violations, is a true feasible solution of the full problem
-            f = build_single_goal(p, s, lazy_steps=steps)
-            x = complete_single_goal(p, s, f, inputs)
-            r = SolveResult(SolveStatus.FEASIBLE, x, f.model.objective(x), r.wall_time_s,
-                            options.solver, "time budget spent in the lazy mode rounds")
-            plan = extract(f, r)
+            plan = _out_of_time(p, s, steps, [inputs, hint_inputs], r.wall_time_s, options.solver)
             break
     return replace(plan, solve_time_s=total_solve, build_time_s=total_build, iterations=iteration)
+
+
+def _out_of_time(p: SingleGoal, s: Settings, steps: tuple[int, ...], candidates: list,
+                 wall_time_s: float, solver: str) -> Plan:
+    """The cheapest of the candidate input sequences, each priced in a model with binaries
+    at ``steps`` (slacks included): a true feasible solution of the full problem.
+
+    The candidates are the last relaxed plan and the caller's hint (in closed loop the
+    previous plan shifted by one step, which respected the hover limit where the relaxed
+    plan may not: pricing the relaxed plan alone once cost 1.4e7 against 1.3e6).
+    """
+    f = build_single_goal(p, s, lazy_steps=steps)
+    priced = [(f.model.objective(x), i, x) for i, x in enumerate(
+        complete_single_goal(p, s, f, u) for u in candidates if u is not None)]
+    objective, i, x = min(priced, key=lambda t: t[:2])
+    which = "the last relaxed plan" if i == 0 else "the hint"
+    r = SolveResult(SolveStatus.FEASIBLE, x, objective, wall_time_s, solver,
+                    f"time budget spent in the lazy mode rounds: {which}, priced")
+    return extract(f, r)
 
 
 def _hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list[int]:

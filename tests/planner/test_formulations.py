@@ -273,3 +273,17 @@ def test_lazy_rounds_out_of_time_return_a_true_feasible_plan():
     x = complete_single_goal(p, s, full, plan.inputs)
     assert full.model.violations(x, 1e-5) == []
     assert full.model.objective(x) / full.scale == pytest.approx(plan.objective, rel=1e-9)
+
+
+def test_out_of_time_keeps_a_better_hint_than_the_relaxed_plan():
+    # closed loop gives the previous plan as a hint: when the lazy rounds run out of time
+    # the plan returned is the cheaper of that hint and the relaxed plan, both priced
+    p = SingleGoal(DISTINCT, start(50), np.array([200.0, 100.0, 60.0]))
+    s = Settings(horizon=10)
+    best = solve_single_goal(p, s, SolverOptions(time_limit_s=60))
+    assert best.status == SolveStatus.OPTIMAL
+    cold = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01))
+    hinted = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01), best.inputs)
+    assert hinted.status == SolveStatus.FEASIBLE and "the hint" in hinted.message
+    assert hinted.objective == pytest.approx(best.objective, abs=1e-3)
+    assert cold.objective > best.objective + 1e4      # the relaxed plan pays the hover limit
