@@ -72,19 +72,24 @@ class Flight:
     """A mission being flown: iterate :meth:`records`; ``world`` is the current world
     (after the events applied so far), for whoever draws it."""
 
-    def __init__(self, world: World, seed: int = 0) -> None:
-        self.world, self.seed = world, seed
+    def __init__(self, world: World, seed: int = 0, cache: CtgCache | None = None) -> None:
+        self.world, self.seed, self.cache = world, seed, cache
 
     def records(self) -> Iterator[Record]:
-        for r in fly(self.world, self.seed, self):
+        for r in fly(self.world, self.seed, self, self.cache):
             yield r
 
 
-def fly(world: World, seed: int = 0, flight: Flight | None = None) -> Iterator[Record]:
-    """Fly ``world.mission`` in closed loop; yields records and ends with an :class:`Outcome`."""
+def fly(world: World, seed: int = 0, flight: Flight | None = None,
+        cache: CtgCache | None = None) -> Iterator[Record]:
+    """Fly ``world.mission`` in closed loop; yields records and ends with an :class:`Outcome`.
+
+    ``cache`` may hold maps computed before flight (by ``validate``); they are used
+    as they are and logged at the first step.
+    """
     models = _Models(world.mission.params)
     dt = world.mission.params.milp.step_s
-    cache = CtgCache()
+    cache = CtgCache() if cache is None else cache
     seq = Sequencer(world, cache)
     wind = Wind(world.mission.params, seed)
     events = sorted(world.mission.events, key=lambda e: e.at_s)

@@ -21,6 +21,7 @@ import numpy as np
 from ..missions.errors import CtgplanError
 from ..missions.model import LandingMode, TakeoffMode, Waypoint
 from ..terrain.world import World
+from .ctg_cache import CtgCache
 from .monitor import clearances
 
 ON_GROUND_FT = 5.0
@@ -119,8 +120,13 @@ def _phase_findings(world: World, start_agl_ft: float) -> list[Finding]:
     return out
 
 
-def validate(world: World, o: ValidateOptions = ValidateOptions()) -> list[Finding]:
-    """Every finding of ``world.mission``, errors first, in mission order."""
+def validate(world: World, o: ValidateOptions = ValidateOptions(),
+             cache: CtgCache | None = None) -> list[Finding]:
+    """Every finding of ``world.mission``, errors first, in mission order.
+
+    The CTG maps the checks build go into ``cache`` when one is given, so that a
+    flight started from it does not build them again.
+    """
     m = world.mission
     found, start = _point_findings(world, "start", m.start)
     positions = [start]
@@ -146,7 +152,8 @@ def validate(world: World, o: ValidateOptions = ValidateOptions()) -> list[Findi
         if w.type.uses_ctg and o.check_ctg and not any(
                 f.severity == "error" and f.where == _label(k, w) for f in found):
             try:
-                ctg = world.ctg_map(w.name)
+                ctg = (world.ctg_map(w.name) if cache is None
+                       else cache.get(world, w.name, None, "checked before flight"))
                 if not np.isfinite(ctg.cost_at(a[None])[0]):
                     found.append(Finding("error", _label(k, w), "position", f"no CTG route from "
                                          f"{prev} to {w.name}: the goal is cut off by obstacles"))

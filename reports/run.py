@@ -24,6 +24,7 @@ from ..missions.loader import load_mission
 from ..missions.model import Mission
 from ..missions.params import apply_overrides
 from ..planner.closed_loop import Flight
+from ..planner.ctg_cache import CtgCache
 from ..planner.records import Outcome, StepRecord
 from ..planner.validate import validate
 from ..terrain.world import World
@@ -105,7 +106,8 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
     """Fly a mission file; returns the summary (also written to ``out/summary.json``)."""
     mission = with_options(load_mission(mission_file), o)
     world = World.from_mission(mission)
-    errors = [f for f in validate(world) if f.severity == "error"]
+    maps = CtgCache()           # the checks' CTG maps, flown as they are
+    errors = [f for f in validate(world, cache=maps) if f.severity == "error"]
     if errors and not o.force:
         raise InvalidMissionError(
             f"{mission_file}: {len(errors)} problems found before flight (use --force to fly "
@@ -115,7 +117,7 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
             "python": platform.python_version(), "mission": mission.name, "seed": o.seed,
             "solver": mission.params.milp.solver, "mission_file": str(mission_file)}
     log = RunLog(out / LOG_NAME, world, meta)
-    flight = Flight(world, o.seed)
+    flight = Flight(world, o.seed, maps)
     t0 = time.perf_counter()
     counts = {"solves": 0, "fallbacks": 0}
     interrupted = error = None

@@ -95,9 +95,13 @@ def test_fast_take_off_goes_straight_on_at_50_ft(flown):
     end = f.transitions("phase")[0]
     assert end["transition"]["detail"] == "take-off (fast) complete"
     assert _state_at(f, end["t_s"])[2] >= tp.fast_height_ft - 1.0
-    # the first leg's map was computed during the climb
+    # the first leg's map is ready before the climb ends: `fly` keeps the map its checks
+    # before flight built (a Flight without them computes it during the climb)
     maps = f.log.messages("/ctgplan/map")
-    assert maps[0]["note"]["reason"].startswith("fast take-off") and maps[0]["t_s"] < end["t_s"]
+    first = load_mission(EXAMPLES / "city_tour.yaml").waypoints[0].name
+    assert maps[0]["note"]["waypoint"] == first and maps[0]["t_s"] < end["t_s"]
+    assert maps[0]["note"]["reason"] == "checked before flight"
+    assert [m["note"]["waypoint"] for m in maps].count(first) == 1
 
 
 @pytest.mark.parametrize("mission,fast", [("jacksboro.yaml", False), ("city_tour.yaml", True)])

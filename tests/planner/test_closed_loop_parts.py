@@ -145,3 +145,33 @@ def test_events_edit_the_world_and_keep_the_sequencer_in_place():
     assert change.kind == "obstacles" and "POP" in world.env.names
     world, change = apply_event(world, Event(3.0, RemoveObstacle("POP")))
     assert "POP" not in world.env.names and len(change.footprints) == 1
+
+
+def test_maps_checked_before_flight_are_flown_and_a_bare_flight_maps_during_the_climb():
+    from ctgplan.planner.closed_loop import Flight
+    from ctgplan.planner.records import MapRecord, TransitionRecord
+    from ctgplan.planner.validate import validate
+
+    world = World.from_mission(load_mission(EXAMPLES / "city_tour.yaml"))
+    first = world.mission.waypoints[0].name
+
+    def until_take_off_ends(flight):
+        seen = []
+        for r in flight.records():
+            if isinstance(r, MapRecord):
+                seen.append(r.note)
+            if isinstance(r, TransitionRecord) and "take-off" in r.transition.detail:
+                return seen
+        raise AssertionError("no take-off")
+
+    bare = until_take_off_ends(Flight(world))           # thesis §4.3: mapped while climbing
+    assert [(n.waypoint, n.reason) for n in bare] == [(first, "fast take-off: first leg")]
+    cache = CtgCache()
+    assert [f for f in validate(world, cache=cache) if f.severity == "error"] == []
+    ref = cache.get(world, first, None, "unused")       # already there: no new map
+    seeded = until_take_off_ends(Flight(world, cache=cache))
+    # every map the checks built is logged at the first step; none is built again
+    assert {n.reason for n in seeded} == {"checked before flight"}
+    assert sorted(n.waypoint for n in seeded) == sorted(
+        w.name for w in world.mission.waypoints if w.type.uses_ctg)
+    assert cache.get(world, first, None, "unused") is ref
