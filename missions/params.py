@@ -218,6 +218,13 @@ class GuidanceParams:
         bound (the climb or descent the vehicle can still fly), ft.
     contour_min_speed_fps: that bound is never below this, ft/s.
     max_consecutive_failures: abort after this many failed solves in a row.
+    hover_input_rate_weight: weight of sum |input[t] - input[t-1]| (ft/s^2, from
+        the command flown now) in the objective of hover arrivals (arrive and
+        stay: hover waypoints, take-off, landing, holds); 0 is the thesis's
+        objective. Without it the plan re-centres on the waypoint dead-beat,
+        flipping the acceleration across the command lag in one step, and a
+        vehicle whose true lag is shorter than the model's overshoots into a
+        limit cycle that never comes to rest.
     """
 
     hover_margin_h_ft: Positive = 10.0
@@ -236,6 +243,7 @@ class GuidanceParams:
     contour_slope_lookahead_ft: Positive = 2000.0
     contour_min_speed_fps: Positive = 10.0
     max_consecutive_failures: Annotated[int, Field(ge=1)] = 5
+    hover_input_rate_weight: NonNegative = 1.0
 
 
 @dataclass(frozen=True, config=_CONFIG)

@@ -125,7 +125,7 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None,
         veh = models.vehicle
         xp = veh.step(x, command, veh.is_hover(x))
         try:
-            step, task = _plan_step(world, seq, models, xp, t, last_good, k)
+            step, task = _plan_step(world, seq, models, xp, t, last_good, k, command)
         except CtgplanError as exc:
             for note in cache.take_notes():
                 yield MapRecord(t, note)
@@ -157,7 +157,9 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None,
 
 
 def _plan_step(world: World, seq: Sequencer, models: _Models, xp: NDArray, t: float,
-               last_good, k: int) -> tuple[StepPlan, Task | NoTask]:
+               last_good, k: int, command: NDArray) -> tuple[StepPlan, Task | NoTask]:
+    """One step's task and plan from the predicted state ``xp``; ``command`` is the
+    one flown until then (the move-suppression term of hover arrivals starts from it)."""
     task = seq.task(world, xp, models.vehicle)
     sim = world.mission.params.simulation
     if isinstance(task, NoTask):
@@ -172,7 +174,8 @@ def _plan_step(world: World, seq: Sequencer, models: _Models, xp: NDArray, t: fl
             hint = np.vstack([inputs[shift:], np.repeat(inputs[-1:], shift, axis=0)])
     try:
         return solve_task(task, models.vehicle, models.vehicle2, xp, models.settings,
-                          models.options, hint), task
+                          models.options, hint,
+                          models.params.guidance.hover_input_rate_weight, command), task
     except Exception as exc:  # noqa: BLE001 - a failed step falls back; it never ends the run
         return StepPlan((), None, None, f"planning error: {type(exc).__name__}: {exc}"), task
 

@@ -90,14 +90,20 @@ class StepPlan:
 
 
 def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0: NDArray,
-               settings: Settings, options: SolverOptions, hint: NDArray | None = None
+               settings: Settings, options: SolverOptions, hint: NDArray | None = None,
+               hover_input_rate_weight: float = 0.0, command: NDArray | None = None
                ) -> StepPlan:
-    """Solve ``task`` from ``state0``; ``vehicle2`` is the two-axis model for contour flight."""
+    """Solve ``task`` from ``state0``; ``vehicle2`` is the two-axis model for contour flight.
+
+    A hover arrival (``stay``) also prices the changes of its commands, from
+    ``command`` (the one flown now) on, at ``hover_input_rate_weight`` per ft/s^2.
+    """
     if isinstance(task, GoTask):
         veh = vehicle if task.vz_range_fps is None else replace(
             vehicle, min_speed_z_fps=task.vz_range_fps[0], max_speed_z_fps=task.vz_range_fps[1])
         p = SingleGoal(veh, state0, np.asarray(task.goal_ft, float), task.max_speed_fps,
-                       task.margin_h_ft, task.margin_z_ft, task.stay)
+                       task.margin_h_ft, task.margin_z_ft, task.stay,
+                       hover_input_rate_weight if task.stay else 0.0, command)
         return _as_step((solve_single_goal(p, settings, options, hint),))
     if isinstance(task, ThroughTask):
         p = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,

@@ -230,3 +230,16 @@ def add_abs(mb: ModelBuilder, name: str, value: NDArray, absval: NDArray) -> Non
     v, a = value.ravel(), absval.ravel()
     mb.rows(f"{name}-pos", np.stack([a, v], 1), [1.0, -1.0], 0.0, INF)
     mb.rows(f"{name}-neg", np.stack([a, v], 1), [1.0, 1.0], 0.0, INF)
+
+
+def add_input_rate(mb: ModelBuilder, name: str, inp: NDArray, prev: NDArray, absval: NDArray
+                   ) -> None:
+    """absval[t] >= |input[t] - input[t - 1]|, with input[-1] = ``prev`` (the command
+    flown while the plan is computed): the move-suppression term of a hover arrival."""
+    a, u = absval.ravel(), inp.ravel()
+    m = inp.shape[1]
+    later, earlier = inp[1:].ravel(), inp[:-1].ravel()
+    for sign, tag in ((1.0, "pos"), (-1.0, "neg")):
+        mb.rows(f"{name}-{tag}-0", np.stack([a[:m], u[:m]], 1), [1.0, -sign], -sign * prev, INF)
+        mb.rows(f"{name}-{tag}", np.stack([a[m:], later, earlier], 1), [1.0, -sign, sign],
+                0.0, INF)

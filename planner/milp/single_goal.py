@@ -19,7 +19,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import BigM, add_arrival, add_distance, add_stay, polygon, polygon_norm
+from .blocks import (BigM, add_arrival, add_distance, add_input_rate, add_stay, polygon,
+                     polygon_norm)
 from .formulation import (Formulation, Settings, add_vehicle, arrival_weights, hover_flags,
                           input_bound, scaled)
 from .lp import ModelBuilder
@@ -38,6 +39,8 @@ class SingleGoal:
     margin_h_ft: float = 0.0
     margin_z_ft: float = 0.0
     stay: bool = False
+    input_rate_weight: float = 0.0
+    prev_input: NDArray | None = None
 
 
 def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
@@ -63,6 +66,10 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
                 p.margin_h_ft, p.margin_z_ft, once=not p.stay)                   # (2.29)-(2.32)
     if p.stay:
         add_stay(mb, "stay", timebin)                                            # eq. (1.19)
+    if p.input_rate_weight > 0 and p.prev_input is not None:
+        du = mb.var("durate", v.input.shape, 0.0)
+        add_input_rate(mb, "durate", v.input, np.asarray(p.prev_input, float), du)
+        mb.minimize(du, p.input_rate_weight)
     if extra is not None:
         extra(mb, v, big_m, s)
     w = arrival_weights(h, s.big_m)
@@ -91,6 +98,8 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     _put(m, x, "state", states)
     _put(m, x, "input", u)
     _put(m, x, "uabs", np.abs(u))
+    if "durate" in m.var_blocks:
+        _put(m, x, "durate", np.abs(np.diff(np.vstack([p.prev_input, u]), axis=0)))
     vmax = veh.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     fill_vehicle_aux(veh, s, f, x, states, hov, vmax)
     c = s.polygon_sides

@@ -178,3 +178,21 @@ def test_model_mismatch_and_wind_still_reach_the_goal_safely(tmp_path):
     err = [np.linalg.norm(np.array(st["states"][-1][:6]) - np.array(step["predicted"][:6]))
            for st, step in zip(states, steps)]
     assert max(err) > 0.05
+
+
+def test_a_faster_true_lag_settles_in_hover_with_move_suppression(tmp_path):
+    # the truth's command lag 0.8 s against the planner's 1 s: with the thesis's objective
+    # (rate weight 0) the dead-beat re-centring on the goal overshoots into a limit cycle
+    # that never comes to rest (measured: still cycling +/-4 ft at 400 s); the default
+    # move suppression of hover arrivals settles it
+    extra = "\nplanner:\n  simulation: {truth_tau_h_s: 0.8, truth_tau_z_s: 0.8}\n"
+    mission = _mission(tmp_path, "city_block.yaml", extra)
+    result, s, out = _fly_file(tmp_path / "default", mission, "--max-sim-s", "150")
+    assert result.exit_code == 0, result.output
+    assert s["outcome"] == "completed" and s["mission_time_s"] < 80
+    result, s, _ = _fly_file(tmp_path / "thesis", mission, "--max-sim-s", "150",
+                             "--set", "guidance.hover_input_rate_weight=0")
+    assert result.exit_code == 5 and s["outcome"] == "timed_out"
+    last = read_log(tmp_path / "thesis" / "run.mcap").messages(lt.STATE)[-20:]
+    speeds = [np.linalg.norm(m["states"][-1][3:6]) for m in last]
+    assert min(speeds) > 1.5        # never at rest (guidance.rest_speed_fps)

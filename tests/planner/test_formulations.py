@@ -169,6 +169,33 @@ def test_hover_arrival_stays_and_ends_at_rest():
     assert np.linalg.norm(plan.states[-1, 3:6]) < 3.0
 
 
+def test_move_suppression_prices_command_changes_from_the_flown_command():
+    # re-centring from 4 ft off at rest while +6 ft/s^2 east is being commanded
+    x0 = start(10)
+    prev = np.array([0.0, 6.0, 0.0])
+    base = dict(margin_h_ft=10, margin_z_ft=5, stay=True, prev_input=prev)
+    goal = np.array([0.0, -4.0, 10.0])
+    plans = {}
+    for w in (0.0, 1.0, 30.0):
+        p = SingleGoal(RENEGADE, x0, goal, input_rate_weight=w, **base)
+        f = build_single_goal(p, Settings(horizon=15))
+        plan = solve(f)
+        assert plan.status == SolveStatus.OPTIMAL
+        du = np.abs(np.diff(np.vstack([prev, plan.inputs]), axis=0)).sum()
+        if w:   # the term is exactly sum |u[t] - u[t-1]|, u[-1] the flown command
+            assert plan.terms["durate"] == pytest.approx(w * du, rel=1e-6, abs=1e-6)
+            # a re-simulated plan completes into a feasible warm start
+            x = complete_single_goal(p, Settings(horizon=15), f, plan.inputs)
+            assert f.model.violations(x, 1e-5) == []
+        plans[w] = (du, plan)
+    # more weight never buys more command changes (w1 < w2 -> du(w1) >= du(w2))
+    assert plans[0.0][0] >= plans[1.0][0] - 1e-6 >= plans[30.0][0] - 2e-6
+    # and the dead-beat flip of the thesis objective goes: it jumps at once from +6
+    # to a full reversal; the suppressed plan starts from the flown command
+    assert abs(plans[0.0][1].inputs[0, 1] - 6.0) > 6.0
+    assert abs(plans[30.0][1].inputs[0, 1] - 6.0) < abs(plans[0.0][1].inputs[0, 1] - 6.0)
+
+
 def test_obstacle_baseline_goes_around_a_building():
     wall = Building("W", 100, 0, 10, 120, 200, 0)
     p = SingleGoal(VEH, start(10), np.array([200.0, 0.0, 10.0]))
