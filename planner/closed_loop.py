@@ -120,7 +120,8 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None,
             return
         if t >= world.mission.params.simulation.max_sim_s:
             yield Outcome("timed_out", t, f"simulated-time limit of "
-                          f"{world.mission.params.simulation.max_sim_s:g} s reached")
+                          f"{world.mission.params.simulation.max_sim_s:g} s reached "
+                          f"{seq.describe(world, x)}")
             return
         veh = models.vehicle
         xp = veh.step(x, command, veh.is_hover(x))

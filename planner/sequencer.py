@@ -81,6 +81,19 @@ class Sequencer:
         wps = world.mission.waypoints
         return wps[self.p.index] if self.p.phase == "leg" and self.p.index < len(wps) else None
 
+    def describe(self, world: World, x: NDArray) -> str:
+        """Where the mission stands at state ``x``, for a message (a time-out's reason)."""
+        wps = world.mission.waypoints
+        if self.p.phase not in ("leg", "landing") or not wps:
+            return f"in {self.phase}"
+        wp = wps[min(self.p.index, len(wps) - 1)]
+        target = world.position_ft(wp)
+        dh, dz = float(np.linalg.norm(x[:2] - target[:2])), float(x[2] - target[2])
+        where = f"on the leg to {wp.name}" if self.p.phase == "leg" else f"in {self.phase}"
+        return (f"{where}: {dh:.1f} ft off horizontally, {dz:+.1f} ft vertically, "
+                f"{float(np.linalg.norm(x[3:6])):.1f} ft/s (at rest below "
+                f"{world.mission.params.guidance.rest_speed_fps:g} ft/s)")
+
     def advance(self, world: World, x: NDArray, recent: NDArray | None = None) -> list[Transition]:
         """Move on, on the measured state ``x`` (and ``recent`` truth samples, (n, 9), for
         transition waypoints passed at speed between two planning steps)."""

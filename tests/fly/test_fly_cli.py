@@ -193,6 +193,9 @@ def test_a_faster_true_lag_settles_in_hover_with_move_suppression(tmp_path):
     result, s, _ = _fly_file(tmp_path / "thesis", mission, "--max-sim-s", "150",
                              "--set", "guidance.hover_input_rate_weight=0")
     assert result.exit_code == 5 and s["outcome"] == "timed_out"
+    # the reason says where the mission stood: next to its last waypoint, not at rest
+    assert s["reason"].startswith("simulated-time limit of 150 s reached on the leg to GOAL: ")
+    assert "(at rest below 1.5 ft/s)" in s["reason"]
     last = read_log(tmp_path / "thesis" / "run.mcap").messages(lt.STATE)[-20:]
     speeds = [np.linalg.norm(m["states"][-1][3:6]) for m in last]
     assert min(speeds) > 1.5        # never at rest (guidance.rest_speed_fps)
