@@ -103,7 +103,7 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
             vehicle, min_speed_z_fps=task.vz_range_fps[0], max_speed_z_fps=task.vz_range_fps[1])
         p = SingleGoal(veh, state0, np.asarray(task.goal_ft, float), task.max_speed_fps,
                        task.margin_h_ft, task.margin_z_ft, task.stay,
-                       hover_input_rate_weight if task.stay else 0.0, command)
+                       hover_input_rate_weight if _settling(task, state0) else 0.0, command)
         return _as_step((solve_single_goal(p, settings, options, hint),))
     if isinstance(task, ThroughTask):
         p = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,
@@ -111,6 +111,14 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
         f = build_multi_waypoint(p, settings)
         return _as_step((extract(f, solve_model(f.model, options)),))
     return _solve_contour(task, vehicle2, state0, settings, options)
+
+
+def _settling(task: GoTask, state0: NDArray) -> bool:
+    """A hover arrival already within twice its margins: where the dead-beat re-centring
+    meets a model mismatch (the move-suppression term is needed there, and only there)."""
+    goal = np.asarray(task.goal_ft, float)
+    return task.stay and bool(np.linalg.norm(state0[:2] - goal[:2]) <= 2 * task.margin_h_ft
+                              and abs(state0[2] - goal[2]) <= 2 * task.margin_z_ft)
 
 
 def _as_step(plans: tuple[Plan, ...]) -> StepPlan:
