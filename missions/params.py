@@ -221,10 +221,10 @@ class GuidanceParams:
     hover_input_rate_weight: weight of sum |input[t] - input[t-1]| (ft/s^2, from
         the command flown now) in the objective of hover arrivals (arrive and
         stay: hover waypoints, take-off, landing, holds) within twice their
-        margins of the goal; 0 is the thesis's objective. Without it the plan re-centres on the waypoint dead-beat,
-        flipping the acceleration across the command lag in one step, and a
-        vehicle whose true lag is shorter than the model's overshoots into a
-        limit cycle that never comes to rest.
+        margins of the goal; 0 is the thesis's objective. Without it the plan
+        re-centres on the waypoint dead-beat, flipping the acceleration across
+        the command lag in one step, and a vehicle whose true lag is shorter
+        than the model's overshoots into a limit cycle that never comes to rest.
     """
 
     hover_margin_h_ft: Positive = 10.0

@@ -95,8 +95,9 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
                ) -> StepPlan:
     """Solve ``task`` from ``state0``; ``vehicle2`` is the two-axis model for contour flight.
 
-    A hover arrival (``stay``) also prices the changes of its commands, from
-    ``command`` (the one flown now) on, at ``hover_input_rate_weight`` per ft/s^2.
+    A hover arrival (``stay``) within twice its margins also prices the changes of
+    its commands, from ``command`` (the one flown now) on, at
+    ``hover_input_rate_weight`` per ft/s^2.
     """
     if isinstance(task, GoTask):
         veh = vehicle if task.vz_range_fps is None else replace(

@@ -127,7 +127,7 @@ def validate(world: World, o: ValidateOptions = ValidateOptions(),
     The CTG maps the checks build go into ``cache`` when one is given, so that a
     flight started from it does not build them again.
     """
-    m = world.mission
+    m, cache = world.mission, CtgCache() if cache is None else cache
     found, start = _point_findings(world, "start", m.start)
     positions = [start]
     for k, w in enumerate(m.waypoints):
@@ -152,8 +152,7 @@ def validate(world: World, o: ValidateOptions = ValidateOptions(),
         if w.type.uses_ctg and o.check_ctg and not any(
                 f.severity == "error" and f.where == _label(k, w) for f in found):
             try:
-                ctg = (world.ctg_map(w.name) if cache is None
-                       else cache.get(world, w.name, None, "checked before flight"))
+                ctg = cache.get(world, w.name, None, "checked before flight")
                 if not np.isfinite(ctg.cost_at(a[None])[0]):
                     found.append(Finding("error", _label(k, w), "position", f"no CTG route from "
                                          f"{prev} to {w.name}: the goal is cut off by obstacles"))
