@@ -201,7 +201,7 @@ def _out_of_time(p: SingleGoal, s: Settings, steps: tuple[int, ...], candidates:
 
     The candidates are the last relaxed plan and the caller's hint (in closed loop the
     previous plan shifted by one step, which respected the hover limit where the relaxed
-    plan may not: pricing the relaxed plan alone once cost 1.4e7 against 1.3e6).
+    plan may not: pricing the relaxed plan alone once cost 1.5e7 against 1.3e6).
     """
     f = build_single_goal(p, s, lazy_steps=steps)
     priced = [(f.model.objective(x), i, x) for i, x in enumerate(
