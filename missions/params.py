@@ -143,6 +143,11 @@ class MilpParams:
     relative_gap, absolute_gap: optimality gaps handed to the solver.
     threads: solver threads (1 for reproducible results).
     warm_start: hint each solve with the previous plan, shifted and re-simulated.
+    limits: ``physical`` (default): accelerations hard from the first planned
+        step on, horizontal polygons inside the limit circles, speed bounds soft
+        but never below what braking at the limits can reach; ``thesis``: every
+        limit soft (eqs. 2.10-2.19 as written: a plan may exceed a limit when
+        the penalty pays, and the truth envelope then cuts what it cannot fly).
     """
 
     horizon_steps: Annotated[int, Field(ge=2, le=60)] = 15
@@ -156,6 +161,7 @@ class MilpParams:
     absolute_gap: NonNegative = 1e-6
     threads: Annotated[int, Field(ge=1, le=64)] = 1
     warm_start: bool = True
+    limits: Literal["physical", "thesis"] = "physical"
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -258,6 +264,13 @@ class SimulationParams:
     drag_per_s: the wind pushes the vehicle with drag_per_s * wind ft/s^2.
     truth_tau_h_s, truth_tau_z_s: the truth's command lags when they differ
         from the planner's (model mismatch); None = the planner's values.
+    envelope: the truth saturates what it is commanded at the airframe's
+        limits (horizontal and vertical acceleration, vertical speed), so the
+        simulation never flies what the helicopter cannot; false gives the
+        unlimited lagged model of earlier versions (a drill, not a flight).
+    max_accel_h_fps2, min_accel_z_fps2, max_accel_z_fps2, min_speed_z_fps,
+        max_speed_z_fps: the envelope's limits; None = the vehicle's
+        (``planner.vehicle``; horizontally the hover or cruise value by mode).
     max_sim_s: simulated-time limit of a mission, s (then: timed out).
     fail_solves_at_s: fault injection for drills and tests: the solves of
         these planning times report a solver failure.
@@ -271,6 +284,12 @@ class SimulationParams:
     drag_per_s: NonNegative = 0.1
     truth_tau_h_s: Positive | None = None
     truth_tau_z_s: Positive | None = None
+    envelope: bool = True
+    max_accel_h_fps2: Positive | None = None
+    min_accel_z_fps2: float | None = None
+    max_accel_z_fps2: Positive | None = None
+    min_speed_z_fps: float | None = None
+    max_speed_z_fps: Positive | None = None
     max_sim_s: Positive = 3600.0
     fail_solves_at_s: tuple[float, ...] = ()
 

@@ -57,7 +57,7 @@ class _Models:
         self.vehicle2 = VehicleModel.from_params(p.vehicle, p.milp, axes=2)
         self.truth = TruthModel.from_params(p)
         m = p.milp
-        self.settings = Settings(m.horizon_steps, m.polygon_sides, m.big_m, True)
+        self.settings = Settings(m.horizon_steps, m.polygon_sides, m.big_m, True, m.limits)
         self.options = SolverOptions(m.solver, m.time_limit_s, m.node_limit, m.relative_gap,
                                      m.absolute_gap, m.threads, 0)
 
@@ -196,16 +196,17 @@ def _fallback(last_good, k: int, xp: NDArray, models: _Models) -> tuple[NDArray,
 def _integrate(truth: TruthModel, wind: Wind, x: NDArray, command: NDArray, t: float,
                dt: float, phase: str) -> tuple[NDArray, Samples]:
     n = max(int(round(dt / truth.substep_s)), 1)
-    states, winds, times = [], [], []
+    states, winds, times, flags = [], [], [], []
     for i in range(n):
         winds.append(wind.velocity_fps())
-        x = truth.step(x, command, wind.advance())
+        x, held = truth.step(x, command, wind.advance())
         states.append(x)
+        flags.append(held)
         times.append(t + (i + 1) * dt / n)
     states = np.array(states)
     empty = np.zeros(0)
     return x, Samples(np.array(times), states, command.copy(), np.array(winds), phase,
-                      empty, empty, empty)
+                      empty, empty, empty, np.array(flags, dtype=int))
 
 
 def _task_kind(task) -> str:

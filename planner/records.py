@@ -28,6 +28,7 @@ class Samples:
     building_ft: NDArray     # (n,) clearance to the nearest building
     zone_ft: NDArray
     terrain_ft: NDArray      # height above the ground
+    saturated: NDArray | None = None   # (n,) int: the envelope's flags (truth.SAT_BITS), 0 = free
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,14 @@ first-order Gauss-Markov process per horizontal axis (std ``gust_fps``,
 correlation time ``gust_tau_s``), drawn from a seeded generator, so a seed
 fixes the whole disturbance history. Each substep is integrated exactly
 (zero-order hold on u and d) with the matrix exponential.
+
+The physical envelope (``planner.simulation.envelope``, on by default): after
+each substep the airframe's acceleration is held inside its limits (the
+horizontal one as a circle, hover or cruise value by mode; the vertical one as
+a range) and the vertical speed inside its range (the vertical acceleration
+that would push it further is cut). The lagged model alone follows any
+command, so without the envelope a plan beyond the limits is flown as if a
+helicopter could. Every sample says which limits held it (:data:`SAT_BITS`).
 """
 
 from __future__ import annotations
@@ -21,6 +29,51 @@ from ..missions.params import Params
 from .vehicle import continuous, discretize
 
 
+SAT_ACCEL_H, SAT_ACCEL_Z, SAT_SPEED_Z = 1, 2, 4
+SAT_BITS = {"accel_h": SAT_ACCEL_H, "accel_z": SAT_ACCEL_Z, "speed_z": SAT_SPEED_Z}
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """The airframe's limits the truth holds (ft/s, ft/s^2); None: no envelope."""
+
+    accel_h_hover_fps2: float
+    accel_h_cruise_fps2: float
+    accel_z_fps2: tuple[float, float]
+    speed_z_fps: tuple[float, float]
+
+    @classmethod
+    def from_params(cls, p: Params) -> "Envelope | None":
+        v, s = p.vehicle, p.simulation
+        if not s.envelope:
+            return None
+        pick = (lambda own, veh: veh if own is None else own)
+        return cls(pick(s.max_accel_h_fps2, v.max_accel_h_hover_fps2),
+                   pick(s.max_accel_h_fps2, v.max_accel_h_cruise_fps2),
+                   (pick(s.min_accel_z_fps2, v.min_accel_z_fps2), pick(s.max_accel_z_fps2, v.max_accel_z_fps2)),
+                   (pick(s.min_speed_z_fps, v.min_speed_z_fps), pick(s.max_speed_z_fps, v.max_speed_z_fps)))
+
+    def hold(self, x: NDArray, hover: bool) -> tuple[NDArray, int]:
+        """``x`` with its acceleration and vertical speed inside the limits, and which held."""
+        flags = 0
+        lim_h = self.accel_h_hover_fps2 if hover else self.accel_h_cruise_fps2
+        a_h = float(np.hypot(x[6], x[7]))
+        if a_h > lim_h:
+            x[6:8] *= lim_h / a_h
+            flags |= SAT_ACCEL_H
+        lo, hi = self.accel_z_fps2
+        if not lo <= x[8] <= hi:
+            x[8] = min(max(x[8], lo), hi)
+            flags |= SAT_ACCEL_Z
+        lo, hi = self.speed_z_fps
+        if not lo <= x[5] <= hi:
+            x[5] = min(max(x[5], lo), hi)
+            # the vertical acceleration that pushes beyond the range is cut
+            x[8] = min(x[8], 0.0) if x[5] >= hi else max(x[8], 0.0)
+            flags |= SAT_SPEED_Z
+        return x, flags
+
+
 @dataclass(frozen=True)
 class TruthModel:
     phi_hover: NDArray       # (9, 9) over one substep
@@ -29,6 +82,7 @@ class TruthModel:
     gam_cruise: NDArray
     substep_s: float
     vlim_fps: float
+    envelope: Envelope | None = None
 
     @classmethod
     def from_params(cls, p: Params) -> "TruthModel":
@@ -39,12 +93,16 @@ class TruthModel:
         tau_zc = s.truth_tau_z_s or v.tau_z_cruise_s or v.tau_z_s
         hover = _discrete(tau_h, tau_z, s.substep_s)
         cruise = _discrete(tau_hc, tau_zc, s.substep_s)
-        return cls(*hover, *cruise, s.substep_s, v.vlim_fps)
+        return cls(*hover, *cruise, s.substep_s, v.vlim_fps, Envelope.from_params(p))
 
-    def step(self, x: NDArray, u: NDArray, d: NDArray) -> NDArray:
+    def step(self, x: NDArray, u: NDArray, d: NDArray) -> tuple[NDArray, int]:
+        """The state one substep on, and the envelope's flags (0: no limit held it)."""
         hover = float(np.hypot(x[3], x[4])) <= self.vlim_fps
         phi, gam = (self.phi_hover, self.gam_hover) if hover else (self.phi_cruise, self.gam_cruise)
-        return phi @ x + gam @ np.concatenate([u, d])
+        nxt = phi @ x + gam @ np.concatenate([u, d])
+        if self.envelope is None:
+            return nxt, 0
+        return self.envelope.hold(nxt, float(np.hypot(nxt[3], nxt[4])) <= self.vlim_fps)
 
 
 def _discrete(tau_h: float, tau_z: float, dt: float) -> tuple[NDArray, NDArray]:

@@ -49,7 +49,7 @@ def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
         raise ValueError("contour flight needs the two-axis (w, z) vehicle model")
     h, k = s.horizon, s.big_m
     mb = ModelBuilder()
-    big_m = BigM(mb, None if s.fast else k)
+    big_m = BigM(mb, None if s.derived_big_m else k)
     vmax = p.vehicle.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m)
     w, z = v.state[:, 0], v.state[:, 1]

@@ -42,49 +42,164 @@ class Formulation:
     moded_steps: tuple[int, ...] = ()
 
 
+LIMITS = ("physical", "thesis")
+
+
 @dataclass(frozen=True)
 class Settings:
-    """Formulation options common to all: horizon, polygon, K and the fast switches."""
+    """Formulation options common to all: horizon, polygon, K, the limits and the fast switches.
+
+    ``limits``: ``physical`` (default) keeps every plan inside the vehicle's limits:
+    horizontal and vertical accelerations are hard from step 1 on (step 0 is the
+    start state), the horizontal polygons are drawn inside the limit circles, and
+    the speed bounds stay soft but never fall faster than the vehicle can brake
+    (:func:`speed_bounds`). ``thesis``: every limit soft, polygons around the
+    circles, a constant bound over the horizon, as eqs. 2.10-2.19 are written
+    (the fast build then keeps the thesis's K: without hard limits no box on
+    the states is valid for every weight).
+    """
 
     horizon: int = 15
     polygon_sides: int = 16
     big_m: float = 10_000.0
     fast: bool = True
+    limits: str = "physical"
+
+    def __post_init__(self) -> None:
+        if self.limits not in LIMITS:
+            raise ValueError(f"limits must be one of {LIMITS}, not {self.limits!r}")
+
+    @property
+    def physical(self) -> bool:
+        return self.limits == "physical"
+
+    @property
+    def derived_big_m(self) -> bool:
+        """Big-M per row from variable bounds: fast, and only where the bounds are exact."""
+        return self.fast and self.physical
 
 
 def input_bound(vehicle: VehicleModel, x0: NDArray) -> NDArray:
-    """Per-axis bound on the commands that never binds at an optimum.
+    """Per-axis bound on the commands implied by the hard acceleration limits (exact).
 
-    With a_{t+1} = alpha a_t + (1 - alpha) u_t and the acceleration kept within
-    A (its soft limit), |u| <= (A + alpha max(A, |a_0|)) / (1 - alpha); a 25 %
-    margin covers the limit's polygon and the tiny violations that can pay off.
+    With a_{t+1} = alpha a_t + (1 - alpha) u_t, |a_{t+1}| <= A (every component of
+    a vector inside the inscribed polygon) and |a_t| <= max(A, |a_0|):
+    |u_t| <= (A + alpha max(A, |a_0|)) / (1 - alpha); the largest alpha of the two
+    modes gives the bound of both.
     """
     ax = vehicle.axes
-    alpha = np.diag(vehicle.hover.a)[2 * ax:]
-    alpha = np.maximum(alpha, np.diag(vehicle.cruise.a)[2 * ax:])
-    a_lim = np.array([max(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)] * (ax - 1)
-                     + [max(abs(vehicle.min_accel_z_fps2), vehicle.max_accel_z_fps2)])
+    alpha = np.maximum(np.diag(vehicle.hover.a)[2 * ax:], np.diag(vehicle.cruise.a)[2 * ax:])
+    a_lim = _accel_box(vehicle)
     a0 = np.abs(x0[2 * ax:])
-    return 1.25 * (a_lim + alpha * np.maximum(a_lim, a0)) / (1 - alpha)
+    return (a_lim + alpha * np.maximum(a_lim, a0)) / (1 - alpha) * (1 + 1e-9) + 1e-9
 
 
-def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArray,
-                 max_speed_h_fps: float | None = None, c: int = 16) -> tuple[NDArray, NDArray]:
-    """(H+1, n) interval bounds of the states, for big-M values and the solver's presolve.
+def _accel_box(vehicle: VehicleModel) -> NDArray:
+    """Per-axis bound on |acceleration| under the hard limits (horizontal: the circle)."""
+    ax = vehicle.axes
+    a_h = max(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
+    return np.array([a_h] * (ax - 1) + [max(abs(vehicle.min_accel_z_fps2), vehicle.max_accel_z_fps2)])
 
-    Two boxes are intersected: the states reachable with |u| <= u_max in either
-    mode (interval propagation), and a "never worth it" cap on speeds and
-    accelerations: a soft limit costs 100 K (1000 K vertically) per unit of
-    excess and step while the whole arrival term is worth at most K (H + 1), so
-    an optimal plan exceeds a limit by less than (H + 1) / 100 beyond what its
-    start forces (its speed and the lag of its acceleration). Positions then
-    move at most the capped speed per step. The fast formulation's objective is
-    checked against the as-written one in the tests.
+
+def polygon_scale(vehicle: VehicleModel, s: Settings) -> float:
+    """Factor on horizontal limits so that the C-gon lies inside the limit circle.
+
+    Physical limits: cos(pi / C) (the polygon's vertices on the circle); the
+    contour plane's one horizontal axis needs none (the norm of (v, 0) is |v|).
+    """
+    if not s.physical or vehicle.axes == 2:
+        return 1.0
+    return float(np.cos(np.pi / s.polygon_sides))
+
+
+def braking_speeds(vehicle: VehicleModel, x0: NDArray, horizon: int) -> tuple[NDArray, NDArray, NDArray]:
+    """The slowest speeds reachable at steps 0..H by braking at the hard limits.
+
+    Horizontal: the speed |v_h| when the acceleration along -v is driven to the
+    limit from step 1 on (exact discrete lag; floored at 0). Vertical: the
+    lowest and the highest vertical speed reachable at each step (the
+    acceleration driven to its lower or upper limit). A speed bound below these asks
+    for more braking than the vehicle has (thesis §2.4.1 reads its table at each
+    step without regard to the speed the vehicle already has).
+    """
+    ax = vehicle.axes
+    m = vehicle.hover
+    kv, ka = ax, 2 * ax                       # first horizontal velocity / acceleration index
+    c_va, c_vu = m.a[kv, ka], m.b[kv, 0]
+    alpha, beta = m.a[ka, ka], m.b[ka, 0]
+    a_h = min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
+    vh = x0[ax:2 * ax - 1]
+    speed = float(np.linalg.norm(vh))
+    a_par = float(x0[2 * ax:3 * ax - 1] @ vh / speed) if speed > 0 else 0.0
+
+    def brake(v: float, a: float, target_a: float) -> NDArray:
+        out = [v]
+        for _ in range(horizon):
+            u = (target_a - alpha * a) / beta
+            v, a = v + c_va * a + c_vu * u, target_a
+            out.append(v)
+        return np.array(out)
+
+    h = np.maximum(brake(speed, a_par, -a_h), 0.0)
+    h = np.minimum.accumulate(h) if speed > 0 else h
+    kz, kaz = 2 * ax - 1, 3 * ax - 1
+    cz_va, cz_vu = vehicle.hover.a[kz, kaz], vehicle.hover.b[kz, ax - 1]
+    az_alpha, az_beta = vehicle.hover.a[kaz, kaz], vehicle.hover.b[kaz, ax - 1]
+
+    def brake_z(v: float, a: float, target_a: float) -> NDArray:
+        out = [v]
+        for _ in range(horizon):
+            u = (target_a - az_alpha * a) / az_beta
+            v, a = v + cz_va * a + cz_vu * u, target_a
+            out.append(v)
+        return np.array(out)
+
+    vz0, az0 = float(x0[kz]), float(x0[kaz])
+    lowest = brake_z(vz0, az0, vehicle.min_accel_z_fps2)
+    highest = brake_z(vz0, az0, vehicle.max_accel_z_fps2)
+    return h, lowest, highest
+
+
+def speed_bounds(vehicle: VehicleModel, x0: NDArray, vmax: float, s: Settings
+                 ) -> tuple[NDArray, NDArray, NDArray]:
+    """(H+1) horizontal bound, vertical low and high bounds over the horizon.
+
+    Physical limits: the step's bound, raised where braking at the limits cannot
+    reach it yet (so that a plan never pays for speed it cannot lose, and never
+    trades acceleration against speed); thesis: the constant bounds.
+    """
+    h = s.horizon
+    lo, hi = vehicle.min_speed_z_fps, vehicle.max_speed_z_fps
+    if not s.physical:
+        return np.full(h + 1, vmax), np.full(h + 1, lo), np.full(h + 1, hi)
+    brake_h, lowest_z, highest_z = braking_speeds(vehicle, np.asarray(x0, float), h)
+    scale = polygon_scale(vehicle, s)
+    # the row is polygon(v) <= scale * bound; polygon(v) <= |v|: bound >= |v| / scale suffices
+    v_h = np.maximum(vmax, brake_h / scale + 1e-6)
+    # a range the vertical speed cannot reach yet moves to what it can reach
+    v_hi = np.maximum(hi, lowest_z + 1e-6)
+    v_lo = np.minimum(lo, highest_z - 1e-6)
+    return v_h, v_lo, v_hi
+
+
+def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArray
+                 ) -> tuple[NDArray, NDArray]:
+    """(H+1, n) interval bounds of the states under the hard limits, for big-M values.
+
+    Valid for any weights and any start state: the accelerations of steps 1..H
+    lie in the hard limits' box; over one step each acceleration component moves
+    monotonically from a_t to a_{t+1} (first-order lag, constant command), so a
+    velocity changes by at most max(|a_t|, |a_{t+1}|) dt; everything else is
+    interval propagation through both modes with |u| <= u_max.
     """
     ax = vehicle.axes
     n = 3 * ax
+    a_box = _accel_box(vehicle)
+    a_lo, a_hi = -a_box.copy(), a_box.copy()
+    a_lo[-1], a_hi[-1] = vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2
     lo, hi = [x0.astype(float)], [x0.astype(float)]
-    cap_lo, cap_hi = _caps(vehicle, x0, horizon, max_speed_h_fps, c)
+    acc = slice(2 * ax, 3 * ax)
+    vel = slice(ax, 2 * ax)
     for _ in range(horizon):
         cc, r = (lo[-1] + hi[-1]) / 2, (hi[-1] - lo[-1]) / 2
         nlo, nhi = np.full(n, np.inf), np.full(n, -np.inf)
@@ -92,36 +207,13 @@ def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArra
             m = mode.a @ cc
             rr = np.abs(mode.a) @ r + np.abs(mode.b) @ u_max
             nlo, nhi = np.minimum(nlo, m - rr), np.maximum(nhi, m + rr)
-        nlo[ax:], nhi[ax:] = np.maximum(nlo[ax:], cap_lo[ax:]), np.minimum(nhi[ax:], cap_hi[ax:])
-        step = np.maximum(np.abs(cap_lo[ax:2 * ax]), np.abs(cap_hi[ax:2 * ax])) * vehicle.dt_s
-        nlo[:ax] = np.maximum(nlo[:ax], lo[-1][:ax] - step)
-        nhi[:ax] = np.minimum(nhi[:ax], hi[-1][:ax] + step)
+        nlo[acc], nhi[acc] = np.maximum(nlo[acc], a_lo), np.minimum(nhi[acc], a_hi)
+        a_step = np.maximum(np.maximum(np.abs(lo[-1][acc]), np.abs(hi[-1][acc])), a_box)
+        nlo[vel] = np.maximum(nlo[vel], lo[-1][vel] - a_step * vehicle.dt_s)
+        nhi[vel] = np.minimum(nhi[vel], hi[-1][vel] + a_step * vehicle.dt_s)
         lo.append(nlo - 1e-6)
         hi.append(nhi + 1e-6)
     return np.array(lo), np.array(hi)
-
-
-def _caps(vehicle: VehicleModel, x0: NDArray, horizon: int, vmax: float | None, c: int
-          ) -> tuple[NDArray, NDArray]:
-    """Per-component bounds on velocities and accelerations that an optimum respects."""
-    ax = vehicle.axes
-    slack_h, slack_z = (horizon + 1) / 100.0, (horizon + 1) / 1000.0
-    tau = 1.0 / (1.0 - np.diag(vehicle.hover.a)[2 * ax:]).max()          # lag, in steps
-    cosr = np.cos(np.pi / c)
-    v0, a0 = x0[ax:2 * ax], x0[2 * ax:]
-    a_h = max(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
-    a_lim_h = (max(a_h, float(np.linalg.norm(a0[:-1])) / cosr) + slack_h) / cosr
-    v_h = vehicle.max_speed_h_fps if vmax is None else max(vmax, 0.0)
-    v_lim_h = (max(v_h, float(np.linalg.norm(v0[:-1])) / cosr) + a_lim_h * tau + slack_h) / cosr
-    lo, hi = np.full(3 * ax, -np.inf), np.full(3 * ax, np.inf)
-    lo[ax:2 * ax - 1], hi[ax:2 * ax - 1] = -v_lim_h, v_lim_h
-    lo[2 * ax:3 * ax - 1], hi[2 * ax:3 * ax - 1] = -a_lim_h, a_lim_h
-    az_lo = min(vehicle.min_accel_z_fps2, a0[-1]) - slack_z
-    az_hi = max(vehicle.max_accel_z_fps2, a0[-1]) + slack_z
-    lo[3 * ax - 1], hi[3 * ax - 1] = az_lo, az_hi
-    lo[2 * ax - 1] = min(vehicle.min_speed_z_fps, v0[-1]) + min(az_lo, 0) * tau - slack_z
-    hi[2 * ax - 1] = max(vehicle.max_speed_z_fps, v0[-1]) + max(az_hi, 0) * tau + slack_z
-    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -161,9 +253,9 @@ def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_
                 ) -> VehicleVars:
     """Variables and rows of eqs. 2.1-2.23 plus |input| (objective weights included)."""
     h, ax, n = s.horizon, vehicle.axes, vehicle.n_states
-    if s.fast:
+    if s.derived_big_m:
         u_max = input_bound(vehicle, x0)
-        lo, hi = state_bounds(vehicle, x0, h, u_max, max_speed_h_fps, s.polygon_sides)
+        lo, hi = state_bounds(vehicle, x0, h, u_max)
         state = mb.var("state", (h + 1, n), lo, hi)
         inp = mb.var("input", (h, ax), -u_max, u_max)
     else:
@@ -181,24 +273,28 @@ def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_
     k = s.big_m
     vherr = mb.var("vherr", h + 1, 0.0)
     vzerr = mb.var("vzerr", h + 1, 0.0)
-    aherr = mb.var("aherr", h + 1, 0.0)
-    azerr = mb.var("azerr", h + 1, 0.0)
+    # physical limits: no acceleration slack after the start state (hard limits)
+    a_slack_ub = np.r_[np.inf, np.zeros(h)] if s.physical else np.inf
+    aherr = mb.var("aherr", h + 1, 0.0, a_slack_ub)
+    azerr = mb.var("azerr", h + 1, 0.0, a_slack_ub)
+    scale = polygon_scale(vehicle, s)
+    v_h, vz_lo, vz_hi = speed_bounds(vehicle, x0, max_speed_h_fps, s)
     free = np.setdiff1d(np.arange(h + 1), idx)
     if len(idx):
         cir = mb.binary("CirBin", (len(idx), s.polygon_sides))
         _add_mode_switch(mb, [v[idx] for v in vel_h], hov, cir, vehicle.vlim_fps,
                          s.polygon_sides, big_m)                                 # (2.7)-(2.9)
-        maxah = mb.var("maxah", len(idx), 0.0, max(vehicle.hover.max_accel_h_fps2,
-                                                   vehicle.cruise.max_accel_h_fps2))
-        add_moded_value(mb, "maxah", maxah, hov, vehicle.hover.max_accel_h_fps2,
-                        vehicle.cruise.max_accel_h_fps2, big_m)                  # (2.20)-(2.23)
+        maxah = mb.var("maxah", len(idx), 0.0, scale * max(vehicle.hover.max_accel_h_fps2,
+                                                           vehicle.cruise.max_accel_h_fps2))
+        add_moded_value(mb, "maxah", maxah, hov, scale * vehicle.hover.max_accel_h_fps2,
+                        scale * vehicle.cruise.max_accel_h_fps2, big_m)          # (2.20)-(2.23)
         _add_limit(mb, "amax-h-moded", [a[idx] for a in acc_h], maxah, aherr[idx],
                    s.polygon_sides)                                              # (2.15)-(2.16)
     if len(free):
         _add_limit(mb, "amax-h", [a[free] for a in acc_h],
-                   _free_accel_limit(vehicle, x0, free, s), aherr[free], s.polygon_sides)
-    _add_limit(mb, "vmax-h", vel_h, max_speed_h_fps, vherr, s.polygon_sides)     # (2.10)-(2.11)
-    add_soft_range(mb, "vmax-z", vz, vehicle.min_speed_z_fps, vehicle.max_speed_z_fps, vzerr)  # (2.12)-(2.14)
+                   scale * _free_accel_limit(vehicle, x0, free, s), aherr[free], s.polygon_sides)
+    _add_limit(mb, "vmax-h", vel_h, scale * v_h, vherr, s.polygon_sides)          # (2.10)-(2.11)
+    add_soft_range(mb, "vmax-z", vz, vz_lo, vz_hi, vzerr)                        # (2.12)-(2.14)
     add_soft_range(mb, "amax-z", az, vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2, azerr)  # (2.17)-(2.19)
     for name, var in (("vherr", vherr), ("vzerr", vzerr), ("aherr", aherr), ("azerr", azerr)):
         mb.minimize(var, WEIGHTS[name] * k)                                      # eq. (2.33)

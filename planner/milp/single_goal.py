@@ -22,7 +22,7 @@ from ..vehicle import VehicleModel
 from .blocks import (BigM, add_arrival, add_distance, add_input_rate, add_stay, polygon,
                      polygon_norm)
 from .formulation import (Formulation, Settings, add_vehicle, arrival_weights, hover_flags,
-                          input_bound, scaled)
+                          input_bound, polygon_scale, scaled, speed_bounds)
 from .lp import ModelBuilder
 from .plan import Plan, extract
 from .solve import SolveResult, SolveStatus, solve_model
@@ -53,7 +53,7 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
     """
     t0 = time.perf_counter()
     mb = ModelBuilder()
-    big_m = BigM(mb, None if s.fast else s.big_m)
+    big_m = BigM(mb, None if s.derived_big_m else s.big_m)
     vmax = p.vehicle.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m, lazy_steps)
     h, c = s.horizon, s.polygon_sides
@@ -92,9 +92,9 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     veh, m = p.vehicle, f.model
     x = np.zeros(m.n_vars)
     u = np.asarray(inputs, float)
-    if s.fast:
+    if s.derived_big_m:
         u = np.clip(u, -input_bound(veh, p.state0), input_bound(veh, p.state0))
-    states, hov = _simulate(veh, p.state0, u, s.polygon_sides)
+    states, hov, u = _simulate(veh, p.state0, u, s)
     _put(m, x, "state", states)
     _put(m, x, "input", u)
     _put(m, x, "uabs", np.abs(u))
@@ -130,7 +130,8 @@ def fill_vehicle_aux(veh: VehicleModel, s: Settings, f: Formulation, x: NDArray,
     an = states[:, 2 * ax]
     ae = states[:, 2 * ax + 1] if ax == 3 else np.zeros(len(states))
     vz, az = states[:, 2 * ax - 1], states[:, 3 * ax - 1]
-    hover_lim, cruise_lim = veh.hover.max_accel_h_fps2, veh.cruise.max_accel_h_fps2
+    scale = polygon_scale(veh, s)
+    hover_lim, cruise_lim = scale * veh.hover.max_accel_h_fps2, scale * veh.cruise.max_accel_h_fps2
     limit = np.full(len(states), max(hover_lim, cruise_lim))
     limit[0] = hover_lim if hov[0] else cruise_lim
     if "HovBin" in m.var_blocks:
@@ -148,9 +149,9 @@ def fill_vehicle_aux(veh: VehicleModel, s: Settings, f: Formulation, x: NDArray,
         _put(m, x, "CirBin", cir)
         limit[steps] = np.where(hs, hover_lim, cruise_lim)
         _put(m, x, "maxah", limit[steps])
-    _put(m, x, "vherr", np.maximum(polygon_norm(vn, ve, c) - vmax, 0))
-    _put(m, x, "vzerr", np.maximum.reduce([vz - veh.max_speed_z_fps, veh.min_speed_z_fps - vz,
-                                           np.zeros(len(vz))]))
+    v_h, vz_lo, vz_hi = speed_bounds(veh, states[0], vmax, s)
+    _put(m, x, "vherr", np.maximum(polygon_norm(vn, ve, c) - scale * v_h, 0))
+    _put(m, x, "vzerr", np.maximum.reduce([vz - vz_hi, vz_lo - vz, np.zeros(len(vz))]))
     _put(m, x, "aherr", np.maximum(polygon_norm(an, ae, c) - limit, 0))
     _put(m, x, "azerr", np.maximum.reduce([az - veh.max_accel_z_fps2, veh.min_accel_z_fps2 - az,
                                            np.zeros(len(az))]))
@@ -219,19 +220,51 @@ def _hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list
     speed = polygon_norm(x[:, ax], x[:, ax + 1], c)
     accel = polygon_norm(x[:, 2 * ax], x[:, 2 * ax + 1], c)
     slow = speed < veh.vlim_fps - 1e-6
-    over = accel > veh.hover.max_accel_h_fps2 + 1e-6
+    over = accel > polygon_scale(veh, s) * veh.hover.max_accel_h_fps2 + 1e-6
     return [t for t in np.flatnonzero(slow & over).tolist() if t != 0 and t not in steps]
 
 
-def _simulate(veh: VehicleModel, x0: NDArray, u: NDArray, c: int) -> tuple[NDArray, NDArray]:
+def _simulate(veh: VehicleModel, x0: NDArray, u: NDArray, s: Settings
+              ) -> tuple[NDArray, NDArray, NDArray]:
+    """States, modes and inputs of a hint; with physical limits each input is cut so that
+    the acceleration it leads to stays inside the hard limits (the hint stays feasible)."""
+    c = s.polygon_sides
     xs = [np.asarray(x0, float)]
-    flags = []
+    flags, used = [], []
     for t in range(len(u)):
         hv = bool(hover_flags(veh, xs[-1][None], c)[0])
         flags.append(hv)
-        xs.append(veh.step(xs[-1], u[t], hv))
+        ut = limit_input(veh, s, xs[-1], u[t], hv) if s.physical else u[t]
+        used.append(ut)
+        xs.append(veh.step(xs[-1], ut, hv))
     flags.append(bool(hover_flags(veh, xs[-1][None], c)[0]))
-    return np.array(xs), np.array(flags)
+    return np.array(xs), np.array(flags), np.array(used).reshape(np.shape(u))
+
+
+def limit_input(veh: VehicleModel, s: Settings, x: NDArray, u: NDArray, hover: bool) -> NDArray:
+    """``u`` changed as little as the lag allows so that the next acceleration lies inside
+    the hard limits: the horizontal polygon of the next state's mode (hover below vlim,
+    where the hover limit applies; cruise otherwise), the vertical range. A feasible plan's
+    inputs pass as they are."""
+    ax, c = veh.axes, s.polygon_sides
+    mode = veh.hover if hover else veh.cruise
+    ka = slice(2 * ax, 3 * ax)
+    alpha, beta = np.diag(mode.a)[ka], np.diag(mode.b[ka])
+    scale = polygon_scale(veh, s)
+    a_next = alpha * x[ka] + beta * u
+    a_next[-1] = np.clip(a_next[-1], veh.min_accel_z_fps2, veh.max_accel_z_fps2)
+    for lim in sorted({veh.cruise.max_accel_h_fps2, veh.hover.max_accel_h_fps2}, reverse=True):
+        a_h = a_next[:ax - 1]
+        norm = float(polygon_norm(a_h[:1], a_h[1:2] if ax == 3 else np.zeros(1), c)[0])
+        if norm > scale * lim:
+            a_next[:ax - 1] = a_h * (scale * lim / norm) * (1 - 1e-9)
+        if lim == veh.hover.max_accel_h_fps2:
+            break
+        nxt = veh.step(x, (a_next - alpha * x[ka]) / beta, hover)
+        if float(hover_flags(veh, nxt[None], c)[0]) == 0.0 or float(polygon_norm(
+                nxt[ax:ax + 1], nxt[ax + 1:ax + 2] if ax == 3 else np.zeros(1), c)[0]) >= veh.vlim_fps - 1e-6:
+            break           # cruise at the next step: the cruise limit holds there
+    return (a_next - alpha * x[ka]) / beta
 
 
 def _put(m, x: NDArray, name: str, values: NDArray) -> None:

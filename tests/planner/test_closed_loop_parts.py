@@ -16,7 +16,7 @@ from ctgplan.planner.local_goal import (approach_speed_fps, contour_local_goal, 
                                         point_along, straight_local_goal)
 from ctgplan.planner.monitor import clearances, incursions
 from ctgplan.planner.sequencer import Sequencer
-from ctgplan.planner.truth import TruthModel, Wind
+from ctgplan.planner.truth import SAT_BITS, TruthModel, Wind
 from ctgplan.planner.vehicle import VehicleModel
 from ctgplan.terrain.dem import FlatTerrain
 from ctgplan.terrain.obstacles import Environment
@@ -87,7 +87,8 @@ def test_truth_matches_the_planner_model_without_wind_and_wind_pushes():
     u = np.array([2.0, -1.0, 0.5])
     x = x0.copy()
     for _ in range(10):
-        x = truth.step(x, u, np.zeros(2))
+        x, held = truth.step(x, u, np.zeros(2))
+        assert held == 0                    # inside the envelope: the model, exactly
     assert np.allclose(x, veh.step(x0, u, veh.is_hover(x0)), atol=1e-9)   # exact ZOH, same lags
     # a steady 20 ft/s wind from the north (drag 0.1/s) pushes south at 2 ft/s^2:
     # after 1 s the velocity is 2 ft/s lower and the position 1 ft further south
@@ -95,8 +96,34 @@ def test_truth_matches_the_planner_model_without_wind_and_wind_pushes():
     wind = Wind(pw, seed=0)
     x = np.zeros(9)
     for _ in range(10):
-        x = truth.step(x, np.zeros(3), wind.advance())
+        x, _ = truth.step(x, np.zeros(3), wind.advance())
     assert x[3] == pytest.approx(-2.0) and x[0] == pytest.approx(-1.0) and x[4] == pytest.approx(0.0)
+
+
+def test_truth_envelope_holds_the_airframe_limits_and_says_when():
+    p = Params()
+    v = p.vehicle
+    truth = TruthModel.from_params(p)
+    x = np.array([0.0, 0, 100, 60, 0, 0, 0, 0, 0])
+    flags, xs = [], []
+    for _ in range(30):         # commands twice the limits, every axis
+        x, held = truth.step(x, np.array([-30.0, 30.0, 30.0]), np.zeros(2))
+        flags.append(held)
+        xs.append(x.copy())
+    xs = np.array(xs)
+    assert np.hypot(xs[:, 6], xs[:, 7]).max() <= v.max_accel_h_cruise_fps2 + 1e-9
+    assert xs[:, 8].max() <= v.max_accel_z_fps2 + 1e-9
+    assert xs[:, 5].max() <= v.max_speed_z_fps + 1e-9
+    # at the vertical speed limit the climb stops accelerating
+    assert xs[-1, 5] == pytest.approx(v.max_speed_z_fps) and xs[-1, 8] <= 0.0
+    assert all(f & SAT_BITS["accel_h"] for f in flags[5:]) and flags[-1] & SAT_BITS["speed_z"]
+    # the envelope off: the lagged model follows the command past the limits (a drill)
+    off, _ = apply_overrides(p, {"simulation": {"envelope": False}})
+    x = np.zeros(9)
+    for _ in range(30):
+        x, held = TruthModel.from_params(off).step(x, np.array([30.0, 0, 0]), np.zeros(2))
+        assert held == 0
+    assert x[6] > 2 * v.max_accel_h_cruise_fps2
 
 
 def test_gusts_are_seeded_and_have_their_spread():

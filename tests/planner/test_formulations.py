@@ -68,19 +68,29 @@ def test_hand_checkable_single_goal_minimum_arrival_step():
     assert_dynamics(VEH, plan)
 
 
-def test_fig_3_1_passes_the_first_waypoint_then_reaches_the_second():
-    # exactly at the points (zero margins) the exact-ZOH model needs 16 steps; a half-unit
-    # arrival margin (eqs. 1.20-1.25) brings the second waypoint inside H = 15
+@pytest.mark.parametrize("limits", ["thesis", "physical"])
+def test_fig_3_1_passes_the_first_waypoint_then_reaches_the_second(limits):
+    # the thesis's soft limits: exactly at the points (zero margins) the exact-ZOH model
+    # needs 16 steps; a half-unit arrival margin (eqs. 1.20-1.25) brings the second waypoint
+    # inside H = 15. Physical limits (hard accelerations, polygons inside the circles) need
+    # one step more, and never exceed a limit on the way.
     p = MultiWaypoint(VEH, start(), np.array([[40, 35, 10], [80, 0, 10.0]]), margin_h_ft=0.5,
                       margin_z_ft=0.5)
-    plan = solve(build_multi_waypoint(p, Settings(horizon=15)))
+    h = 15 if limits == "thesis" else 16
+    plan = solve(build_multi_waypoint(p, Settings(horizon=h, limits=limits)))
     t1, t2 = plan.arrival_steps
     assert plan.status == SolveStatus.OPTIMAL and t1 is not None and t2 is not None
-    assert t1 < t2 <= 15
+    assert t1 < t2 <= h
     assert polygon_norm(*(plan.states[t1, :2] - [40, 35]), 16) <= 0.5 + 1e-6
     assert polygon_norm(*(plan.states[t2, :2] - [80, 0]), 16) <= 0.5 + 1e-6
     assert_dynamics(VEH, plan)
-    exact = solve(build_multi_waypoint(MultiWaypoint(VEH, start(), p.goals_ft), Settings(horizon=16)))
+    if limits == "physical":
+        x = plan.states
+        assert np.hypot(x[1:, 6], x[1:, 7]).max() <= VEH.hover.max_accel_h_fps2 + 1e-6
+        assert np.abs(x[1:, 8]).max() <= VEH.max_accel_z_fps2 + 1e-6
+        return
+    exact = solve(build_multi_waypoint(MultiWaypoint(VEH, start(), p.goals_ft),
+                                       Settings(horizon=16, limits=limits)))
     assert exact.arrival_steps[1] == 16
 
 
@@ -313,4 +323,5 @@ def test_out_of_time_keeps_a_better_hint_than_the_relaxed_plan():
     hinted = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01), best.inputs)
     assert hinted.status == SolveStatus.FEASIBLE and "the hint" in hinted.message
     assert hinted.objective == pytest.approx(best.objective, abs=1e-3)
-    assert cold.objective > best.objective + 1e4      # the relaxed plan pays the hover limit
+    # the relaxed plan, cut to the hover limit where it is slow, arrives later
+    assert cold.objective > best.objective + 1.0
