@@ -38,7 +38,8 @@ from .milp.formulation import Settings
 from .milp.plan import Plan
 from .milp.solve import SolverOptions
 from .monitor import clearances, incursions
-from .records import (EventRecord, IncursionRecord, MapRecord, Outcome, Record, Samples,
+from .lower_bound import mission_leg_bound
+from .records import (EventRecord, IncursionRecord, LegRecord, MapRecord, Outcome, Record, Samples,
                       SolveRecord, StepRecord, TransitionRecord)
 from .sequencer import NoTask, Sequencer
 from .truth import TruthModel, Wind
@@ -96,6 +97,7 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None,
     x, command, recent = initial_state(world), np.zeros(3), None
     last_good: tuple[int, NDArray] | None = None      # (step it was solved at, its inputs)
     failures, k = 0, 0
+    bounded: int | None = None          # the leg whose lower bound was logged last
     while True:
         t = k * dt
         while events and events[0].at_s <= t + 1e-9:
@@ -115,6 +117,13 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None,
             yield EventRecord(t, change.description, tuple(dropped))
         for tr in seq.advance(world, x, recent):
             yield TransitionRecord(t, tr)
+        leg = seq.leg_index
+        if leg is not None and leg != bounded and leg < len(world.mission.waypoints):
+            bounded = leg
+            try:
+                yield LegRecord(t, world.mission.waypoints[leg].name, mission_leg_bound(world, leg))
+            except CtgplanError:        # a point off the terrain: validate says so; no bound
+                pass
         if seq.done:
             yield Outcome("completed", t)
             return

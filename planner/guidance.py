@@ -181,8 +181,10 @@ def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: Conto
 
     The contour MILP cannot see the velocity across its plane; a command of
     ``-gain * v_cross`` (held per step) brings it to rest while the plane is
-    re-aimed at every step. The across-plane motion is predicted with the
-    plane model's own horizontal axis (exact, hover mode).
+    re-aimed at every step, cut so that the acceleration across the plane and the
+    plan's along it stay inside the horizontal limit's circle. The across-plane
+    motion is predicted with the plane model's own horizontal axis (exact, hover
+    mode).
     """
     d = task.direction_ne
     c = np.array([-d[1], d[0]])
@@ -191,8 +193,14 @@ def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: Conto
                   state0[6:8] @ c, 0.0])
     cross = [x]
     u_cross = np.zeros(h)
+    alpha, beta = vehicle2.hover.a[4, 4], vehicle2.hover.b[4, 0]
+    a_max = vehicle2.hover.max_accel_h_fps2
     for t in range(h):
-        u_cross[t] = -task.cross_gain_per_s * cross[-1][2]
+        # what the plane's plan leaves of the horizontal acceleration limit (a circle)
+        room = float(np.sqrt(max(a_max ** 2 - states2[t + 1, 4] ** 2, 0.0)))
+        a_next = np.clip(alpha * cross[-1][4] - beta * task.cross_gain_per_s * cross[-1][2],
+                         -room, room)
+        u_cross[t] = (a_next - alpha * cross[-1][4]) / beta
         cross.append(vehicle2.step(cross[-1], np.array([u_cross[t], 0.0]), True))
     cross = np.array(cross)
     states = np.zeros((h + 1, 9))

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from numpy.typing import NDArray
 
 from .ctg_cache import MapComputed
+from .lower_bound import LegBound
 from .monitor import Incursion
 from .sequencer import Transition
 
@@ -80,6 +81,15 @@ class TransitionRecord:
 
 
 @dataclass(frozen=True)
+class LegRecord:
+    """A leg begins: the lower bound of its flight time (``planner.lower_bound``)."""
+
+    t_s: float
+    waypoint: str
+    bound: LegBound
+
+
+@dataclass(frozen=True)
 class MapRecord:
     t_s: float
     note: MapComputed
@@ -97,5 +107,5 @@ class Outcome:
     reason: str = ""
 
 
-Record = (Samples | StepRecord | EventRecord | TransitionRecord | MapRecord | IncursionRecord
+Record = (Samples | StepRecord | EventRecord | TransitionRecord | LegRecord | MapRecord | IncursionRecord
           | Outcome)

@@ -77,6 +77,11 @@ class Sequencer:
     def phase(self) -> str:
         return self.p.phase + (f":{self.p.stage}" if self.p.stage else "")
 
+    @property
+    def leg_index(self) -> int | None:
+        """The waypoint being flown to (take-off counts as part of the first leg)."""
+        return {"takeoff": 0, "leg": self.p.index}.get(self.p.phase)
+
     def current(self, world: World) -> Waypoint | None:
         wps = world.mission.waypoints
         return wps[self.p.index] if self.p.phase == "leg" and self.p.index < len(wps) else None
@@ -357,10 +362,20 @@ class Sequencer:
         dz = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False) + height - xp[2]
         need = np.where(dz > 0, dz - g.contour_margin_plus_ft, -dz - g.contour_margin_minus_ft)
         vz = np.where(dz > 0, vehicle.max_speed_z_fps, -vehicle.min_speed_z_fps)
+        az = np.where(dz > 0, vehicle.max_accel_z_fps2, -vehicle.min_accel_z_fps2)
         ok = np.isfinite(need) & (need > 0)
         if not ok.any():
             return np.inf
-        return max(float(np.min(s[ok] * vz[ok] / need[ok])), g.contour_min_speed_fps)
+        # the climb takes need / vz plus the time to reach vz at the vertical acceleration
+        # limit (and the lag): the hard limits no longer let a plan catch up beyond them
+        t_need = need[ok] / vz[ok] + vz[ok] / az[ok] + vehicle_lag_s(vehicle)
+        return max(float(np.min(s[ok] / t_need)), g.contour_min_speed_fps)
+
+
+def vehicle_lag_s(vehicle: VehicleModel) -> float:
+    """The vertical command lag of the model, s (from its discrete acceleration pole)."""
+    alpha = float(vehicle.hover.a[3 * vehicle.axes - 1, 3 * vehicle.axes - 1])
+    return float(-vehicle.dt_s / np.log(alpha)) if 0 < alpha < 1 else 0.0
 
 
 def _at_rest(x: NDArray, speed_fps: float) -> bool:

@@ -57,16 +57,17 @@ class Envelope:
         """``x`` with its acceleration and vertical speed inside the limits, and which held."""
         flags = 0
         lim_h = self.accel_h_hover_fps2 if hover else self.accel_h_cruise_fps2
+        tol = 1e-9
         a_h = float(np.hypot(x[6], x[7]))
-        if a_h > lim_h:
+        if a_h > lim_h * (1 + tol):
             x[6:8] *= lim_h / a_h
             flags |= SAT_ACCEL_H
         lo, hi = self.accel_z_fps2
-        if not lo <= x[8] <= hi:
+        if not lo - tol <= x[8] <= hi + tol:
             x[8] = min(max(x[8], lo), hi)
             flags |= SAT_ACCEL_Z
         lo, hi = self.speed_z_fps
-        if not lo <= x[5] <= hi:
+        if not lo - tol <= x[5] <= hi + tol:
             x[5] = min(max(x[5], lo), hi)
             # the vertical acceleration that pushes beyond the range is cut
             x[8] = min(x[8], 0.0) if x[5] >= hi else max(x[8], 0.0)

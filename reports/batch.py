@@ -121,7 +121,7 @@ def run_batch(specs: list[RunSpec], out: Path, jobs: int = 1, timeout_s: float =
 
 # -- gates ------------------------------------------------------------------------------------
 GATE_KEYS = ("completion_required", "max_incursions", "max_fallbacks", "solve_time_p95_s",
-             "solve_time_max_s", "mission_time_ratio")
+             "solve_time_max_s", "mission_time_ratio", "max_limit_ratio", "max_time_ratio")
 
 
 def load_gates(path: Path) -> dict[str, Any]:
@@ -162,6 +162,10 @@ def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> l
         for gate, key in (("solve_time_p95_s", "p95"), ("solve_time_max_s", "max")):
             if gate in gates and st.get(key) is not None and st[key] > gates[gate]:
                 fail(gate, st[key], gates[gate])
+        # flown / limit of speeds and accelerations; flown / lower bound of the leg times
+        for gate in ("max_limit_ratio", "max_time_ratio"):
+            if gate in gates and s.get(gate) is not None and s[gate] > gates[gate]:
+                fail(gate, s[gate], gates[gate])
         if ratio and baseline.get(r["run"]):
             value = s["mission_time_s"] / baseline[r["run"]]
             if value > ratio["max"]:
@@ -171,7 +175,8 @@ def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> l
 
 # -- outputs ----------------------------------------------------------------------------------
 CSV_COLUMNS = ("run", "mission", "seed", "set", "outcome", "mission_time_s", "solves", "fallbacks",
-               "incursions", "solve_p95_s", "solve_max_s", "real_time_factor", "reason")
+               "incursions", "solve_p95_s", "solve_max_s", "real_time_factor", "max_limit_ratio",
+               "max_time_ratio", "reason")
 
 
 def write_outputs(out: Path, rows: list[dict], fails: list[dict], gates: dict) -> None:
@@ -185,7 +190,8 @@ def write_outputs(out: Path, rows: list[dict], fails: list[dict], gates: dict) -
             w.writerow([r["run"], r["mission"], r["seed"], r["set"], s.get("outcome"),
                         s.get("mission_time_s"), s.get("solves"), s.get("fallbacks"),
                         s.get("incursions"), st.get("p95"), st.get("max"),
-                        s.get("real_time_factor"), s.get("reason", "")])
+                        s.get("real_time_factor"), s.get("max_limit_ratio"),
+                        s.get("max_time_ratio"), s.get("reason", "")])
     by_run: dict[str, list[dict]] = {}
     for f_ in fails:
         by_run.setdefault(f_["run"], []).append(f_)

@@ -104,3 +104,19 @@ def plan_ratio(steps: list[Mapping[str, Any]], lim: Limits) -> float | None:
         m = max(float(v.max()) for v in r.values())
         worst_r = m if worst_r is None else max(worst_r, m)
     return worst_r
+
+
+def saturation(states_topic: list[Mapping[str, Any]], dt_s: float | None = None) -> dict[str, Any]:
+    """How often the truth envelope held the vehicle: samples and seconds per limit."""
+    from ..planner.truth import SAT_BITS
+    flags = np.concatenate([np.asarray(m.get("saturated") or [], int) for m in states_topic]) \
+        if states_topic else np.zeros(0, int)
+    if dt_s is None:
+        t = np.concatenate([np.asarray(m["t_s"], float) for m in states_topic]) if states_topic \
+            else np.zeros(0)
+        dt_s = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    out: dict[str, Any] = {}
+    for name, bit in SAT_BITS.items():
+        n = int(np.count_nonzero(flags & bit)) if len(flags) else 0
+        out[name] = {"samples": n, "time_s": n * dt_s}
+    return out

@@ -11,6 +11,8 @@ ctgplan topics (JSON messages, one JSON schema each, log time = simulated time):
                          topic that differs between two runs of the same mission and seed
     /ctgplan/event       scripted events applied, with the CTG maps they dropped
     /ctgplan/transition  arrivals, phases and landing stages, touchdown
+    /ctgplan/leg         each leg as it begins: the lower bound of its flight time and its
+                         parts (shortest way, horizontal, vertical, take-off)
     /ctgplan/map         CTG maps computed (waypoint, reason, size)
     /ctgplan/incursion   safety-monitor incursions with their clearance
     /ctgplan/outcome     how the run ended (the last message of a finished log)
@@ -33,8 +35,9 @@ import numpy as np
 STATE, STEP, TIMING = "/ctgplan/state", "/ctgplan/step", "/ctgplan/timing"
 EVENT, TRANSITION, MAP = "/ctgplan/event", "/ctgplan/transition", "/ctgplan/map"
 INCURSION, OUTCOME = "/ctgplan/incursion", "/ctgplan/outcome"
-JSON_TOPICS = (STATE, STEP, TIMING, EVENT, TRANSITION, MAP, INCURSION, OUTCOME)
-DETERMINISTIC_TOPICS = (STATE, STEP, EVENT, TRANSITION, MAP, INCURSION, OUTCOME)
+LEG = "/ctgplan/leg"
+JSON_TOPICS = (STATE, STEP, TIMING, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
+DETERMINISTIC_TOPICS = (STATE, STEP, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
 FIX, TF, SCENE, PLAN, LOG = "/vehicle/fix", "/tf", "/scene", "/plan", "/log"
 
 PROFILE = "ctgplan"

@@ -22,8 +22,8 @@ from mcap_protobuf.schema import register_schema
 
 from ..missions.model import Mission
 from ..missions.params import params_to_dict
-from ..planner.records import (EventRecord, IncursionRecord, MapRecord, Outcome, Record, Samples,
-                               StepRecord, TransitionRecord)
+from ..planner.records import (EventRecord, IncursionRecord, LegRecord, MapRecord, Outcome, Record,
+                               Samples, StepRecord, TransitionRecord)
 from ..terrain.world import World
 from . import log_foxglove as fg
 from . import log_topics as lt
@@ -126,6 +126,7 @@ class RunLog:
             self._maybe_flush(float(r.t_s[-1]))
             return
         topic = {StepRecord: lt.STEP, EventRecord: lt.EVENT, TransitionRecord: lt.TRANSITION,
+                 LegRecord: lt.LEG,
                  MapRecord: lt.MAP, IncursionRecord: lt.INCURSION, Outcome: lt.OUTCOME}[type(r)]
         self.json(topic, t, data)
         if wall:

@@ -81,7 +81,13 @@ def run_view(data: RunData) -> RunView:
     wall = np.array([sum(float(v) for k, v in timing.get(s["t_s"], {}).items()
                          if k.startswith("solves.")) for s in steps])
     meta = data.metadata.get(lt.METADATA_NAME, {})
-    summary = summarize(topics, meta, truncated=data.truncated)
+    raw = data.attachments.get(lt.PARAMS_ATTACHMENT)
+    try:
+        params = json.loads(raw) if raw is not None else None
+    except ValueError:
+        params = None
+    summary = summarize(topics, meta, truncated=data.truncated,
+                        params=params if isinstance(params, dict) and "vehicle" in params else None)
     world, why = load_world(data)
     name = meta.get("mission", data.path.stem)
     return RunView(name, data, summary, tr.t, tr.x, tr.phase, tr.clear, steps, wall, world, why)

@@ -103,11 +103,36 @@ def _summary_table(v: RunView) -> str:
             ("fallbacks", s["fallbacks"]), ("incursions", s["incursions"]),
             ("min clearance buildings / zones / terrain",
              " / ".join(_fmt(c[k], " ft") for k in ("buildings_ft", "no_fly_zones_ft", "terrain_ft"))),
+            ("lower bound / time ratio (worst leg)",
+             f"{_fmt(s.get('lower_bound_s'), ' s')} / {_ratio(s.get('time_ratio'))} "
+             f"({_ratio(s.get('max_time_ratio'))})"),
+            ("flown / limit: speed h, speed z, accel h, accel z", _limits_text(s)),
+            ("plans / limit (worst); envelope held", _envelope_text(s)),
             ("events / CTG maps", f"{s['events']} / {s['ctg_maps']}"),
             ("seed, solver", f"{s['seed']}, {s['solver']}"),
             ("versions", ", ".join(f"{k} {x}" for k, x in s["versions"].items()))]
     body = "".join(f"<tr><th>{_e(k)}</th><td>{_e(x)}</td></tr>" for k, x in rows)
     return f'<table class="summary">{body}</table>'
+
+
+def _ratio(v) -> str:
+    return "-" if v is None else f"{v:.2f}"
+
+
+def _limits_text(s: dict) -> str:
+    lim = s.get("limits")
+    if not lim:
+        return "-"
+    return ", ".join(f"{_ratio(q['max_ratio'])} ({_fmt(q['time_above_s'], ' s')} above)"
+                     for q in lim["flown"].values())
+
+
+def _envelope_text(s: dict) -> str:
+    lim = s.get("limits")
+    if not lim:
+        return "-"
+    held = ", ".join(f"{k} {v['samples']}" for k, v in lim["envelope"].items() if v["samples"])
+    return f"{_ratio(lim['plans_max_limit_ratio'])}; {held or 'never'}"
 
 
 LEG_COLUMNS = (("waypoint", "waypoint", ""), ("planned_arrival_s", "planned arrival", " s"),
@@ -116,12 +141,13 @@ LEG_COLUMNS = (("waypoint", "waypoint", ""), ("planned_arrival_s", "planned arri
                ("min_clearance_buildings_ft", "min clearance buildings", " ft"),
                ("min_clearance_no_fly_zones_ft", "zones", " ft"),
                ("min_clearance_terrain_ft", "terrain", " ft"), ("incursions", "incursions", ""),
-               ("fallbacks", "fallbacks", ""))
+               ("fallbacks", "fallbacks", ""), ("lower_bound_s", "lower bound", " s"),
+               ("time_ratio", "time ratio", ""), ("max_limit_ratio", "worst flown/limit", ""))
 
 
 def _legs_table(v: RunView) -> str:
     head = "".join(f"<th>{_e(label)}</th>" for _, label, _ in LEG_COLUMNS)
-    rows = "".join("<tr>" + "".join(f'<td data-key="{k}">{_e(_fmt(leg[k], u))}</td>'
+    rows = "".join("<tr>" + "".join(f'<td data-key="{k}">{_e(_fmt(leg.get(k), u))}</td>'
                                     for k, _, u in LEG_COLUMNS) + "</tr>"
                    for leg in v.summary["legs"])
     return f'<table class="legs"><tr>{head}</tr>{rows}</table>'

@@ -22,7 +22,7 @@ import yaml
 from ..missions.errors import InputError, InvalidMissionError
 from ..missions.loader import load_mission
 from ..missions.model import Mission
-from ..missions.params import apply_overrides
+from ..missions.params import apply_overrides, params_to_dict
 from ..planner.closed_loop import Flight
 from ..planner.ctg_cache import CtgCache
 from ..planner.records import Outcome, StepRecord
@@ -143,7 +143,7 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
         log.write(Outcome("interrupted" if interrupted is not None else "error", last, reason))
     log.json(lt.TIMING, _last_time(log), {"t_s": _last_time(log), "topic": "run", "wall_time_s": wall})
     log.finish()
-    summary = summarize(log.topics, meta, wall)
+    summary = summarize(log.topics, meta, wall, params=params_to_dict(mission.params))
     (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2) + "\n")
     if interrupted is not None:
         raise interrupted

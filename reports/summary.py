@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from . import limits as lm
 from . import log_topics as lt
 
 GROUND_PHASES = ("takeoff", "landing")     # near the ground by design: not en-route terrain clearance
@@ -87,8 +88,10 @@ def track(topics: dict[str, list[Any]]) -> Track:
                  {k: np.concatenate([[_num(v) for v in m[k]] for m in states]) for k in keys})
 
 
-def legs(topics: dict[str, list[Any]]) -> list[dict[str, Any]]:
-    """One row per waypoint reached: planned vs flown arrival, distance, speed, clearances.
+def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dict[str, Any]]:
+    """One row per waypoint reached: planned vs flown arrival, distance, speed, clearances,
+    the lower bound of the leg's time and the ratio to it, and (with ``lim``) the worst
+    flown/limit ratios.
 
     A leg runs from the previous arrival (or the start) to the waypoint's arrival;
     its terrain clearance leaves out take-off and landing (near the ground by design).
@@ -101,6 +104,7 @@ def legs(topics: dict[str, list[Any]]) -> list[dict[str, Any]]:
     arrivals = [m for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] == "arrival"]
     steps = topics.get(lt.STEP, [])
     incs = [m["incursion"]["at_s"] for m in topics.get(lt.INCURSION, [])]
+    bounds = topics.get(lt.LEG, [])
     out, t0 = [], 0.0
     for a in arrivals:
         name, t1 = a["transition"]["name"], float(a["t_s"])
@@ -124,13 +128,41 @@ def legs(topics: dict[str, list[Any]]) -> list[dict[str, Any]]:
                "min_clearance_terrain_ft": _min_or_none(clear["terrain_ft"][sel & ~ground]),
                "incursions": sum(1 for i in incs if t0 < i <= t1),
                "fallbacks": sum(1 for s in steps if s["fallback"] and t0 <= s["t_s"] < t1)}
+        row.update(_leg_bound(bounds, name, t0, t1))
+        if lim is not None:
+            acc = lm.account(t, x, lim, sel)
+            row["limits"] = acc
+            row["max_limit_ratio"] = lm.worst(acc)
         out.append(row)
         t0 = t1
     return out
 
 
+def _leg_bound(bounds: list[dict[str, Any]], name: str, t0: float, t1: float) -> dict[str, Any]:
+    """The lower bound logged when the leg to ``name`` began, and flown / bound."""
+    b = next((m["bound"] for m in reversed(bounds)
+              if m["waypoint"] == name and t0 - 1e-9 <= float(m["t_s"]) <= t1), None)
+    if b is None:
+        return {"lower_bound_s": None, "time_ratio": None}
+    bound = float(b["bound_s"])
+    return {"lower_bound_s": bound, "shortest_way_ft": float(b["path_ft"]),
+            "time_ratio": (t1 - t0) / bound if bound > 0 else None}
+
+
+def limit_summary(topics: dict[str, list[Any]], lim: lm.Limits) -> dict[str, Any]:
+    """Worst flown/limit ratios over the whole run, the plans' worst, the envelope's holds."""
+    tr = track(topics)
+    acc = lm.account(tr.t, tr.x, lim)
+    return {"flown": acc, "max_limit_ratio": lm.worst(acc),
+            "plans_max_limit_ratio": lm.plan_ratio(topics.get(lt.STEP, []), lim),
+            "envelope": lm.saturation(topics.get(lt.STATE, []))}
+
+
 def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: float | None = None,
-              interrupted: bool = False, truncated: bool = False) -> dict[str, Any]:
+              interrupted: bool = False, truncated: bool = False,
+              params: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The summary of a run; ``params`` (the resolved parameters as a dict) adds the limit
+    accounting."""
     outcomes = topics.get(lt.OUTCOME, [])
     outcome = outcomes[-1] if outcomes else None
     states = topics.get(lt.STATE, [])
@@ -151,6 +183,14 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         runs = [m for m in topics.get(lt.TIMING, []) if m.get("topic") == "run"]
         wall_time_s = float(runs[-1]["wall_time_s"]) if runs else None
     fallbacks = sum(1 for s in steps if s["fallback"])
+    try:
+        lim = lm.Limits.from_params(params) if params is not None else None
+    except (KeyError, TypeError, ValueError):      # a log's parameters are untrusted input
+        lim = None
+    leg_rows = legs(topics, lim)
+    known = [r for r in leg_rows if r["lower_bound_s"] is not None]
+    bound_total = sum(r["lower_bound_s"] for r in known)
+    ratios = [r["time_ratio"] for r in known if r["time_ratio"] is not None]
     summary = {
         "mission": meta.get("mission"),
         "outcome": status,
@@ -166,7 +206,12 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "events": len(topics.get(lt.EVENT, [])),
         "ctg_maps": len(topics.get(lt.MAP, [])),
         "min_clearance": clearances(topics),
-        "legs": legs(topics),
+        "legs": leg_rows,
+        "lower_bound_s": bound_total if known else None,
+        "time_ratio": (sum(r["duration_s"] for r in known) / bound_total) if bound_total else None,
+        "max_time_ratio": max(ratios) if ratios else None,
+        "limits": limit_summary(topics, lim) if lim is not None else None,
+        "max_limit_ratio": None,
         "incursions": len(incs),
         "incursion_list": incs[:100],
         "solve_time_s": _stats(times),
@@ -177,6 +222,8 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "versions": {k: meta[k] for k in ("ctgplan", "ortools", "python") if k in meta},
         "truncated": truncated,
     }
+    if summary["limits"] is not None:
+        summary["max_limit_ratio"] = summary["limits"]["max_limit_ratio"]
     return summary
 
 

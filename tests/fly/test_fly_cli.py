@@ -190,8 +190,15 @@ def test_a_faster_true_lag_settles_in_hover_with_move_suppression(tmp_path):
     result, s, out = _fly_file(tmp_path / "default", mission, "--max-sim-s", "150")
     assert result.exit_code == 0, result.output
     assert s["outcome"] == "completed" and s["mission_time_s"] < 80
-    result, s, _ = _fly_file(tmp_path / "thesis", mission, "--max-sim-s", "150",
+    # without move suppression the physical limits (hard accelerations, the truth's
+    # envelope) still bring it to rest, later (measured: 118 s)
+    result, s, _ = _fly_file(tmp_path / "nosupp", mission, "--max-sim-s", "150",
                              "--set", "guidance.hover_input_rate_weight=0")
+    assert result.exit_code == 0 and s["mission_time_s"] > 80
+    # the thesis's soft limits, an unlimited truth and no move suppression: the limit cycle
+    result, s, _ = _fly_file(tmp_path / "thesis", mission, "--max-sim-s", "150",
+                             "--set", "guidance.hover_input_rate_weight=0",
+                             "--set", "milp.limits=thesis", "--set", "simulation.envelope=false")
     assert result.exit_code == 5 and s["outcome"] == "timed_out"
     # the reason says where the mission stood: next to its last waypoint, not at rest
     assert s["reason"].startswith("simulated-time limit of 150 s reached on the leg to GOAL: ")

@@ -1,0 +1,199 @@
+"""A lower bound on the flight time of each leg, to say how close a flight came to it.
+
+For a leg from point A (the previous waypoint, or the start after its take-off)
+to waypoint B, no flight within the vehicle's limits can be faster than:
+
+- **horizontally**, the shortest way from A to B flown at ``max_speed_h_fps``
+  with ``max_accel_h`` to speed up and to brake: rest to rest where A or B is a
+  hover point (the start, a hover waypoint), at speed where it is a transition
+  waypoint (whose arrival margin is taken off the way). The shortest way is a
+  straight line for simple and contour waypoints (types 0, 3, 4, 5: flown
+  straight) and, for CTG waypoints (1, 2, 6, 7), the exact shortest path in the
+  plane around the obstacles that reach above the leg's highest CTG layer,
+  grown by the CTG clearance (:func:`shortest_path_ft`: a visibility graph;
+  the grown outlines are drawn inside their true round corners, so the path
+  is never longer than the true one);
+- **vertically**, the climb or descent between A and B at the vertical limits
+  and, on contour legs, the climbs and descents the contour band forces on the
+  way (:func:`contour_time_s`);
+- the take-off's climb (first leg) at the take-off rate.
+
+The bound is the larger of the horizontal and the vertical time (both must be
+flown), plus the take-off. It ignores the acceleration lag, the terrain under
+CTG legs and obstacles added later, so it is a true lower bound, and a ratio
+of flown time to it of 1.0 is out of reach (a leg braking into a hover point
+pays the command lag, about tau per speed change).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+from scipy.sparse import csr_array
+from scipy.sparse.csgraph import dijkstra
+
+
+@dataclass(frozen=True)
+class LegBound:
+    """The lower bound of one leg and its parts (s, ft)."""
+
+    bound_s: float
+    path_ft: float               # horizontal length of the shortest way
+    horizontal_s: float
+    vertical_s: float
+    takeoff_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class Kinematics:
+    """The limits the bound flies at."""
+
+    speed_h_fps: float
+    accel_h_fps2: float
+    climb_fps: float             # > 0
+    descent_fps: float           # > 0
+    accel_z_fps2: float          # > 0
+
+
+def min_time_s(distance_ft: float, speed: float, accel: float, start_rest: bool,
+               end_rest: bool) -> float:
+    """Least time over ``distance_ft`` with |v| <= speed, |a| <= accel, from/to rest or not."""
+    d = max(float(distance_ft), 0.0)
+    n = int(start_rest) + int(end_rest)
+    if n == 0 or d == 0.0:
+        return d / speed
+    if d >= n * speed * speed / (2 * accel):
+        return d / speed + n * speed / (2 * accel)
+    return 2 * np.sqrt(d / accel) if n == 2 else float(np.sqrt(2 * d / accel))
+
+
+def shortest_path_ft(a: NDArray, b: NDArray, obstacles: list[shapely.Polygon]) -> float:
+    """Exact shortest horizontal path from ``a`` to ``b`` around ``obstacles`` (a visibility
+    graph over their outlines' vertices). Points inside an obstacle see through it."""
+    a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
+    if not obstacles:
+        return float(np.linalg.norm(b - a))
+    union = shapely.union_all(obstacles)
+    parts = list(union.geoms) if hasattr(union, "geoms") else [union]
+    parts = [g for g in parts if not (g.contains(shapely.Point(a)) or g.contains(shapely.Point(b)))]
+    if not parts:
+        return float(np.linalg.norm(b - a))
+    core = shapely.union_all([g.buffer(-1e-3) for g in parts])
+    verts = [np.asarray(g.exterior.coords)[:-1] for g in parts]
+    pts = np.vstack([a[None], b[None], *verts])
+    n = len(pts)
+    i, j = np.triu_indices(n, 1)
+    segs = shapely.linestrings(np.stack([pts[i], pts[j]], axis=1))
+    free = ~shapely.intersects(segs, core)
+    length = np.linalg.norm(pts[i] - pts[j], axis=1)
+    w = np.where(free, np.maximum(length, 1e-9), 0.0)
+    keep = free
+    g = csr_array((np.r_[w[keep], w[keep]], (np.r_[i[keep], j[keep]], np.r_[j[keep], i[keep]])),
+                  shape=(n, n))
+    d = dijkstra(g, indices=0)
+    return float(d[1]) if np.isfinite(d[1]) else float(np.linalg.norm(b - a))
+
+
+def vertical_time_s(dz_ft: float, k: Kinematics, start_rest: bool, end_rest: bool) -> float:
+    """The climb (dz > 0) or descent at the vertical limits."""
+    rate = k.climb_fps if dz_ft >= 0 else k.descent_fps
+    return min_time_s(abs(dz_ft), rate, k.accel_z_fps2, start_rest, end_rest)
+
+
+def contour_time_s(s_ft: NDArray, ground_ft: NDArray, height_ft: float, minus_ft: float,
+                   plus_ft: float, k: Kinematics) -> float:
+    """Least time along a contour line: the altitude must stay inside the band
+    [ground + height - minus, ground + height + plus] at every sample, the vertical
+    speed inside its limits and the horizontal speed below its limit.
+
+    Longest path over the samples: t_j - t_i >= max((s_j - s_i) / V, need_ij / vz),
+    need_ij the least altitude change between the bands at i and j.
+    """
+    s, g = np.asarray(s_ft, float), np.asarray(ground_ft, float)
+    ok = np.isfinite(g)
+    s, g = s[ok], g[ok]
+    if len(s) < 2:
+        return 0.0
+    lo, hi = g + height_ft - minus_ft, g + height_ft + plus_ft
+    up = np.maximum(lo[None, :] - hi[:, None], 0.0) / k.climb_fps       # from i to j climbing
+    down = np.maximum(lo[:, None] - hi[None, :], 0.0) / k.descent_fps
+    ds = (s[None, :] - s[:, None]) / k.speed_h_fps
+    w = np.maximum(np.maximum(up, down), ds)
+    t = np.zeros(len(s))
+    for jj in range(1, len(s)):
+        t[jj] = float(np.max(t[:jj] + w[:jj, jj]))
+    return float(t[-1])
+
+
+def leg_bound(a_ft: NDArray, b_ft: NDArray, k: Kinematics, start_rest: bool, end_rest: bool,
+              margin_start_ft: float = 0.0, margin_end_ft: float = 0.0,
+              obstacles: list[shapely.Polygon] | None = None,
+              contour: tuple[NDArray, NDArray, float, float, float] | None = None,
+              takeoff_s: float = 0.0) -> LegBound:
+    """The bound of one leg from ``a_ft`` to ``b_ft`` (north, east, alt)."""
+    a, b = np.asarray(a_ft, float), np.asarray(b_ft, float)
+    path = shortest_path_ft(a, b, obstacles or [])
+    d = max(path - margin_start_ft - margin_end_ft, 0.0)
+    th = min_time_s(d, k.speed_h_fps, k.accel_h_fps2, start_rest, end_rest)
+    tv = vertical_time_s(float(b[2] - a[2]), k, start_rest, end_rest)
+    if contour is not None:
+        tv = max(tv, contour_time_s(*contour, k))
+    return LegBound(max(th, tv) + takeoff_s, path, th, tv, takeoff_s)
+
+
+def kinematics(p) -> Kinematics:
+    """The bound's limits from a parameter set (``planner.vehicle``)."""
+    v = p.vehicle
+    return Kinematics(v.max_speed_h_fps, max(v.max_accel_h_hover_fps2, v.max_accel_h_cruise_fps2),
+                      v.max_speed_z_fps, -v.min_speed_z_fps,
+                      max(v.max_accel_z_fps2, -v.min_accel_z_fps2))
+
+
+def mission_leg_bound(world, index: int) -> LegBound:
+    """The bound of the leg to waypoint ``index`` of ``world.mission`` (from the previous
+    waypoint, or from the start and its take-off), over the world as it is now."""
+    m = world.mission
+    p, g = m.params, m.params.guidance
+    k = kinematics(p)
+    wp = m.waypoints[index]
+    b = world.position_ft(wp)
+    takeoff_s = 0.0
+    if index == 0:
+        a = world.position_ft(m.start)
+        ground = float(world.terrain.height_ft(m.start.north_ft, m.start.east_ft))
+        if m.takeoff.value != "none":
+            tp = p.takeoff
+            fast = m.takeoff.value == "fast"
+            height, rate = (tp.fast_height_ft, tp.fast_climb_fps) if fast else \
+                (tp.normal_height_ft, tp.normal_climb_fps)
+            takeoff_s = max(height - g.hover_margin_z_ft, 0.0) / rate
+            a = np.array([a[0], a[1], max(a[2], ground + height)])
+        start_rest, margin_start = True, 0.0
+    else:
+        prev = m.waypoints[index - 1]
+        a = world.position_ft(prev)
+        start_rest = prev.type.hover
+        margin_start = g.hover_margin_h_ft if start_rest else g.transition_margin_h_ft
+    end_rest = wp.type.hover
+    margin_end = g.hover_margin_h_ft if end_rest else g.transition_margin_h_ft
+    obstacles, contour = None, None
+    if wp.type.uses_ctg:
+        c = p.ctg
+        prof = c.profile(wp.type.environment)
+        top = max(a[2], b[2]) + prof.vertical_margin_ft
+        env = world.env
+        # grown outlines inside their round corners (chords): never longer than the truth
+        obstacles = [shapely.buffer(fp, c.clearance_ft, quad_segs=2)
+                     for fp, t in zip(env.footprints, env.tops_ft) if t + c.clearance_ft > top]
+    elif wp.type.environment == "contour":
+        n = max(int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / g.contour_sample_ft)), 1)
+        pts = a[:2] + np.outer(np.linspace(0, 1, n + 1), b[:2] - a[:2])
+        ground = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
+        height = float(b[2] - world.terrain.height_ft(wp.north_ft, wp.east_ft))
+        s = np.linalg.norm(pts - a[:2], axis=1)
+        contour = (s, ground, height, g.contour_margin_minus_ft, g.contour_margin_plus_ft)
+    return leg_bound(a, b, k, start_rest, end_rest, margin_start, margin_end, obstacles,
+                     contour, takeoff_s)

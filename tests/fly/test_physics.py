@@ -1,0 +1,81 @@
+"""Flown physics: every example (and the city block in wind, gusts and a mismatched truth lag)
+stays within the vehicle's limits, in its plans and in the flown truth, and no leg is faster
+than its lower bound."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ctgplan.reports.limits import QUANTITIES, Limits, ratios
+from ctgplan.reports.summary import track
+
+from .conftest import fly
+
+ALL = ["city_block.yaml", "city_block_over.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml"]
+TOL = 1.05          # the 16-sided polygon: the MILP's norms are drawn inside the circle
+
+
+def _limits(f) -> Limits:
+    return Limits.from_params(json.loads(f.log.attachments["params.json"]))
+
+
+def _check_limits(f, max_held_share: float = 0.05) -> None:
+    lim = _limits(f)
+    r = ratios(track(f.log.topics).x, lim)
+    for q in QUANTITIES:
+        assert r[q].max() <= TOL, f"flown {q}: {r[q].max():.3f} x its limit"
+    for s in f.log.messages("/ctgplan/step"):
+        if s["plan_states"] is not None:
+            rp = ratios(np.asarray(s["plan_states"])[1:], lim)
+            worst = max(float(v.max()) for v in rp.values())
+            assert worst <= TOL, f"plan at t = {s['t_s']} s: {worst:.3f} x a limit"
+    # the summary says the same, and the truth's envelope held the vehicle rarely (the plans
+    # stay inside the limits; what is left is the truth's own lag or the wind)
+    lims = f.summary["limits"]
+    assert f.summary["max_limit_ratio"] == pytest.approx(max(r[q].max() for q in QUANTITIES))
+    n = len(track(f.log.topics).t)
+    held = sum(v["samples"] for v in lims["envelope"].values())
+    assert held <= max_held_share * n, f"envelope held {held} of {n} samples"
+    for leg in f.summary["legs"]:
+        assert leg["max_limit_ratio"] <= TOL
+
+
+@pytest.mark.parametrize("mission", ALL)
+def test_examples_fly_within_the_vehicle_limits(flown, mission):
+    f = flown(mission)
+    assert f.summary["outcome"] == "completed"
+    _check_limits(f)
+
+
+@pytest.mark.parametrize("mission", ALL)
+def test_no_leg_is_faster_than_its_lower_bound(flown, mission):
+    f = flown(mission)
+    legs = f.summary["legs"]
+    assert legs and all(leg["lower_bound_s"] is not None for leg in legs)
+    for leg in legs:
+        assert leg["time_ratio"] >= 1.0, leg
+    assert f.summary["lower_bound_s"] == pytest.approx(sum(leg["lower_bound_s"] for leg in legs))
+
+
+@pytest.mark.xfail(strict=True, reason="issue 11: time_ratio <= 1.3 on every leg not reached; "
+                   "the thesis's local waypoint (free disc + speed table) flies urban legs at "
+                   "1.2-3x their lower bound (README, 'Physical limits')")
+@pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml"])
+def test_legs_within_1_3_of_their_lower_bound(flown, mission):
+    assert all(leg["time_ratio"] <= 1.3 for leg in flown(mission).summary["legs"])
+
+
+def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_path):
+    f = fly(tmp_path / "w", "city_block.yaml", "--seed", "2",
+            "--set", "simulation.wind_speed_fps=20", "--set", "simulation.wind_from_deg=60",
+            "--set", "simulation.gust_fps=5", "--set", "simulation.truth_tau_h_s=0.8",
+            "--set", "simulation.truth_tau_z_s=0.8")
+    assert f.exit_code == 0, f.output
+    assert f.summary["incursions"] == 0
+    # the truth's 0.8 s lag overshoots commands made for the model's 1 s: the envelope holds
+    # the airframe at its limits there (a fifth of the samples), and nothing passes them
+    _check_limits(f, max_held_share=0.4)
+    assert f.summary["limits"]["envelope"]["accel_h"]["samples"] > 0
