@@ -123,41 +123,31 @@ def braking_speeds(vehicle: VehicleModel, x0: NDArray, horizon: int) -> tuple[ND
     step without regard to the speed the vehicle already has).
     """
     ax = vehicle.axes
-    m = vehicle.hover
-    kv, ka = ax, 2 * ax                       # first horizontal velocity / acceleration index
-    c_va, c_vu = m.a[kv, ka], m.b[kv, 0]
-    alpha, beta = m.a[ka, ka], m.b[ka, 0]
-    a_h = min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
     vh = x0[ax:2 * ax - 1]
     speed = float(np.linalg.norm(vh))
     a_par = float(x0[2 * ax:3 * ax - 1] @ vh / speed) if speed > 0 else 0.0
-
-    def brake(v: float, a: float, target_a: float) -> NDArray:
-        out = [v]
-        for _ in range(horizon):
-            u = (target_a - alpha * a) / beta
-            v, a = v + c_va * a + c_vu * u, target_a
-            out.append(v)
-        return np.array(out)
-
-    h = np.maximum(brake(speed, a_par, -a_h), 0.0)
+    a_h = min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
+    h = np.maximum(_brake(vehicle, ax, 0, speed, a_par, -a_h, horizon), 0.0)
     h = np.minimum.accumulate(h) if speed > 0 else h
-    kz, kaz = 2 * ax - 1, 3 * ax - 1
-    cz_va, cz_vu = vehicle.hover.a[kz, kaz], vehicle.hover.b[kz, ax - 1]
-    az_alpha, az_beta = vehicle.hover.a[kaz, kaz], vehicle.hover.b[kaz, ax - 1]
-
-    def brake_z(v: float, a: float, target_a: float) -> NDArray:
-        out = [v]
-        for _ in range(horizon):
-            u = (target_a - az_alpha * a) / az_beta
-            v, a = v + cz_va * a + cz_vu * u, target_a
-            out.append(v)
-        return np.array(out)
-
-    vz0, az0 = float(x0[kz]), float(x0[kaz])
-    lowest = brake_z(vz0, az0, vehicle.min_accel_z_fps2)
-    highest = brake_z(vz0, az0, vehicle.max_accel_z_fps2)
+    vz0, az0 = float(x0[2 * ax - 1]), float(x0[3 * ax - 1])
+    lowest = _brake(vehicle, 2 * ax - 1, ax - 1, vz0, az0, vehicle.min_accel_z_fps2, horizon)
+    highest = _brake(vehicle, 2 * ax - 1, ax - 1, vz0, az0, vehicle.max_accel_z_fps2, horizon)
     return h, lowest, highest
+
+
+def _brake(vehicle: VehicleModel, kv: int, ku: int, v: float, a: float, target_a: float,
+           horizon: int) -> NDArray:
+    """Speeds at steps 0..H of one axis (velocity index ``kv``, input ``ku``) whose
+    acceleration is driven to ``target_a`` from step 1 on (exact discrete lag, hover mode)."""
+    m = vehicle.hover
+    ka = kv + vehicle.axes
+    c_va, c_vu, alpha, beta = m.a[kv, ka], m.b[kv, ku], m.a[ka, ka], m.b[ka, ku]
+    out = [v]
+    for _ in range(horizon):
+        u = (target_a - alpha * a) / beta
+        v, a = v + c_va * a + c_vu * u, target_a
+        out.append(v)
+    return np.array(out)
 
 
 def speed_bounds(vehicle: VehicleModel, x0: NDArray, vmax: float, s: Settings

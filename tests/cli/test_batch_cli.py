@@ -97,3 +97,13 @@ def test_parameter_sets_multiply_the_runs(tmp_path):
     for name, h in (("u_trap-s0-h10", 10), ("u_trap-s0-h15", 15)):
         log = read_log(tmp_path / "sets" / name / "run.mcap")
         assert json.loads(log.attachments["params.json"])["milp"]["horizon_steps"] == h
+
+
+def test_limit_and_time_ratio_gates_read_the_summaries():
+    from ctgplan.reports.batch import check_gates
+    ok = {"outcome": "completed", "max_limit_ratio": 1.0, "max_time_ratio": 1.6}
+    over = {"outcome": "completed", "max_limit_ratio": 2.41, "max_time_ratio": 1.7}
+    rows = [{"run": "a", "summary": ok}, {"run": "b", "summary": over}]
+    fails = check_gates(rows, {"max_limit_ratio": 1.05, "max_time_ratio": 1.65}, None)
+    assert [(f["run"], f["gate"], f["value"]) for f in fails] == [
+        ("b", "max_limit_ratio", 2.41), ("b", "max_time_ratio", 1.7)]
