@@ -23,6 +23,8 @@ from typing import Any, Mapping
 
 import numpy as np
 
+from ..planner.truth import SAT_BITS
+
 QUANTITIES = ("speed_h", "speed_z", "accel_h", "accel_z")
 
 
@@ -108,7 +110,6 @@ def plan_ratio(steps: list[Mapping[str, Any]], lim: Limits) -> float | None:
 
 def saturation(states_topic: list[Mapping[str, Any]], dt_s: float | None = None) -> dict[str, Any]:
     """How often the truth envelope held the vehicle: samples and seconds per limit."""
-    from ..planner.truth import SAT_BITS
     flags = np.concatenate([np.asarray(m.get("saturated") or [], int) for m in states_topic]) \
         if states_topic else np.zeros(0, int)
     if dt_s is None:
