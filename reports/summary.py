@@ -149,9 +149,9 @@ def _leg_bound(bounds: list[dict[str, Any]], name: str, t0: float, t1: float) ->
             "time_ratio": (t1 - t0) / bound if bound > 0 else None}
 
 
-def limit_summary(topics: dict[str, list[Any]], lim: lm.Limits) -> dict[str, Any]:
-    """Worst flown/limit ratios over the whole run, the plans' worst, the envelope's holds."""
-    tr = track(topics)
+def limit_summary(topics: dict[str, list[Any]], lim: lm.Limits, tr: Track) -> dict[str, Any]:
+    """Worst flown/limit ratios over the whole run (``tr``: its truth samples), the plans'
+    worst, the envelope's holds."""
     acc = lm.account(tr.t, tr.x, lim)
     return {"flown": acc, "max_limit_ratio": lm.worst(acc),
             "plans_max_limit_ratio": lm.plan_ratio(topics.get(lt.STEP, []), lim),
@@ -191,6 +191,7 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
     known = [r for r in leg_rows if r["lower_bound_s"] is not None]
     bound_total = sum(r["lower_bound_s"] for r in known)
     ratios = [r["time_ratio"] for r in known if r["time_ratio"] is not None]
+    limits = limit_summary(topics, lim, track(topics)) if lim is not None else None
     summary = {
         "mission": meta.get("mission"),
         "outcome": status,
@@ -210,8 +211,8 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "lower_bound_s": bound_total if known else None,
         "time_ratio": (sum(r["duration_s"] for r in known) / bound_total) if bound_total else None,
         "max_time_ratio": max(ratios) if ratios else None,
-        "limits": limit_summary(topics, lim) if lim is not None else None,
-        "max_limit_ratio": None,
+        "limits": limits,
+        "max_limit_ratio": limits["max_limit_ratio"] if limits is not None else None,
         "incursions": len(incs),
         "incursion_list": incs[:100],
         "solve_time_s": _stats(times),
@@ -222,8 +223,6 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "versions": {k: meta[k] for k in ("ctgplan", "ortools", "python") if k in meta},
         "truncated": truncated,
     }
-    if summary["limits"] is not None:
-        summary["max_limit_ratio"] = summary["limits"]["max_limit_ratio"]
     return summary
 
 

@@ -185,7 +185,7 @@ def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArra
     ax = vehicle.axes
     n = 3 * ax
     a_box = _accel_box(vehicle)
-    a_lo, a_hi = -a_box.copy(), a_box.copy()
+    a_lo, a_hi = -a_box, a_box.copy()
     a_lo[-1], a_hi[-1] = vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2
     lo, hi = [x0.astype(float)], [x0.astype(float)]
     acc = slice(2 * ax, 3 * ax)

@@ -243,9 +243,9 @@ def _simulate(veh: VehicleModel, x0: NDArray, u: NDArray, s: Settings
 
 def limit_input(veh: VehicleModel, s: Settings, x: NDArray, u: NDArray, hover: bool) -> NDArray:
     """``u`` changed as little as the lag allows so that the next acceleration lies inside
-    the hard limits: the horizontal polygon of the next state's mode (hover below vlim,
-    where the hover limit applies; cruise otherwise), the vertical range. A feasible plan's
-    inputs pass as they are."""
+    the hard limits: the vertical range; horizontally the polygon of the larger limit, and
+    the hover limit where the next state is slower than vlim (where the MILP applies it).
+    A feasible plan's inputs pass as they are."""
     ax, c = veh.axes, s.polygon_sides
     mode = veh.hover if hover else veh.cruise
     ka = slice(2 * ax, 3 * ax)
@@ -253,18 +253,25 @@ def limit_input(veh: VehicleModel, s: Settings, x: NDArray, u: NDArray, hover: b
     scale = polygon_scale(veh, s)
     a_next = alpha * x[ka] + beta * u
     a_next[-1] = np.clip(a_next[-1], veh.min_accel_z_fps2, veh.max_accel_z_fps2)
-    for lim in sorted({veh.cruise.max_accel_h_fps2, veh.hover.max_accel_h_fps2}, reverse=True):
-        a_h = a_next[:ax - 1]
-        norm = float(polygon_norm(a_h[:1], a_h[1:2] if ax == 3 else np.zeros(1), c)[0])
-        if norm > scale * lim:
-            a_next[:ax - 1] = a_h * (scale * lim / norm) * (1 - 1e-9)
-        if lim == veh.hover.max_accel_h_fps2:
-            break
+    _cut_h(a_next, scale * max(veh.hover.max_accel_h_fps2, veh.cruise.max_accel_h_fps2), c)
+    if veh.hover.max_accel_h_fps2 < veh.cruise.max_accel_h_fps2:
         nxt = veh.step(x, (a_next - alpha * x[ka]) / beta, hover)
-        if float(hover_flags(veh, nxt[None], c)[0]) == 0.0 or float(polygon_norm(
-                nxt[ax:ax + 1], nxt[ax + 1:ax + 2] if ax == 3 else np.zeros(1), c)[0]) >= veh.vlim_fps - 1e-6:
-            break           # cruise at the next step: the cruise limit holds there
+        if _norm_h(nxt[ax:2 * ax], c) < veh.vlim_fps - 1e-6:
+            _cut_h(a_next, scale * veh.hover.max_accel_h_fps2, c)
     return (a_next - alpha * x[ka]) / beta
+
+
+def _norm_h(vec: NDArray, c: int) -> float:
+    """The polygon norm of the horizontal part of a per-axis vector (the last axis is up)."""
+    east = vec[1:2] if len(vec) == 3 else np.zeros(1)
+    return float(polygon_norm(vec[:1], east, c)[0])
+
+
+def _cut_h(a: NDArray, limit: float, c: int) -> None:
+    """Scale the horizontal part of ``a`` (in place) into the polygon of radius ``limit``."""
+    norm = _norm_h(a, c)
+    if norm > limit:
+        a[:-1] *= limit / norm * (1 - 1e-9)
 
 
 def _put(m, x: NDArray, name: str, values: NDArray) -> None:
