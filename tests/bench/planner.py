@@ -120,15 +120,90 @@ def other_formulations(n: int, options: SolverOptions) -> dict:
     return {k: {**stats(v), "statuses": statuses[k]} for k, v in times.items()}
 
 
+def exactness(n: int, horizon: int = 10) -> dict:
+    """Fast vs as-written optima where the slacks are in the optimum (start beyond the limits).
+
+    Single-goal and two-waypoint (speed bound below the start speed) from starts
+    at 1.1-1.5x the speed limits, contour from a too-fast start in the plane, and
+    terrain fits of 12-20 points with 1 ft spacings and 500 ft cliffs. The
+    as-written model is solved to a 1e-9 relative gap with a 120 s limit; the
+    figure is the largest relative difference of the objectives (0 = exact).
+    """
+    rng = np.random.default_rng(11)
+    opts = SolverOptions("scip", time_limit_s=120.0, relative_gap=1e-9, absolute_gap=1e-6)
+    out: dict[str, dict] = {}
+    models = {"single_goal": [], "two_waypoint": [], "contour": [], "terrain_fit": []}
+    for name, vp in (("identical", SETS["identical"]), ("distinct", SETS["distinct"])):
+        vehicle = VehicleModel.from_params(vp, MilpParams())
+        for x0, goal in instances(n, 5):
+            x0 = x0.copy()
+            heading = rng.uniform(0, 2 * np.pi)
+            x0[3:5] = vehicle.max_speed_h_fps * rng.uniform(1.1, 1.5) * np.array(
+                [np.cos(heading), np.sin(heading)])
+            x0[5] = vehicle.max_speed_z_fps * rng.uniform(1.1, 1.5) * rng.choice([-1, 1])
+            p = SingleGoal(vehicle, x0, goal)
+            models["single_goal"].append((f"{name}", lambda fast, p=p: build_single_goal(
+                p, Settings(horizon=horizon, fast=fast))))
+            mw = MultiWaypoint(vehicle, x0, np.array([goal, goal + [200.0, -150.0, 0.0]]),
+                               max_speed_h_fps=0.6 * vehicle.max_speed_h_fps,
+                               margin_h_ft=5, margin_z_ft=5)
+            models["two_waypoint"].append((name, lambda fast, mw=mw: build_multi_waypoint(
+                mw, Settings(horizon=horizon, fast=fast))))
+    plane = VehicleModel.from_params(SETS["identical"], MilpParams(), axes=2)
+    for _ in range(n):
+        w = np.linspace(0, 1200, 12)
+        z = np.cumsum(rng.uniform(-25, 25, 12)) + 500
+        s0 = np.array([0.0, z[0] + 150, plane.max_speed_h_fps * rng.uniform(1.1, 1.5), 0, 0, 0])
+        c = Contour(plane, s0, np.array([600.0, z[6] + 150]), w, z,
+                    150, 20, 10, max_speed_h_fps=0.6 * plane.max_speed_h_fps)
+        models["contour"].append(("identical", lambda fast, c=c: build_contour(
+            c, Settings(horizon=horizon, fast=fast))))
+        k = int(rng.integers(12, 21))
+        dw = np.where(rng.random(k - 1) < 0.4, 1.0, rng.uniform(1, 200, k - 1))
+        zt = np.cumsum(rng.normal(0, 20, k) + np.where(rng.random(k) < 0.3,
+                                                       rng.choice([-500.0, 500.0], k), 0.0))
+        tf = TerrainFit(np.r_[0.0, np.cumsum(dw)], zt, 4)
+        models["terrain_fit"].append(("cliffs", lambda fast, tf=tf: build_terrain_fit(
+            tf, Settings(fast=fast))))
+    for kind, jobs in models.items():
+        diffs, t_fast, t_written, statuses = [], [], [], {}
+        for _, build in jobs:
+            res = {}
+            for fast in (True, False):
+                f = build(fast)
+                t0 = time.perf_counter()
+                r = solve_model(f.model, opts)
+                (t_fast if fast else t_written).append(time.perf_counter() - t0)
+                res[fast] = r.objective / f.scale if r.objective is not None else None
+                key = f"{'fast' if fast else 'as_written'}:{r.status.value}"
+                statuses[key] = statuses.get(key, 0) + 1
+            if res[True] is not None and res[False] is not None:
+                diffs.append((res[True] - res[False]) / max(1.0, abs(res[False])))
+        out[kind] = {"n": len(jobs), "statuses": statuses,
+                     "max_rel_objective_diff": float(np.max(np.abs(diffs))) if diffs else None,
+                     "fast": stats(t_fast), "as_written": stats(t_written)}
+        print(kind, {k: out[kind][k] for k in ("statuses", "max_rel_objective_diff")}, flush=True)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", type=Path, default=Path("bench-results"))
     ap.add_argument("--instances", type=int, default=30)
     ap.add_argument("--quick", action="store_true", help="H = 15 only, 10 instances")
+    ap.add_argument("--exactness-only", action="store_true",
+                    help="only the fast vs as-written optima, merged into planner.json")
     ap.add_argument("--formulations-only", action="store_true",
                     help="only the multi-waypoint, terrain-fit and contour figures, merged "
                          "into an existing planner.json")
     args = ap.parse_args(argv)
+    if args.exactness_only:
+        path = args.out / "planner.json"
+        result = json.loads(path.read_text()) if path.exists() else {}
+        result["exactness"] = exactness(args.instances)
+        args.out.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(result, indent=2, default=float))
+        return 0
     if args.formulations_only:
         path = args.out / "planner.json"
         result = json.loads(path.read_text()) if path.exists() else {}
@@ -175,6 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     result["other_formulations"] = {
         solver: other_formulations(n, SolverOptions(solver, time_limit_s=10.0))
         for solver in ("scip", "highs")}
+    result["exactness"] = exactness(n)
     print(json.dumps(result["closed_loop"], indent=1))
     path = args.out / "planner.json"
     path.write_text(json.dumps(result, indent=2, default=float))
