@@ -83,7 +83,8 @@ def _terrain(raw: RawMission, base_dir: Path, ctx: _Ctx) -> TerrainSource:
     path = (base_dir / t.file).resolve()
     if not path.is_file():
         ctx.add(("terrain", "file"), f"terrain file not found (looked for {path})", t.file)
-    return TerrainSource(path, 0.0, t.vertical_units)
+    floor = True if t.sea_level_floor is None else t.sea_level_floor
+    return TerrainSource(path, 0.0, t.vertical_units, floor)
 
 
 def _params(raw: RawMission, base_dir: Path, ctx: _Ctx) -> Params | None:

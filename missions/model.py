@@ -117,6 +117,7 @@ class TerrainSource:
     path: Path | None = None
     flat_alt_ft: float = 0.0
     vertical_units: str | None = None  # "m" or "ft"; None -> from the file (default m)
+    sea_level_floor: bool = True       # heights below 0 ft MSL are sea: the ground is the surface
 
 
 @dataclass(frozen=True)

@@ -223,6 +223,12 @@ class GuidanceParams:
     contour_slope_lookahead_ft: how far ahead the terrain sets the contour speed
         bound (the climb or descent the vehicle can still fly), ft.
     contour_min_speed_fps: that bound is never below this, ft/s.
+    contour_center_weight: weight of the distance from the commanded height
+        inside the band in the contour MILP, per ft and step (0: eq. 3.47 as
+        written, which rides the band's edge).
+    contour_margin_use: the share of the band's margin the speed bound lets a
+        climb or descent spend (1: ride to the band's edge; less keeps room for
+        the lag and the crests between terrain samples).
     max_consecutive_failures: abort after this many failed solves in a row.
     hover_input_rate_weight: weight of sum |input[t] - input[t-1]| (ft/s^2, from
         the command flown now) in the objective of hover arrivals (arrive and
@@ -248,6 +254,8 @@ class GuidanceParams:
     contour_cross_gain_per_s: NonNegative = 0.5
     contour_slope_lookahead_ft: Positive = 2000.0
     contour_min_speed_fps: Positive = 10.0
+    contour_center_weight: NonNegative = 1.0
+    contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
     max_consecutive_failures: Annotated[int, Field(ge=1)] = 5
     hover_input_rate_weight: NonNegative = 1.0
 

@@ -66,6 +66,7 @@ class RawTerrain(_Model):
     file: str | None = None
     flat_alt_ft: float | None = None
     vertical_units: Literal["m", "ft"] | None = None
+    sea_level_floor: bool | None = None
 
     @model_validator(mode="after")
     def _file_or_flat(self) -> "RawTerrain":
@@ -73,6 +74,8 @@ class RawTerrain(_Model):
             raise ValueError("give either file (a DEM) or flat_alt_ft (flat ground), not both")
         if self.file is None and self.vertical_units is not None:
             raise ValueError("vertical_units applies to a terrain file only")
+        if self.file is None and self.sea_level_floor is not None:
+            raise ValueError("sea_level_floor applies to a terrain file only")
         return self
 
 

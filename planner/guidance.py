@@ -65,6 +65,7 @@ class ContourTask:
     margin_z_ft: float
     stay: bool
     cross_gain_per_s: float
+    center_weight: float = 0.0
 
     @property
     def goal_ft(self) -> NDArray:
@@ -147,7 +148,7 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
     p = Contour(vehicle2, x2, np.array([task.goal_w_ft, goal_z]), w_model, z_model,
                 task.height_ft, task.margin_plus_ft, task.margin_minus_ft,
                 max_speed_h_fps=task.max_speed_fps, margin_w_ft=task.margin_w_ft,
-                margin_z_ft=task.margin_z_ft, stay=task.stay)
+                margin_z_ft=task.margin_z_ft, stay=task.stay, center_weight=task.center_weight)
     f = build_contour(p, settings)
     plan = extract(f, solve_model(f.model, options))
     if not plan.ok:

@@ -340,7 +340,8 @@ class Sequencer:
         return ContourTask(xp[:2].copy(), d, w_goal, w, ground, height,
                            g.contour_margin_plus_ft, g.contour_margin_minus_ft,
                            g.contour_max_segments, bound, mh, mz,
-                           final and wp.type.hover, g.contour_cross_gain_per_s)
+                           final and wp.type.hover, g.contour_cross_gain_per_s,
+                           g.contour_center_weight)
 
     def _climb_bound_fps(self, world: World, xp: NDArray, target: NDArray, height: float,
                          vehicle: VehicleModel) -> float:
@@ -360,7 +361,9 @@ class Sequencer:
         s = np.arange(g.contour_sample_ft, span + 1e-9, g.contour_sample_ft)
         pts = xp[:2] + np.outer(s, d / np.linalg.norm(d))
         dz = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False) + height - xp[2]
-        need = np.where(dz > 0, dz - g.contour_margin_plus_ft, -dz - g.contour_margin_minus_ft)
+        use = g.contour_margin_use
+        need = np.where(dz > 0, dz - use * g.contour_margin_plus_ft,
+                        -dz - use * g.contour_margin_minus_ft)
         vz = np.where(dz > 0, vehicle.max_speed_z_fps, -vehicle.min_speed_z_fps)
         az = np.where(dz > 0, vehicle.max_accel_z_fps2, -vehicle.min_accel_z_fps2)
         ok = np.isfinite(need) & (need > 0)

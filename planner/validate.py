@@ -9,7 +9,9 @@ the air or a flight that starts on the ground without one; an altitude above
 the vehicle's ceiling. Warnings: legs
 whose clearance to obstacles and terrain falls under a threshold (not within a
 buffer of the take-off and landing points, where the ground is meant to be
-close). Nothing here reads files or prints.
+close); legs whose ground comes from heights below sea level (flown as the sea
+surface, or as ground when ``sea_level_floor`` is off). Nothing here reads
+files or prints.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ import numpy as np
 
 from ..missions.errors import CtgplanError
 from ..missions.model import LandingMode, TakeoffMode, Waypoint
+from ..terrain.dem import DemTerrain
 from ..terrain.world import World
 from .ctg_cache import CtgCache
 from .monitor import clearances
@@ -106,6 +109,26 @@ def _leg_findings(world: World, name: str, a: np.ndarray, b: np.ndarray, straigh
     return out
 
 
+def _water_findings(world: World, name: str, a: np.ndarray, b: np.ndarray,
+                    o: ValidateOptions) -> list[Finding]:
+    """A warning when the ground under the straight way comes from heights below 0 ft MSL."""
+    terrain = world.terrain
+    if not isinstance(terrain, DemTerrain) or not terrain.has_sea:
+        return []
+    pts = _leg_samples(a, b, o.sample_ft)
+    below = terrain.below_sea_level(pts[:, 0], pts[:, 1])
+    if not below.any():
+        return []
+    deepest = float(np.nanmin(terrain.dem_height_ft(pts[below, 0], pts[below, 1], strict=False)))
+    share = f"{below.mean():.0%} of the way, down to {deepest:.0f} ft MSL"
+    if terrain.sea_level_floor:
+        return [Finding("warning", name, "terrain", f"the ground under this leg comes from heights "
+                        f"below sea level ({share}): flown as the sea surface at 0 ft MSL "
+                        "(terrain.sea_level_floor: false if it is land)")]
+    return [Finding("warning", name, "terrain", f"the ground under this leg is below sea level "
+                    f"({share}) and flown as ground: terrain.sea_level_floor is off")]
+
+
 def _phase_findings(world: World, start_agl_ft: float) -> list[Finding]:
     m = world.mission
     out = []
@@ -149,6 +172,7 @@ def validate(world: World, o: ValidateOptions = ValidateOptions(),
         leg = f"leg {prev} -> {w.name}"
         straight = w.type.environment == "simple"
         found += _leg_findings(world, leg, a, b, straight, near_ground, o) if straight else []
+        found += _water_findings(world, leg, a, b, o)
         if w.type.uses_ctg and o.check_ctg and not any(
                 f.severity == "error" and f.where == _label(k, w) for f in found):
             try:

@@ -6,6 +6,12 @@ file's own posts (pixel centres), reached from the local frame by one pyproj
 transform, so a height at a post equals the file's value exactly; a query
 outside the coverage or touching a void raises :class:`TerrainCoverageError`
 (or returns NaN with ``strict=False``), never a silent 0 ft.
+
+Water: coastal DEMs hold the sea floor (bathymetry) as heights below 0 ft MSL.
+With ``sea_level_floor`` (the default) the ground is never below the sea
+surface: a height below 0 ft reads as 0 ft, for every user of the terrain (CTG
+maps, contour legs, AGL altitudes, the monitor, validate). Land below sea level
+(the Dead Sea shore, polders) needs it off.
 """
 
 from __future__ import annotations
@@ -95,6 +101,7 @@ class DemTerrain:
 
     grid: ElevationGrid
     frame: LocalFrame
+    sea_level_floor: bool = True
     _to_grid: Transformer = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -109,12 +116,27 @@ class DemTerrain:
         east, north = self._to_grid.transform(x, y, direction="INVERSE")
         return np.asarray(north), np.asarray(east)
 
-    def height_ft(self, north_ft: ArrayLike, east_ft: ArrayLike, strict: bool = True) -> NDArray:
-        """Bilinear height (ft MSL) at local points; arrays broadcast.
+    @property
+    def has_sea(self) -> bool:
+        """The file holds heights below sea level (bathymetry, or land below the sea)."""
+        return bool(np.nanmin(self.grid.heights_ft, initial=np.inf) < 0.0)
 
-        With ``strict`` a point outside the coverage or next to a void raises
+    def height_ft(self, north_ft: ArrayLike, east_ft: ArrayLike, strict: bool = True) -> NDArray:
+        """Height of the ground or the water surface (ft MSL) at local points; arrays broadcast.
+
+        Bilinear on the posts; with ``sea_level_floor`` never below 0 ft. With
+        ``strict`` a point outside the coverage or next to a void raises
         :class:`TerrainCoverageError`; otherwise its height is NaN.
         """
+        h = self.dem_height_ft(north_ft, east_ft, strict)
+        return np.where(h < 0.0, 0.0, h) if self.sea_level_floor else h
+
+    def below_sea_level(self, north_ft: ArrayLike, east_ft: ArrayLike) -> NDArray:
+        """Where the file's own height is below 0 ft MSL (NaN outside reads as False)."""
+        return self.dem_height_ft(north_ft, east_ft, strict=False) < 0.0
+
+    def dem_height_ft(self, north_ft: ArrayLike, east_ft: ArrayLike, strict: bool = True) -> NDArray:
+        """The file's own bilinear height (ft MSL), bathymetry included."""
         north, east = np.broadcast_arrays(np.asarray(north_ft, float), np.asarray(east_ft, float))
         x, y = self._to_grid.transform(east.ravel(), north.ravel())
         col, row = ~self.grid.transform @ (np.asarray(x), np.asarray(y))
@@ -163,4 +185,4 @@ def load_terrain(source: TerrainSource, frame: LocalFrame) -> FlatTerrain | DemT
     """The terrain of a mission: its DEM file, or flat ground."""
     if source.path is None:
         return FlatTerrain(source.flat_alt_ft)
-    return DemTerrain(read_dem(source.path, source.vertical_units), frame)
+    return DemTerrain(read_dem(source.path, source.vertical_units), frame, source.sea_level_floor)

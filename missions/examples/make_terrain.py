@@ -1,4 +1,4 @@
-"""Write the example terrain files from matplotlib's real USGS DEM.
+"""Write the example terrain files from matplotlib's real DEMs.
 
 matplotlib ships ``jacksboro_fault_dem.npz``: 344 x 403 posts of a USGS
 3 arc-second DEM near Jacksboro, Tennessee, elevations in metres. Its ``ymin``
@@ -12,6 +12,11 @@ Outputs:
 - ``jacksboro_n36_w085.dt1``: the whole DTED level 1 tile N36 W085
   (1201 x 1201 posts) with the array at its place and voids (-32767) elsewhere,
   as a real partial DTED cell looks.
+- ``salish_sea.tif``: matplotlib's ``topobathy.npz``, topography and bathymetry
+  (metres, -1437 to 2205) of the Olympic Peninsula, the Strait of Juan de Fuca
+  and southern Vancouver Island, 48-50 N, 126-122 W. Its posts are uniform in
+  Web Mercator (3,711 m apart; uniform in longitude, not in latitude), so the
+  file is written in EPSG:3857 with the spacing and origin fitted to them.
 
 Run ``python missions/examples/make_terrain.py [OUT_DIR]`` (``make terrain``).
 """
@@ -78,11 +83,46 @@ def write_dted(path: Path) -> Path:
     return path
 
 
+def coastal_source() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(elevation_m (rows, cols) north row first, x_m of columns, y_m of rows) in EPSG:3857."""
+    from matplotlib import cbook
+    from pyproj import Transformer
+
+    d = cbook.get_sample_data("topobathy.npz")
+    lon = np.asarray(d["longitude"], float) - 360.0
+    lat = np.asarray(d["latitude"], float)
+    to_merc = Transformer.from_crs("EPSG:4326", "EPSG:3857", always_xy=True)
+    x, _ = to_merc.transform(lon, np.full_like(lon, lat.mean()))
+    _, y = to_merc.transform(np.full_like(lat, lon.mean()), lat)
+    return np.asarray(d["topo"])[::-1].astype(np.int16), np.asarray(x), np.asarray(y)[::-1]
+
+
+def write_coastal(path: Path) -> Path:
+    import rasterio
+    from rasterio.transform import from_origin
+
+    z, x, y = coastal_source()
+    # least-squares lattice through the float32 post coordinates (noise ~ 10 m)
+    dx = float(np.polyfit(np.arange(len(x)), x, 1)[0])
+    dy = float(-np.polyfit(np.arange(len(y)), y, 1)[0])
+    x0 = float(np.mean(x - dx * np.arange(len(x))))
+    y0 = float(np.mean(y + dy * np.arange(len(y))))
+    profile = dict(driver="GTiff", height=z.shape[0], width=z.shape[1], count=1, dtype="int16",
+                   crs="EPSG:3857", compress="lzw",
+                   transform=from_origin(x0 - dx / 2, y0 + dy / 2, dx, dy))
+    with rasterio.open(path, "w", **profile) as dst:
+        dst.write(z, 1)
+        dst.set_band_unit(1, "m")
+        dst.update_tags(SOURCE="topography and bathymetry via matplotlib topobathy.npz")
+    return path
+
+
 def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     out = Path(args[0]) if args else Path(__file__).resolve().parent / "terrain"
     out.mkdir(parents=True, exist_ok=True)
-    for p in (write_geotiff(out / "jacksboro.tif"), write_dted(out / "jacksboro_n36_w085.dt1")):
+    for p in (write_geotiff(out / "jacksboro.tif"), write_dted(out / "jacksboro_n36_w085.dt1"),
+              write_coastal(out / "salish_sea.tif")):
         print(p)
     return 0
 

@@ -9,6 +9,14 @@ minimize   sum_t K (H + 1 - t) (1 - TimeBin[t]) + sum_t werr[t]
 subject to the vehicle blocks on two axes, arrival (3.30)-(3.33), horizontal
 distance (3.34)-(3.35), segment location (3.36)-(3.40) and the altitude
 excess / shortage against the model within the margins (3.41)-(3.46).
+
+Beyond the thesis: ``center_weight`` (default 0, the thesis) adds
+center_weight sum_t |z[t] - r(w_t)|, the distance from the commanded height
+inside the band. Without it nothing in eq. 3.47 prefers the middle of the band
+and a plan climbs no more than it must, so the vehicle rides the band's edge
+(the lower one on climbs). The reference height r(w_t) is taken at the
+distance w_t the vehicle would reach at its start speed (no location binaries:
+the pull is soft and the band itself keeps the exact segment logic).
 """
 
 from __future__ import annotations
@@ -41,6 +49,7 @@ class Contour:
     margin_w_ft: float = 0.0       # arrival margins (0: exactly at the goal, as written)
     margin_z_ft: float = 0.0
     stay: bool = False             # hover waypoint: arrive and stay (eq. 1.19)
+    center_weight: float = 0.0     # per ft from the commanded height, per step (0: thesis)
 
 
 def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
@@ -76,9 +85,23 @@ def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
     mb.minimize(werr, 1.0)
     mb.minimize(zminus, k * h if p.c1 is None else p.c1)
     mb.minimize(zplus, k * h if p.c2 is None else p.c2)
+    if p.center_weight > 0:
+        _add_center(mb, p, z, h)
     scale = 1.0 / k if s.fast else 1.0
     return Formulation("contour", scaled(mb, scale), scale, h, s.fast, time.perf_counter() - t0,
                        p.vehicle, np.asarray(p.state0, float))
+
+
+def _add_center(mb: ModelBuilder, p: Contour, z: NDArray, h: int) -> None:
+    """zdev[t] >= |z[t] - r(w_t)|, w_t at the start speed, with weight center_weight."""
+    w0, vw0 = float(p.state0[0]), float(p.state0[2])
+    dt = p.vehicle.dt_s
+    w_pred = np.clip(w0 + max(vw0, 0.0) * dt * np.arange(h + 1), None, float(p.goal_wz[0]))
+    ref = np.interp(w_pred, p.w_ft, p.z_ft) + p.height_ft
+    zdev = mb.var("zdev", h + 1, 0.0)
+    mb.rows("center-upper", np.stack([z, zdev], 1), [1.0, -1.0], -INF, ref)
+    mb.rows("center-lower", np.stack([z, zdev], 1), [-1.0, -1.0], -INF, -ref)
+    mb.minimize(zdev[1:], p.center_weight)
 
 
 def _add_segments(mb: ModelBuilder, p: Contour, w: NDArray, z: NDArray, zplus: NDArray,

@@ -131,3 +131,23 @@ def test_fly_refuses_an_invalid_mission_unless_forced(tmp_path):
     assert not (tmp_path / "run" / "run.mcap").exists()
     r = runner.invoke(app, ["fly", str(m), "--out", str(tmp_path / "run"), "--max-sim-s", "5", "--force"])
     assert r.exit_code == 5 and (tmp_path / "run" / "run.mcap").exists()      # timed out, but flown
+
+
+def test_legs_over_bathymetry_warn_and_the_floor_can_be_turned_off(tmp_path):
+    code, f = _findings(EXAMPLES / "juan_de_fuca.yaml")
+    assert code == 0
+    water = [x for x in f if x["field"] == "terrain"]
+    assert [x["where"] for x in water] == ["leg start -> W1", "leg W1 -> W2", "leg W2 -> HOME"]
+    assert all(x["severity"] == "warning" and "flown as the sea surface" in x["message"]
+               for x in water)
+    assert "down to -161 ft MSL" in water[0]["message"]
+    off = _edit(tmp_path, "juan_de_fuca.yaml", ("terrain: {file: terrain/salish_sea.tif}",
+                                                "terrain: {file: terrain/salish_sea.tif, "
+                                                "sea_level_floor: false}"))
+    code, f = _findings(off)
+    assert code == 0
+    assert all("flown as ground: terrain.sea_level_floor is off" in x["message"]
+               for x in f if x["field"] == "terrain")
+    # --strict makes the warnings fail the check
+    code, _ = _findings(EXAMPLES / "juan_de_fuca.yaml", "--strict")
+    assert code != 0

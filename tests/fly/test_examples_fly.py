@@ -11,7 +11,8 @@ from ctgplan.terrain.obstacles import building_footprint
 
 from .conftest import EXAMPLES
 
-ALL = ["city_block.yaml", "city_block_over.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml"]
+ALL = ["city_block.yaml", "city_block_over.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml",
+       "juan_de_fuca.yaml"]
 
 
 @pytest.mark.parametrize("mission", ALL)

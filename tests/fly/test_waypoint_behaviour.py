@@ -33,9 +33,10 @@ def test_hover_waypoints_end_at_rest_and_transitions_pass_at_speed(flown, missio
             assert speed > 20.0, a          # passed without stopping
 
 
-def test_contour_legs_stay_in_their_band_above_the_ground(flown):
-    f = flown("jacksboro.yaml")
-    m = load_mission(EXAMPLES / "jacksboro.yaml")
+@pytest.mark.parametrize("mission", ["jacksboro.yaml", "juan_de_fuca.yaml"])
+def test_contour_legs_ride_the_commanded_height_inside_their_band(flown, mission):
+    f = flown(mission)
+    m = load_mission(EXAMPLES / mission)
     g = m.params.guidance
     steps = f.log.messages("/ctgplan/step")
     states = f.log.messages("/ctgplan/state")
@@ -46,16 +47,19 @@ def test_contour_legs_stay_in_their_band_above_the_ground(flown):
         leg = [(s, st) for s, st in zip(steps, states) if s["waypoint"] == name]
         assert all(s["task"] in ("contour", "go") for s, _ in leg)
         assert sum(s["task"] == "contour" for s, _ in leg) > 20
-        t0 = leg[0][0]["t_s"]
         agl = np.concatenate([[float(v) for v in st["terrain_ft"]] for s, st in leg
-                              if s["t_s"] >= t0 + 10 and s["task"] == "contour"])
-        # the band is soft and flown over the fitted (raised) model: 5 ft of slack below;
-        # above (the safe side) the vertical speed held at its limit lets a crest push the
-        # vehicle up to 8 ft over the band (measured 182.8 ft on W3 for a 175 ft edge)
-        assert agl.min() >= w.alt_ft - g.contour_margin_minus_ft - 5.0, name
-        assert agl.max() <= w.alt_ft + g.contour_margin_plus_ft + 10.0, name
-        inside = (agl >= w.alt_ft - g.contour_margin_minus_ft) & (agl <= w.alt_ft + g.contour_margin_plus_ft)
-        assert inside.mean() >= 0.95, (name, inside.mean())       # measured 96 and 99 %
+                              if s["task"] == "contour"])
+        lo, hi = w.alt_ft - g.contour_margin_minus_ft, w.alt_ft + g.contour_margin_plus_ft
+        inside = (agl >= lo) & (agl <= hi)
+        # from the first sample in the band on (before it: the climb or descent from the
+        # previous leg's height), >= 99.5 % inside, never more than 5 ft out (the band is
+        # soft; measured 100 % on all four legs), and centred on the commanded height
+        # (measured medians 150.0-150.1 and 200.0; the thesis's eq. 3.47 alone rides the
+        # lower edge on climbs: 136-143 ft for 150 when flown slowly)
+        agl = agl[np.argmax(inside):]
+        assert ((agl >= lo) & (agl <= hi)).mean() >= 0.995, name
+        assert agl.min() >= lo - 5.0 and agl.max() <= hi + 5.0, name
+        assert abs(np.median(agl) - w.alt_ft) <= 3.0, (name, np.median(agl))
         # and every contour step fitted the terrain and flew the contour MILP
         forms = {q["formulation"] for s, _ in leg for q in s["solves"] if s["task"] == "contour"}
         assert forms == {"terrain_fit", "contour"}
@@ -148,3 +152,26 @@ def test_stop_planner_hovers_in_place_until_launched_and_parameters_change_in_fl
     assert np.allclose(wind[t < events["set parameters simulation"]], 0.0)
     late = t > events["set parameters simulation"] + 1
     assert wind[late, 1].mean() == pytest.approx(-12.0, abs=2.0)
+
+
+def test_over_the_sea_the_vehicle_stays_above_its_surface_plus_the_clearance(flown):
+    # juan_de_fuca: the DEM holds the sea floor (down to -161 ft under W1); the ground the
+    # planner, the monitor and the AGL altitudes use is the surface at 0 ft MSL
+    from ctgplan.terrain.world import World
+
+    f = flown("juan_de_fuca.yaml")
+    m = load_mission(EXAMPLES / "juan_de_fuca.yaml")
+    world = World.from_mission(m)
+    assert f.summary["outcome"] == "completed" and f.summary["incursions"] == 0
+    x, phases = f.states(), f.phases()
+    sea = world.terrain.below_sea_level(x[:, 0], x[:, 1])
+    flying = phases == "leg"
+    assert sea.mean() > 0.4                                  # most of the flight is over water
+    clearance = m.params.ctg.terrain_clearance_ft
+    over = sea & flying
+    assert over.sum() > 1000
+    assert x[over, 2].min() >= clearance, x[over, 2].min()
+    # the waypoints "200 / 150 ft AGL" over the water are 200 / 150 ft MSL, not 40 / -10
+    assert [round(float(world.position_ft(w)[2])) for w in m.waypoints[:2]] == [200, 150]
+    # the band of the contour leg to W1 is kept above the surface, not above the sea floor
+    assert x[over, 2].min() >= m.waypoints[0].alt_ft - m.params.guidance.contour_margin_minus_ft - 60

@@ -48,3 +48,27 @@ def test_jacksboro_uses_the_dted_tile_and_all_waypoint_kinds():
     assert m.terrain.path.suffix == ".dt1"
     assert {w.type.environment for w in m.waypoints} == {"simple", "terrain", "contour"}
     assert m.buildings and m.no_fly_zones and m.events
+
+
+def test_agl_over_the_sea_is_above_its_surface_unless_the_floor_is_off(tmp_path):
+    text = (EXAMPLES / "juan_de_fuca.yaml").read_text()
+    (tmp_path / "terrain").mkdir()
+    (tmp_path / "terrain" / "salish_sea.tif").write_bytes(
+        (EXAMPLES / "terrain" / "salish_sea.tif").read_bytes())
+    off = tmp_path / "off.yaml"
+    off.write_text(text.replace("{file: terrain/salish_sea.tif}",
+                                "{file: terrain/salish_sea.tif, sea_level_floor: false}"))
+    sea, land = (World.from_mission(load_mission(p)) for p in (EXAMPLES / "juan_de_fuca.yaml", off))
+    w1 = load_mission(off).waypoints[0]
+    assert sea.position_ft(w1)[2] == pytest.approx(200.0)          # above the surface
+    assert land.position_ft(w1)[2] == pytest.approx(200.0 - 161.0, abs=1.0)   # above the floor
+
+
+def test_sea_level_floor_is_for_terrain_files_only(tmp_path):
+    from ctgplan.missions.errors import MissionError
+
+    p = tmp_path / "m.yaml"
+    p.write_text((EXAMPLES / "city_block.yaml").read_text().replace(
+        "terrain: {flat_alt_ft: 0}", "terrain: {flat_alt_ft: 0, sea_level_floor: false}"))
+    with pytest.raises(MissionError, match="sea_level_floor applies to a terrain file only"):
+        load_mission(p)

@@ -99,15 +99,16 @@ def test_two_waypoint_fast_is_exact_from_outside_the_limits(over, heading, vz_ov
 
 @PROPERTY
 @given(over=st.floats(1.05, 1.6), vz_over=st.floats(-1.0, 1.0).filter(lambda v: abs(v) > 0.05),
-       bound=st.floats(0.4, 1.0), seed=st.integers(0, 2**16))
-def test_contour_fast_is_exact_from_outside_the_limits(over, vz_over, bound, seed):
+       bound=st.floats(0.4, 1.0), seed=st.integers(0, 2**16), center=st.sampled_from([0.0, 1.0]))
+def test_contour_fast_is_exact_from_outside_the_limits(over, vz_over, bound, seed, center):
     rng = np.random.default_rng(seed)
     w = np.r_[0.0, np.cumsum(rng.uniform(10, 40, 4))]
     z = rng.uniform(0, 15, len(w))
     x0 = np.array([0.0, z[0] + 20, VEH2.max_speed_h_fps * over,
                    np.sign(vz_over) * VEH2.max_speed_z_fps * (1 + abs(vz_over)), 0, 0])
     c = Contour(VEH2, x0, np.array([w[-1] * 0.8, z[-1] + 20]), w, z, 20, 2, 1,
-                max_speed_h_fps=bound * VEH2.max_speed_h_fps, margin_w_ft=1, margin_z_ft=2)
+                max_speed_h_fps=bound * VEH2.max_speed_h_fps, margin_w_ft=1, margin_z_ft=2,
+                center_weight=center)
     agree(build_contour(c, Settings(horizon=6)), build_contour(c, Settings(horizon=6, fast=False)))
 
 

@@ -143,6 +143,23 @@ def test_fig_3_4_contour_flight_stays_inside_the_band():
     assert_dynamics(veh2, plan)
 
 
+def test_contour_center_weight_pulls_the_plan_to_the_commanded_height():
+    # flat reference at 20 ft above flat ground, band -1/+2; start at rest at the band's
+    # lower edge, the goal far beyond the horizon. Eq. 3.47 alone has no reason to climb
+    # (energy only); the centre term brings z to the reference within the horizon.
+    veh2 = VehicleModel.from_params(THESIS, MilpParams(), axes=2)
+    w, zf = np.array([0.0, 500.0]), np.zeros(2)
+    x0 = np.array([0.0, 19.0, 5, 0, 0, 0])
+    plans = {cw: solve(build_contour(Contour(veh2, x0, np.array([400, 20.0]), w, zf, 20, 2, 1,
+                                             center_weight=cw), Settings(horizon=10)))
+             for cw in (0.0, 1.0)}
+    assert all(p.ok for p in plans.values())
+    assert np.abs(plans[0.0].states[:, 1] - 19.0).max() < 0.05      # stays at the edge
+    assert abs(plans[1.0].states[-1, 1] - 20.0) < 0.05                # reaches the middle
+    assert (plans[1.0].states[:, 1] >= 19.0 - 1e-6).all()
+    assert_dynamics(veh2, plans[1.0])
+
+
 @settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(vn=st.floats(-20, 20), ve=st.floats(-20, 20), dn=st.floats(-60, 60),
        de=st.floats(-60, 60), distinct=st.booleans())

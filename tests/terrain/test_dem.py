@@ -116,8 +116,37 @@ def test_flat_terrain_is_flat():
 def test_the_script_reproduces_the_committed_files(tmp_path):
     mod = make_terrain_module()
     mod.main([str(tmp_path)])
-    for name in ("jacksboro.tif", "jacksboro_n36_w085.dt1"):
+    for name in ("jacksboro.tif", "jacksboro_n36_w085.dt1", "salish_sea.tif"):
         a = read_dem(tmp_path / name).heights_ft
         b = read_dem(EXAMPLES / "terrain" / name).heights_ft
         np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
         np.testing.assert_array_equal(a[~np.isnan(a)], b[~np.isnan(b)])
+
+
+SEA_FRAME = LocalFrame(48.10, -123.50)
+
+
+def test_the_sea_floor_reads_as_the_sea_surface_unless_turned_off():
+    grid = read_dem(EXAMPLES / "terrain" / "salish_sea.tif")
+    sea, land = DemTerrain(grid, SEA_FRAME), DemTerrain(grid, SEA_FRAME, sea_level_floor=False)
+    assert sea.has_sea and np.nanmin(grid.heights_ft) == pytest.approx(-1437 * FT_PER_M)
+    # 21,000 ft north of Port Angeles: the strait, its floor about 160 ft below the surface
+    north, east = np.array([21000.0, 0.0]), np.array([4000.0, 0.0])
+    floor = land.height_ft(north, east)
+    assert floor[0] < -150 and floor[1] > 150                      # sea floor; the shore
+    np.testing.assert_allclose(sea.height_ft(north, east), [0.0, floor[1]])
+    np.testing.assert_array_equal(sea.below_sea_level(north, east), [True, False])
+    np.testing.assert_allclose(sea.dem_height_ft(north, east), floor)
+    # outside the coverage: still an error, not a sea
+    with pytest.raises(TerrainCoverageError):
+        sea.height_ft(1e7, 0.0)
+    assert np.isnan(sea.height_ft(1e7, 0.0, strict=False))
+
+
+def test_a_web_mercator_dem_is_read_at_its_posts(tmp_path):
+    # the coastal example is in EPSG:3857: its posts land on the source's lat/lon
+    mod = make_terrain_module()
+    z_m, x, y = mod.coastal_source()
+    t = DemTerrain(read_dem(EXAMPLES / "terrain" / "salish_sea.tif"), SEA_FRAME, False)
+    north, east = t.post_positions_ft()
+    np.testing.assert_allclose(t.height_ft(north, east), z_m * FT_PER_M, atol=1e-6)
