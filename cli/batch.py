@@ -8,9 +8,7 @@ from typing import Optional
 import typer
 
 from ..missions.errors import InputError
-from ..reports.batch import (check_gates, gate_message, load_gates, plan_runs, run_batch,
-                             write_outputs)
-from ..reports.report_html import write_report
+from ..reports.batch import gate_message, load_gates, plan_runs, run_and_gate
 from .context import guarded, run_context
 
 EXIT_GATE = 6
@@ -68,12 +66,8 @@ def batch(
                 typer.echo(f"batch: {done}/{total} runs done, {failed} not completed, "
                            f"about {left_s:.0f} s left", err=True)
 
-        rows = run_batch(specs, out, jobs, timeout_s, scheduler, progress)
-        fails = check_gates(rows, gates, gate.parent if gate else None)
-        write_outputs(out, rows, fails, gates)
-        if report:
-            write_report([out / r["run"] for r in rows if (out / r["run"] / "run.mcap").exists()],
-                         out / "report")
+        rows, fails = run_and_gate(specs, out, gates, gate.parent if gate else None, jobs,
+                                   timeout_s, scheduler, progress, report)
         for f in fails:
             typer.echo(gate_message(f), err=True)
         completed = sum(r["summary"].get("outcome") == "completed" for r in rows)

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import errno
 import logging
+import signal
 import sys
 import traceback
 from contextlib import contextmanager
@@ -16,7 +18,20 @@ from ..missions.errors import CtgplanError, MissionError
 
 EXIT_OK = 0
 EXIT_INTERNAL = 1
-EXIT_INTERRUPTED = 130
+EXIT_INTERRUPTED = 130          # 128 + SIGINT; a signal N exits 128 + N (SIGTERM: 143)
+EXIT_INPUT = 2
+
+# errors of the environment, not of ctgplan: a full disk, a folder one may not write
+_ENV_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOTDIR,
+               errno.EISDIR, errno.EEXIST, errno.ENOENT, errno.EFBIG, errno.ENAMETOOLONG}
+
+
+class Terminated(KeyboardInterrupt):
+    """A termination signal (SIGTERM), handled like Ctrl-C but exiting 128 + its number."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = signum
 
 
 @dataclass(frozen=True)
@@ -49,13 +64,24 @@ def guarded(run: RunContext) -> Iterator[None]:
         _fail(run, exc.report(), exc.exit_code)
     except CtgplanError as exc:
         _fail(run, f"error: {exc}", exc.exit_code)
+    except Terminated as exc:
+        _fail(run, f"terminated by {signal.Signals(exc.signum).name}", 128 + exc.signum)
     except KeyboardInterrupt:
         _fail(run, "interrupted", EXIT_INTERRUPTED)
+    except OSError as exc:
+        if exc.errno not in _ENV_ERRNOS:
+            _internal(run, exc)
+        where = f"{exc.filename}: " if exc.filename else ""
+        _fail(run, f"error: {where}{exc.strerror or exc}", EXIT_INPUT)
     except (typer.Exit, typer.Abort, click.ClickException):
         raise
     except Exception as exc:  # noqa: BLE001 - the last line of defence of a CLI
-        _fail(run, f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "
-                   "traceback and report it)", EXIT_INTERNAL)
+        _internal(run, exc)
+
+
+def _internal(run: RunContext, exc: BaseException) -> None:
+    _fail(run, f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "
+               "traceback and report it)", EXIT_INTERNAL)
 
 
 def _fail(run: RunContext, message: str, code: int) -> None:

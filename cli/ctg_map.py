@@ -10,7 +10,7 @@ from typing import Optional
 import typer
 
 from ..missions.loader import load_mission
-from ..reports.ctg_products import default_waypoint, make_ctg_products
+from ..reports.ctg_products import default_out, default_waypoint, make_ctg_products
 from .context import guarded, run_context
 
 
@@ -54,7 +54,7 @@ def ctg_map(
         t0 = time.perf_counter()
         mission = load_mission(mission_file)
         name = waypoint or default_waypoint(mission)
-        folder = out or Path("out") / f"ctg-{mission.name}-{name}"
+        folder = out or default_out(mission, name)
         products = make_ctg_products(mission, folder, name,
                                      environment.value if environment else None, z_ft, north_ft)
         run.echo(f"{mission.name}: CTG map toward {products.waypoint}: {products.n_nodes} nodes, "

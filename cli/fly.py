@@ -14,9 +14,10 @@ from typing import Optional
 
 import typer
 
+from ..reports.outputs import slug
 from ..reports.run import FlyOptions, Progress, fly_mission
 from ..reports.summary import exit_status
-from .context import RunContext, guarded, run_context
+from .context import RunContext, Terminated, guarded, run_context
 
 
 class SolverChoice(str, Enum):
@@ -52,7 +53,7 @@ class _Progress:
 
 
 def _sigterm_as_interrupt(signum, frame):   # noqa: ARG001 - signal handler signature
-    raise KeyboardInterrupt
+    raise Terminated(signum)
 
 
 @contextmanager
@@ -77,7 +78,8 @@ def fly(
     mission_file: Path = typer.Argument(..., metavar="MISSION", help="Mission YAML file."),
     out: Optional[Path] = typer.Option(None, "--out", "-o",
                                        help="Output folder (default: out/fly-<mission file name>)."),
-    seed: int = typer.Option(0, "--seed", help="Seed of the disturbances (gusts)."),
+    seed: int = typer.Option(0, "--seed", min=0, max=2**32 - 1,
+                             help="Seed of the disturbances (gusts), 0 to 2^32 - 1."),
     solver: Optional[SolverChoice] = typer.Option(None, "--solver",
                                                   help="MILP solver (default: the mission's, scip)."),
     horizon: Optional[int] = typer.Option(None, "--horizon", min=2, max=60,
@@ -98,8 +100,9 @@ def fly(
     topics for a viewer) and OUT/summary.json. The checks of ``ctgplan
     validate`` run first: a mission with errors is refused (exit 4) unless
     --force. Exit codes: 0 completed, 3 completed with fallbacks or incursions,
-    4 refused by the checks, 5 aborted or timed out, 2 bad input, 130
-    interrupted (the log and summary are still written).
+    4 refused by the checks, 5 aborted or timed out, 2 bad input (or an output
+    that cannot be written, or another run holding --out), 130 interrupted by
+    Ctrl-C (SIGINT), 143 by SIGTERM (the log and summary are still written).
 
     Examples:
 
@@ -108,7 +111,7 @@ def fly(
         ctgplan fly missions/examples/jacksboro.yaml --seed 3 --solver highs -o out/j3 --overwrite
     """
     run = run_context(ctx)
-    folder = out or Path("out") / f"fly-{mission_file.stem}"
+    folder = out or Path("out") / f"fly-{slug(mission_file.stem)}"
     progress = _Progress(run)
     old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
     try:

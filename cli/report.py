@@ -6,7 +6,6 @@ from pathlib import Path
 
 import typer
 
-from ..missions.errors import InputError
 from ..reports.report_html import write_report
 from .context import guarded, run_context
 
@@ -31,9 +30,7 @@ def report(
     """
     run = run_context(ctx)
     with guarded(run):
-        if (out / "index.html").exists() and not overwrite:
-            raise InputError(f"{out}: already holds a report; use --overwrite to replace it")
-        rep = write_report(list(logs), out)
+        rep = write_report(list(logs), out, overwrite)
         for err in rep.errors:
             typer.echo(f"error: {err}", err=True)
         if rep.runs:

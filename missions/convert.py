@@ -9,9 +9,9 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any, Callable, Mapping
 
-import yaml
 
-from .errors import Problem
+from .errors import MissionError, Problem
+from .yamlsafe import load_yaml
 from .geodesy import LocalFrame
 from .model import (AddBuilding, AddNoFlyZone, Building, DeleteWaypoint, Event,
                     InsertWaypoint, LaunchPlanner, Mission, MoveWaypoint, NoFlyZone,
@@ -126,8 +126,11 @@ def _params_file(ref: str, base_dir: Path, ctx: _Ctx) -> Params | None:
         ctx.add(("vehicle",), f"parameter file not found (looked for {path})", ref)
         return None
     try:
-        data = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    except (OSError, yaml.YAMLError) as exc:
+        data = load_yaml(path.read_text(encoding="utf-8"), path)[0] or {}
+    except MissionError as exc:
+        ctx.add(("vehicle",), f"cannot read the parameter file: {exc}", ref)
+        return None
+    except (OSError, UnicodeDecodeError) as exc:
         ctx.add(("vehicle",), f"cannot read the parameter file: {exc}", ref)
         return None
     if not isinstance(data, Mapping):

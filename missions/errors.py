@@ -63,6 +63,14 @@ class MissionError(InputError):
         return "\n".join(p.render(self.file) for p in self.problems)
 
 
+class OutputError(InputError, OSError):
+    """An output cannot be written where the user asked (exit 2): the path is named."""
+
+
+class OutputLockedError(OutputError):
+    """Another ctgplan process holds the output folder's lock (exit 2)."""
+
+
 class TerrainError(CtgplanError):
     """Terrain data is missing, unreadable or does not cover a query (exit 3)."""
 

@@ -13,13 +13,13 @@ import difflib
 from pathlib import Path
 from typing import Any, Iterable, Mapping
 
-import yaml
 from pydantic import ValidationError
 
 from . import convert
 from .errors import MissionError, Problem
 from .schema import RawMission, all_field_names, expected
 from .yamlpos import LineIndex
+from .yamlsafe import MAX_BYTES, load_yaml
 
 _NAMED_LISTS = ("waypoints", "buildings", "no_fly_zones", "events")
 
@@ -31,6 +31,9 @@ def load_mission(path: str | Path):
     """
     path = Path(path)
     try:
+        if path.stat().st_size > MAX_BYTES:     # before reading it whole
+            raise MissionError(path, [Problem("", f"the file is {path.stat().st_size:,} bytes; "
+                                                  f"a mission is at most {MAX_BYTES:,}")])
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise MissionError(path, [Problem("", "mission file not found")]) from None
@@ -66,16 +69,7 @@ def parse_mission(text: str, *, file: Path | None = None, base_dir: Path | None 
 
 
 def _load_yaml(text: str, file: Path | None) -> tuple[Any, LineIndex]:
-    try:
-        node = yaml.compose(text, Loader=yaml.SafeLoader)
-        data = yaml.safe_load(text)
-    except yaml.MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line = mark.line + 1 if mark else None
-        what = " ".join(s for s in (exc.context, exc.problem) if s)
-        raise MissionError(file, [Problem("", f"YAML syntax error: {what}", line)]) from None
-    except yaml.YAMLError as exc:
-        raise MissionError(file, [Problem("", f"YAML error: {exc}")]) from None
+    data, node = load_yaml(text, file)
     return data, LineIndex(node)
 
 

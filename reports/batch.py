@@ -13,6 +13,8 @@ identical. Writes ``OUT/summary.json``, ``OUT/summary.csv`` and
 from __future__ import annotations
 
 import csv
+import hashlib
+import io
 import json
 import subprocess
 import sys
@@ -23,9 +25,10 @@ from pathlib import Path
 from typing import Any, Callable
 from xml.sax.saxutils import escape, quoteattr
 
-import yaml
 
 from ..missions.errors import InputError
+from ..missions.yamlsafe import load_yaml
+from .outputs import locked_folder, slug, write_bytes
 
 FINISHED = ("completed", "aborted", "timed_out")
 
@@ -36,15 +39,35 @@ class RunSpec:
     seed: int
     overrides: tuple[str, ...] = ()
     set_name: str = ""
+    name: str = ""          # the run's folder under OUT: unique, a safe slug (plan_runs)
 
-    @property
-    def name(self) -> str:
-        return f"{Path(self.mission).stem}-s{self.seed}" + (f"-{self.set_name}" if self.set_name else "")
+
+def mission_keys(missions: list[Path]) -> dict[str, str]:
+    """A folder-safe key per mission file, unique and the same on every rerun (resume).
+
+    The file's stem, as a slug; files with the same stem in different folders
+    (``a/m.yaml``, ``b/m.yaml``) also get 8 hex digits of their resolved path.
+    """
+    paths = {str(m): Path(m).resolve() for m in missions}
+    stems: dict[str, set[Path]] = {}
+    for p in paths.values():
+        stems.setdefault(slug(p.stem).lower(), set()).add(p)
+    keys = {}
+    for m, p in paths.items():
+        key = slug(p.stem)
+        if len(stems[key.lower()]) > 1:
+            key += "-" + hashlib.sha256(str(p).encode()).hexdigest()[:8]
+        keys[m] = key
+    return keys
 
 
 def plan_runs(missions: list[Path], seeds: int, sets: list[tuple[str, tuple[str, ...]]]) -> list[RunSpec]:
     sets = sets or [("", ())]
-    return [RunSpec(str(m), s, ov, name) for m in missions for s in range(seeds) for name, ov in sets]
+    keys = mission_keys(missions)
+    taken: set[str] = set()
+    return [RunSpec(str(m), s, ov, name, slug(f"{keys[str(m)]}-s{s}" + (f"-{name}" if name else ""),
+                                            taken, max_len=120))
+            for m in missions for s in range(seeds) for name, ov in sets]
 
 
 def execute(spec: RunSpec, out_dir: str, timeout_s: float) -> dict[str, Any]:
@@ -119,6 +142,22 @@ def run_batch(specs: list[RunSpec], out: Path, jobs: int = 1, timeout_s: float =
     return sorted(rows, key=lambda r: order[r["run"]])
 
 
+def run_and_gate(specs: list[RunSpec], out: Path, gates: dict[str, Any], gate_base: Path | None,
+                 jobs: int = 1, timeout_s: float = 1800.0, scheduler: str | None = None,
+                 progress: Callable[[int, int, int, float], None] | None = None,
+                 report: bool = False) -> tuple[list[dict], list[dict]]:
+    """The whole batch with OUT locked: the runs, the gates, the tables, the report."""
+    with locked_folder(out, f"batch of {len(specs)} runs"):
+        rows = run_batch(specs, out, jobs, timeout_s, scheduler, progress)
+        fails = check_gates(rows, gates, gate_base)
+        write_outputs(out, rows, fails, gates)
+        if report:
+            from .report_html import write_report
+            write_report([out / r["run"] for r in rows if (out / r["run"] / "run.mcap").exists()],
+                         out / "report", overwrite=True)
+    return rows, fails
+
+
 # -- gates ------------------------------------------------------------------------------------
 GATE_KEYS = ("completion_required", "max_incursions", "max_fallbacks", "solve_time_p95_s",
              "solve_time_max_s", "mission_time_ratio", "max_limit_ratio", "max_time_ratio")
@@ -126,9 +165,11 @@ GATE_KEYS = ("completion_required", "max_incursions", "max_fallbacks", "solve_ti
 
 def load_gates(path: Path) -> dict[str, Any]:
     try:
-        gates = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
+        gates = load_yaml(path.read_text(encoding="utf-8"), path)[0] or {}
+    except (OSError, UnicodeDecodeError, InputError) as exc:
         raise InputError(f"{path}: cannot read the gate file: {exc}") from exc
+    if not isinstance(gates, dict):
+        raise InputError(f"{path}: the gate file must hold a mapping of gate: limit")
     unknown = sorted(set(gates) - set(GATE_KEYS))
     if unknown:
         raise InputError(f"{path}: unknown gate {unknown[0]!r}; the gates are {', '.join(GATE_KEYS)}")
@@ -180,18 +221,19 @@ CSV_COLUMNS = ("run", "mission", "seed", "set", "outcome", "mission_time_s", "so
 
 
 def write_outputs(out: Path, rows: list[dict], fails: list[dict], gates: dict) -> None:
-    (out / "summary.json").write_text(json.dumps({"runs": rows, "gates": gates, "failures": fails},
+    write_bytes(out / "summary.json", json.dumps({"runs": rows, "gates": gates, "failures": fails},
                                                  indent=1, default=str) + "\n")
-    with open(out / "summary.csv", "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(CSV_COLUMNS)
-        for r in rows:
-            s, st = r["summary"], r["summary"].get("solve_time_s") or {}
-            w.writerow([r["run"], r["mission"], r["seed"], r["set"], s.get("outcome"),
-                        s.get("mission_time_s"), s.get("solves"), s.get("fallbacks"),
-                        s.get("incursions"), st.get("p95"), st.get("max"),
-                        s.get("real_time_factor"), s.get("max_limit_ratio"),
-                        s.get("max_time_ratio"), s.get("reason", "")])
+    table = io.StringIO(newline="")
+    w = csv.writer(table)
+    w.writerow(CSV_COLUMNS)
+    for r in rows:
+        s, st = r["summary"], r["summary"].get("solve_time_s") or {}
+        w.writerow([r["run"], r["mission"], r["seed"], r["set"], s.get("outcome"),
+                    s.get("mission_time_s"), s.get("solves"), s.get("fallbacks"),
+                    s.get("incursions"), st.get("p95"), st.get("max"),
+                    s.get("real_time_factor"), s.get("max_limit_ratio"),
+                    s.get("max_time_ratio"), s.get("reason", "")])
+    write_bytes(out / "summary.csv", table.getvalue())
     by_run: dict[str, list[dict]] = {}
     for f_ in fails:
         by_run.setdefault(f_["run"], []).append(f_)
@@ -203,7 +245,8 @@ def write_outputs(out: Path, rows: list[dict], fails: list[dict], gates: dict) -
                        for x in by_run.get(r["run"], []))
         cases.append(f'<testcase classname="ctgplan.batch" name={quoteattr(r["run"])} time="{t:.3f}">'
                      f"{body}</testcase>")
-    (out / "junit.xml").write_text(
+    write_bytes(
+        out / "junit.xml",
         f'<?xml version="1.0" encoding="utf-8"?>\n<testsuite name="ctgplan batch" tests="{len(rows)}" '
         f'failures="{len(by_run)}">\n' + "\n".join(cases) + "\n</testsuite>\n")
 

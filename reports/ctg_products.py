@@ -10,6 +10,7 @@ from ..missions.model import Mission
 from ..terrain.world import World
 from .ctg_export import write_geotiff, write_npz
 from .ctg_figures import horizontal_figure, save, vertical_figure
+from .outputs import locked_folder, slug, staged
 
 
 @dataclass(frozen=True)
@@ -46,12 +47,16 @@ def make_ctg_products(mission: Mission, out_dir: Path, waypoint: str | None = No
     ctg = world.ctg_map(name, environment)
     from_ft = world.leg_start_ft(name)
     costs = ctg.lattice_costs()
-    out_dir.mkdir(parents=True, exist_ok=True)
     title = f"{mission.name}: time to {name}"
-    return CtgProducts(
-        npz=write_npz(ctg, costs, mission, name, from_ft, out_dir / "ctg.npz"),
-        tif=write_geotiff(ctg, costs, mission, name, out_dir / "ctg.tif"),
-        horizontal_png=save(horizontal_figure(ctg, costs, from_ft, title, z_ft),
-                            out_dir / "horizontal.png"),
-        vertical_png=save(vertical_figure(ctg, costs, title, north_ft), out_dir / "vertical.png"),
-        n_nodes=ctg.n_nodes, n_arcs=ctg.n_arcs, waypoint=name)
+    with locked_folder(out_dir, "ctg-map"), staged(out_dir) as tmp:   # replaced whole, or not at all
+        write_npz(ctg, costs, mission, name, from_ft, tmp / "ctg.npz")
+        write_geotiff(ctg, costs, mission, name, tmp / "ctg.tif")
+        save(horizontal_figure(ctg, costs, from_ft, title, z_ft), tmp / "horizontal.png")
+        save(vertical_figure(ctg, costs, title, north_ft), tmp / "vertical.png")
+    return CtgProducts(out_dir / "ctg.npz", out_dir / "ctg.tif", out_dir / "horizontal.png",
+                       out_dir / "vertical.png", ctg.n_nodes, ctg.n_arcs, name)
+
+
+def default_out(mission: Mission, waypoint: str) -> Path:
+    """``out/ctg-<mission>-<waypoint>``, both names as safe slugs (never a path of their own)."""
+    return Path("out") / f"ctg-{slug(mission.name)}-{slug(waypoint)}"

@@ -1,9 +1,14 @@
 """A flown run, read back from its log alone, in the arrays the report draws.
 
-The mission, the parameters and the terrain come from the log's attachments
-(the terrain file is written into a temporary folder at the path the mission
-names, so the mission parses exactly as it did for ``fly``); nothing is
-re-simulated. A log cut short gives a view of what it holds.
+The mission, the parameters and the terrain come from the log's attachments;
+nothing is re-simulated. A log cut short gives a view of what it holds.
+
+A log is untrusted input: no path is taken from it. The attached terrain is
+written into a private temporary folder under a name chosen here
+(``terrain`` plus a known DEM suffix), the mission's ``terrain.file`` is
+pointed at it and a ``vehicle:`` parameter file is replaced by the built-in
+set (the log's resolved parameters replace both anyway), so the mission
+parses with no reference to any file outside that folder.
 """
 
 from __future__ import annotations
@@ -11,7 +16,7 @@ from __future__ import annotations
 import json
 import tempfile
 from dataclasses import dataclass, replace
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 from typing import Any
 
 import numpy as np
@@ -21,7 +26,8 @@ from pydantic import TypeAdapter
 from ..missions.errors import CtgplanError
 from ..missions.loader import parse_mission
 from ..missions.model import Mission
-from ..missions.params import Params
+from ..missions.params import PARAMETER_SETS, Params
+from ..missions.yamlsafe import load_yaml
 from ..terrain.world import World
 from . import log_topics as lt
 from .log_reader import RunData
@@ -47,30 +53,50 @@ class RunView:
         return None if self.world is None else self.world.mission
 
 
+DEM_SUFFIXES = (".tif", ".tiff", ".dt0", ".dt1", ".dt2")
+
+
 def load_world(data: RunData) -> tuple[World | None, str]:
     """The mission's world from the log's attachments (None and why when it cannot be built)."""
     text = data.attachments.get(lt.MISSION_ATTACHMENT)
     if text is None:
         return None, "the log carries no mission file"
     try:
-        with tempfile.TemporaryDirectory() as tmp:
+        raw = load_yaml(text.decode("utf-8"))[0]
+        if not isinstance(raw, dict):
+            return None, "the log's mission file is not a mapping"
+        with tempfile.TemporaryDirectory(prefix="ctgplan-report-") as tmp:
             base = Path(tmp)
-            raw = yaml.safe_load(text.decode("utf-8")) or {}
-            rel = (raw.get("terrain") or {}).get("file") if isinstance(raw, dict) else None
-            if rel:
-                blob = data.attachments.get(lt.TERRAIN_ATTACHMENT_PREFIX + Path(rel).name)
-                if blob is None:
-                    return None, f"terrain file {rel} is not attached to the log"
-                (base / rel).parent.mkdir(parents=True, exist_ok=True)
-                (base / rel).write_bytes(blob)
-            mission = parse_mission(text.decode("utf-8"), file=base / "mission.yaml", base_dir=base)
+            why = _private_files(raw, data, base)
+            if why:
+                return None, why
+            mission = parse_mission(yaml.safe_dump(raw, sort_keys=False), file=None, base_dir=base)
             params = data.attachments.get(lt.PARAMS_ATTACHMENT)
             if params is not None:
                 mission = replace(mission, params=TypeAdapter(Params).validate_python(
                     json.loads(params)))
             return World.from_mission(mission), ""
-    except (CtgplanError, ValueError, OSError, yaml.YAMLError) as exc:
+    except (CtgplanError, ValueError, OSError, yaml.YAMLError, UnicodeDecodeError) as exc:
         return None, f"the mission could not be rebuilt from the log: {exc}"
+
+
+def _private_files(raw: dict, data: RunData, base: Path) -> str:
+    """Point the mission's file references into ``base``, under names chosen here."""
+    if isinstance(raw.get("vehicle"), str) and raw["vehicle"] not in PARAMETER_SETS:
+        raw["vehicle"] = "renegade"          # the attached params.json replaces it
+    terrain = raw.get("terrain")
+    rel = terrain.get("file") if isinstance(terrain, dict) else None
+    if not rel:
+        return ""
+    name = PurePosixPath(str(rel).replace("\\", "/")).name
+    blob = data.attachments.get(lt.TERRAIN_ATTACHMENT_PREFIX + name)
+    if blob is None:
+        return f"terrain file {name!r} is not attached to the log"
+    suffix = PurePosixPath(name).suffix.lower()
+    safe = base / ("terrain" + (suffix if suffix in DEM_SUFFIXES else ".dem"))
+    safe.write_bytes(blob)
+    terrain["file"] = safe.name
+    return ""
 
 
 def run_view(data: RunData) -> RunView:

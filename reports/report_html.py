@@ -15,10 +15,11 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..missions.errors import CtgplanError
+from ..missions.errors import CtgplanError, InputError
 from . import report_figures as rf
 from .ctg_figures import horizontal_figure, save, vertical_figure
 from .log_reader import LogError, read_log
+from .outputs import locked_folder, slug, staged
 from .report_data import RunView, run_view
 
 FIGURES = (("plan", rf.plan_view), ("profile", rf.profile), ("3d", rf.view_3d),
@@ -60,10 +61,11 @@ def _fmt(v, unit: str = "") -> str:
     return f"{v}{unit}"
 
 
-def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path, str]]:
-    out = []
+def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path | None, str]]:
+    out: list[tuple[Path | None, str]] = []
     if v.world is None:
         return out
+    taken: set[str] = set()           # waypoint names as safe, unique file-name parts
     for w in v.world.mission.waypoints:
         if not w.type.uses_ctg:
             continue
@@ -74,9 +76,10 @@ def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path, str]]:
             continue
         costs = ctg.lattice_costs()
         title = f"{v.name}: time to {w.name}"
+        key = slug(w.name, taken)
         h = save(horizontal_figure(ctg, costs, v.world.leg_start_ft(w.name), title),
-                 folder / f"{prefix}ctg_{w.name}_horizontal.png")
-        vv = save(vertical_figure(ctg, costs, title), folder / f"{prefix}ctg_{w.name}_vertical.png")
+                 folder / f"{prefix}ctg_{key}_horizontal.png")
+        vv = save(vertical_figure(ctg, costs, title), folder / f"{prefix}ctg_{key}_vertical.png")
         out += [(h, f"CTG toward {w.name}, horizontal layers"), (vv, f"CTG toward {w.name}, vertical slices")]
     return out
 
@@ -86,9 +89,12 @@ def _banner(v: RunView) -> str:
     if not d.truncated:
         return ""
     last = float(v.t[-1]) if len(v.t) else 0.0
+    outcome = d.outcome
+    tail = (f"its outcome was recovered: {outcome.get('status')}" if outcome
+            else "no outcome was recorded")
     return (f'<div class="banner">Truncated log: {d.bytes_read:,} of {d.bytes_total:,} bytes '
             f'recovered ({100 * d.bytes_read / max(d.bytes_total, 1):.0f} %), flight up to '
-            f't = {last:.1f} s; the run did not finish writing it (no outcome).</div>')
+            f't = {last:.1f} s; the run did not finish writing it ({_e(tail)}).</div>')
 
 
 def _summary_table(v: RunView) -> str:
@@ -180,8 +186,22 @@ img{max-width:100%}.banner{background:#fdd;border:2px solid #d7191c;padding:1em;
 .warn{color:#b2182b}figure{margin:1em 0}"""
 
 
-def write_report(logs: list[Path], out: Path) -> Report:
-    out.mkdir(parents=True, exist_ok=True)
+def write_report(logs: list[Path], out: Path, overwrite: bool = False) -> Report:
+    """The report of ``logs`` in ``out``: locked while written, staged, replaced whole.
+
+    A report that fails half-way leaves ``out`` as it was (no empty index.html).
+    """
+    with locked_folder(out, "report"):
+        if (out / "index.html").exists() and not overwrite:
+            raise InputError(f"{out}: already holds a report; use --overwrite to replace it")
+        with staged(out) as tmp:
+            report = _write_report(logs, tmp)
+    report.index = out / report.index.name
+    report.pngs = [out / p.name for p in report.pngs]
+    return report
+
+
+def _write_report(logs: list[Path], out: Path) -> Report:
     report = Report(out / "index.html")
     for p in logs:
         try:

@@ -5,6 +5,13 @@ Nothing is lost on a crash or a signal: the log is flushed as the run goes
 one by the CLI) or an unexpected error the log is finished, the summary
 written with the outcome ``interrupted`` (or ``error``), and the exception
 re-raised for the caller to map to its exit code.
+
+The output folder is locked for the whole run (:mod:`.outputs`): a second
+``fly`` into it is refused at once, and ``--overwrite`` never touches a run
+in progress. The previous run stays in place until the new one is finished:
+its log replaces ``run.mcap`` by a rename, then its summary replaces
+``summary.json`` (a run refused by the checks, or one that fails before its
+log is finished, leaves the previous run as it was).
 """
 
 from __future__ import annotations
@@ -19,7 +26,9 @@ from typing import Callable
 
 import yaml
 
-from ..missions.errors import InputError, InvalidMissionError
+import errno
+
+from ..missions.errors import InputError, InvalidMissionError, OutputError
 from ..missions.loader import load_mission
 from ..missions.model import Mission
 from ..missions.params import apply_overrides, params_to_dict
@@ -30,6 +39,7 @@ from ..planner.validate import validate
 from ..terrain.world import World
 from . import log_topics as lt
 from .log_writer import RunLog
+from .outputs import locked_folder, write_bytes
 from .summary import summarize
 
 LOG_NAME, SUMMARY_NAME = "run.mcap", "summary.json"
@@ -92,13 +102,15 @@ def with_options(mission: Mission, o: FlyOptions) -> Mission:
     return replace(mission, params=params)
 
 
-def prepare_out(out: Path, overwrite: bool) -> None:
+def check_out(out: Path, overwrite: bool) -> None:
+    """Refuse a folder holding a run (or a killed run's ``.part`` log) unless ``overwrite``.
+
+    Called with the folder's lock held, so no other run can appear meanwhile.
+    Nothing is deleted here: the new files replace the old ones when complete.
+    """
     existing = [out / n for n in (LOG_NAME, SUMMARY_NAME, LOG_NAME + ".part") if (out / n).exists()]
     if existing and not overwrite:
         raise InputError(f"{out}: already holds {existing[0].name}; use --overwrite to replace it")
-    out.mkdir(parents=True, exist_ok=True)
-    for p in existing:
-        p.unlink()
 
 
 def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
@@ -112,7 +124,16 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
         raise InvalidMissionError(
             f"{mission_file}: {len(errors)} problems found before flight (use --force to fly "
             "anyway):\n" + "\n".join(f"  {f.where}.{f.field}: {f.message}" for f in errors))
-    prepare_out(out, o.overwrite)
+    with locked_folder(out, f"fly {mission_file}"):
+        check_out(out, o.overwrite)
+        return _fly(mission, world, maps, mission_file, out, o, progress)
+
+
+_DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS, errno.EFBIG}
+
+
+def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out: Path,
+         o: FlyOptions, progress: Callable[[Progress], None] | None) -> dict:
     meta = {"ctgplan": _version("ctgplan"), "ortools": _version("ortools"),
             "python": platform.python_version(), "mission": mission.name, "seed": o.seed,
             "solver": mission.params.milp.solver, "mission_file": str(mission_file)}
@@ -133,23 +154,32 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
                                       time.perf_counter() - t0))
     except KeyboardInterrupt as exc:
         interrupted = exc
+    except OSError as exc:
+        if exc.errno in _DISK_ERRNOS:      # the log cannot be written: nothing more to save
+            raise OutputError(f"{log.part}: cannot write the log: {exc.strerror}") from None
+        error = exc
     except Exception as exc:  # noqa: BLE001 - finish the log, then let the caller report it
         error = exc
     wall = time.perf_counter() - t0
     if interrupted is not None or error is not None:
         last = _last_time(log)
-        reason = "interrupted by a signal" if interrupted is not None else \
+        reason = f"interrupted by {_signal_name(interrupted)}" if interrupted is not None else \
             f"internal error: {type(error).__name__}: {error}"
         log.write(Outcome("interrupted" if interrupted is not None else "error", last, reason))
     log.json(lt.TIMING, _last_time(log), {"t_s": _last_time(log), "topic": "run", "wall_time_s": wall})
     log.finish()
     summary = summarize(log.topics, meta, wall, params=params_to_dict(mission.params))
-    (out / SUMMARY_NAME).write_text(json.dumps(summary, indent=2) + "\n")
+    write_bytes(out / SUMMARY_NAME, json.dumps(summary, indent=2) + "\n")
     if interrupted is not None:
         raise interrupted
     if error is not None:
         raise error
     return summary
+
+
+def _signal_name(exc: KeyboardInterrupt) -> str:
+    """``SIGTERM`` for a termination signal (see cli.context.Terminated), else "a signal"."""
+    return str(exc.args[0]) if exc.args and str(exc.args[0]).startswith("SIG") else "a signal"
 
 
 def _last_time(log: RunLog) -> float:

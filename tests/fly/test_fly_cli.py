@@ -138,12 +138,20 @@ def test_help_has_examples():
     assert "--seed" in result.output and "--overwrite" in result.output
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT back to its default. A shell without job control starts its
+    background jobs (and so this test run, and every child of it) with SIGINT ignored, and
+    Python then keeps it ignored, as a background job should."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_interrupted_run_leaves_a_readable_log_and_summary(tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "fly",
                              str(EXAMPLES / "jacksboro.yaml"), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            preexec_fn=_default_sigint)
     part = out / "run.mcap.part"
     deadline = time.monotonic() + 120
     # wait until the run is flying: the header (with the terrain attachment) is written,

@@ -1,0 +1,131 @@
+"""YAML from untrusted files, with limits: size, nesting, alias expansion, duplicate keys.
+
+PyYAML's safe loader refuses tags that build Python objects, but it expands
+aliases without limit (a 1 KB "billion laughs" file grows past 1 GB), recurses
+once per nesting level (deep nesting ends in RecursionError), takes anything
+in size, and lets a repeated key silently replace the first (a second
+``waypoints:`` drops the first list). :func:`load_yaml` composes the document
+once, checks it, and constructs it from the checked node graph:
+
+- at most ``MAX_BYTES`` of text (a mission is a few KB; the largest example is 3 KB);
+- at most ``MAX_DEPTH`` levels of nesting (missions use 4);
+- at most ``MAX_VALUES`` values once every alias is expanded, and no alias
+  that refers to its own ancestor;
+- no key twice in one mapping (both lines are named).
+
+Every refusal is a :class:`MissionError` with the line where it applies.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .errors import MissionError, Problem
+
+MAX_BYTES = 1_000_000
+MAX_DEPTH = 32
+MAX_VALUES = 200_000
+
+_OPEN = (yaml.BlockMappingStartToken, yaml.BlockSequenceStartToken,
+         yaml.FlowMappingStartToken, yaml.FlowSequenceStartToken)
+_CLOSE = (yaml.BlockEndToken, yaml.FlowMappingEndToken, yaml.FlowSequenceEndToken)
+
+
+def load_yaml(text: str, file: Path | str | None = None) -> tuple[Any, yaml.Node | None]:
+    """(data, root node) of one YAML document, within the limits above."""
+    size = len(text.encode("utf-8", "surrogatepass"))
+    if size > MAX_BYTES:
+        _fail(file, f"the file is {size:,} bytes; at most {MAX_BYTES:,} are read", None)
+    try:
+        _check_depth(text, file)
+        loader = yaml.SafeLoader(text)
+        try:
+            node = loader.get_single_node()
+            if node is not None:
+                _check_expansion(node, file)
+                _check_duplicate_keys(node, file)
+            data = loader.construct_document(node) if node is not None else None
+        finally:
+            loader.dispose()
+    except yaml.MarkedYAMLError as exc:
+        mark = exc.problem_mark or exc.context_mark
+        what = " ".join(s for s in (exc.context, exc.problem) if s)
+        _fail(file, f"YAML syntax error: {what}", mark.line + 1 if mark else None)
+    except yaml.YAMLError as exc:
+        _fail(file, f"YAML error: {exc}", None)
+    return data, node
+
+
+def _fail(file: Path | str | None, message: str, line: int | None) -> None:
+    raise MissionError(file, [Problem("", message, line)]) from None
+
+
+def _check_depth(text: str, file: Path | str | None) -> None:
+    depth = 0
+    for tok in yaml.scan(text, Loader=yaml.SafeLoader):
+        if isinstance(tok, _OPEN):
+            depth += 1
+            if depth > MAX_DEPTH:
+                _fail(file, f"nesting deeper than {MAX_DEPTH} levels", tok.start_mark.line + 1)
+        elif isinstance(tok, _CLOSE):
+            depth -= 1
+
+
+def _children(node: yaml.Node) -> list[yaml.Node]:
+    if isinstance(node, yaml.MappingNode):
+        return [n for pair in node.value for n in pair]
+    if isinstance(node, yaml.SequenceNode):
+        return list(node.value)
+    return []
+
+
+def _check_expansion(root: yaml.Node, file: Path | str | None) -> None:
+    """Count the values of the fully expanded document without expanding it (post-order DFS)."""
+    size: dict[int, int] = {}
+    active: set[int] = set()
+    stack: list[tuple[yaml.Node, bool]] = [(root, False)]
+    while stack:
+        node, done = stack.pop()
+        key = id(node)
+        if done:
+            active.discard(key)
+            size[key] = 1 + sum(size[id(c)] for c in _children(node))
+            if size[key] > MAX_VALUES:
+                _fail(file, f"the document expands to more than {MAX_VALUES:,} values "
+                      "(YAML aliases repeat what they refer to)", node.start_mark.line + 1)
+            continue
+        if key in size:
+            continue
+        active.add(key)
+        stack.append((node, True))
+        for child in _children(node):
+            if id(child) in active:
+                _fail(file, "an alias refers to the item that contains it (a recursive "
+                      "structure)", child.start_mark.line + 1)
+            if id(child) not in size:
+                stack.append((child, False))
+
+
+def _check_duplicate_keys(root: yaml.Node, file: Path | str | None) -> None:
+    seen_nodes: set[int] = set()
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if id(node) in seen_nodes:
+            continue
+        seen_nodes.add(id(node))
+        if isinstance(node, yaml.MappingNode):
+            first: dict[tuple[str, str], int] = {}
+            for k, _ in node.value:
+                if not isinstance(k, yaml.ScalarNode) or k.tag == "tag:yaml.org,2002:merge":
+                    continue
+                line = k.start_mark.line + 1
+                ident = (k.tag, k.value)
+                if ident in first:
+                    _fail(file, f"duplicate key {k.value!r} (first on line {first[ident]}); "
+                          "a second one would silently replace the first", line)
+                first[ident] = line
+        stack.extend(_children(node))
