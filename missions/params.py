@@ -20,8 +20,16 @@ from pydantic.dataclasses import dataclass
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, strict=False)
 
-Positive = Annotated[float, Field(gt=0)]
-NonNegative = Annotated[float, Field(ge=0)]
+# bounded quantities (SCHEMA.md, "Bounds"): values outside them have no physical sense here
+# and would hang (a 1e-9 s step never advances) or overflow (1e308 ft)
+Ft = Annotated[float, Field(ge=0, le=1_000_000.0)]            # a distance, ft
+PosFt = Annotated[float, Field(gt=0, le=1_000_000.0)]
+Spacing = Annotated[float, Field(ge=1.0, le=10_000.0)]        # a grid or sample spacing, ft
+Fps = Annotated[float, Field(gt=0, le=2_000.0)]               # a speed, ft/s
+Fps0 = Annotated[float, Field(ge=0, le=2_000.0)]
+Fps2 = Annotated[float, Field(gt=0, le=1_000.0)]              # an acceleration, ft/s^2
+Lag = Annotated[float, Field(ge=0.01, le=100.0)]              # a time constant, s
+Weight = Annotated[float, Field(ge=0, le=1e6)]
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -35,11 +43,11 @@ class CtgProfile:
     vertical_margin_ft: layers span the end points' altitudes +/- this, ft.
     """
 
-    spacing_ft: Positive = 50.0
+    spacing_ft: Spacing = 50.0
     refine: Annotated[int, Field(ge=1, le=8)] = 2
     n_layers: Annotated[int, Field(ge=1, le=200)] = 8
-    margin_ft: NonNegative = 500.0
-    vertical_margin_ft: NonNegative = 100.0
+    margin_ft: Ft = 500.0
+    vertical_margin_ft: Ft = 100.0
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -64,15 +72,15 @@ class CtgParams:
         finer and have more layers.
     """
 
-    fast_speed_fps: Positive = 100.0
-    slow_speed_fps: Positive = 40.0
-    climb_speed_fps: Positive = 10.0
-    near_obstacle_ft: NonNegative = 100.0
-    near_above_ft: NonNegative = 20.0
-    clearance_ft: NonNegative = 20.0
-    terrain_clearance_ft: NonNegative = 30.0
-    max_window_area_ft2: Positive = 4.0e8
-    max_nodes: Annotated[int, Field(gt=0)] = 20_000_000
+    fast_speed_fps: Fps = 100.0
+    slow_speed_fps: Fps = 40.0
+    climb_speed_fps: Fps = 10.0
+    near_obstacle_ft: Ft = 100.0
+    near_above_ft: Ft = 20.0
+    clearance_ft: Ft = 20.0
+    terrain_clearance_ft: Ft = 30.0
+    max_window_area_ft2: Annotated[float, Field(gt=0, le=1e12)] = 4.0e8
+    max_nodes: Annotated[int, Field(gt=0, le=1_000_000_000)] = 20_000_000
     urban: CtgProfile = CtgProfile()
     terrain: CtgProfile = CtgProfile(spacing_ft=50.0, refine=2, n_layers=12,
                                      margin_ft=300.0, vertical_margin_ft=300.0)
@@ -103,21 +111,21 @@ class VehicleParams:
         above it is an error of ``ctgplan validate``).
     """
 
-    tau_h_s: Positive = 1.0
-    tau_z_s: Positive = 1.0
-    tau_h_cruise_s: Positive | None = None
-    tau_z_cruise_s: Positive | None = None
-    vlim_fps: Positive = 5.0 * M_TO_FT
-    max_speed_h_fps: Positive = 40.0 * M_TO_FT
-    min_speed_z_fps: float = -3.0 * M_TO_FT
-    max_speed_z_fps: Positive = 3.0 * M_TO_FT
-    max_accel_h_hover_fps2: Positive = 2.0 * M_TO_FT
-    max_accel_h_cruise_fps2: Positive = 2.0 * M_TO_FT
-    min_accel_z_fps2: float = -2.0 * M_TO_FT
-    max_accel_z_fps2: Positive = 2.0 * M_TO_FT
-    speed_table_ft: tuple[float, ...] = (0.0, 50.0, 150.0, 300.0, 600.0)
-    speed_table_fps: tuple[float, ...] = (10.0, 20.0, 45.0, 80.0, 131.0)
-    ceiling_ft: Positive = 15_000.0
+    tau_h_s: Lag = 1.0
+    tau_z_s: Lag = 1.0
+    tau_h_cruise_s: Lag | None = None
+    tau_z_cruise_s: Lag | None = None
+    vlim_fps: Fps = 5.0 * M_TO_FT
+    max_speed_h_fps: Fps = 40.0 * M_TO_FT
+    min_speed_z_fps: Annotated[float, Field(ge=-2_000.0, le=2_000.0)] = -3.0 * M_TO_FT
+    max_speed_z_fps: Fps = 3.0 * M_TO_FT
+    max_accel_h_hover_fps2: Fps2 = 2.0 * M_TO_FT
+    max_accel_h_cruise_fps2: Fps2 = 2.0 * M_TO_FT
+    min_accel_z_fps2: Annotated[float, Field(ge=-1_000.0, le=1_000.0)] = -2.0 * M_TO_FT
+    max_accel_z_fps2: Fps2 = 2.0 * M_TO_FT
+    speed_table_ft: tuple[Ft, ...] = (0.0, 50.0, 150.0, 300.0, 600.0)
+    speed_table_fps: tuple[Fps, ...] = (10.0, 20.0, 45.0, 80.0, 131.0)
+    ceiling_ft: Annotated[float, Field(gt=0, le=100_000.0)] = 15_000.0
 
     def __post_init__(self) -> None:
         d, v = self.speed_table_ft, self.speed_table_fps
@@ -151,14 +159,14 @@ class MilpParams:
     """
 
     horizon_steps: Annotated[int, Field(ge=2, le=60)] = 15
-    step_s: Positive = 1.0
+    step_s: Annotated[float, Field(ge=0.05, le=10.0)] = 1.0
     polygon_sides: Annotated[int, Field(ge=4, le=64)] = 16
-    big_m: Positive = 10_000.0
+    big_m: Annotated[float, Field(gt=0, le=1e9)] = 10_000.0
     solver: Literal["scip", "highs", "cbc", "cp-sat"] = "scip"
-    time_limit_s: Positive = 10.0
-    node_limit: Annotated[int, Field(gt=0)] = 100_000
-    relative_gap: NonNegative = 0.0
-    absolute_gap: NonNegative = 1e-6
+    time_limit_s: Annotated[float, Field(gt=0, le=3_600.0)] = 10.0
+    node_limit: Annotated[int, Field(gt=0, le=1_000_000_000)] = 100_000
+    relative_gap: Annotated[float, Field(ge=0, le=1.0)] = 0.0
+    absolute_gap: Annotated[float, Field(ge=0, le=1e6)] = 1e-6
     threads: Annotated[int, Field(ge=1, le=64)] = 1
     warm_start: bool = True
     limits: Literal["physical", "thesis"] = "physical"
@@ -168,10 +176,10 @@ class MilpParams:
 class TakeoffParams:
     """Take-off (thesis §4.3.1): climb rate and target height AGL of each mode."""
 
-    normal_climb_fps: Positive = 2.0
-    normal_height_ft: Positive = 100.0
-    fast_climb_fps: Positive = 3.0
-    fast_height_ft: Positive = 50.0
+    normal_climb_fps: Fps = 2.0
+    normal_height_ft: PosFt = 100.0
+    fast_climb_fps: Fps = 3.0
+    fast_height_ft: PosFt = 50.0
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -186,17 +194,17 @@ class LandingParams:
     final_height_ft, final_descent_fps: the last, slow part of the descent.
     """
 
-    approach_height_ft: Positive = 200.0
-    descent_fps: Positive = 2.0
-    recentre_top_ft: Positive = 50.0
-    recentre_radius_ft: Positive = 20.0
-    climb_back_fps: Positive = 2.0
-    climb_back_height_ft: Positive = 60.0
-    final_height_ft: Positive = 15.0
-    final_descent_fps: Positive = 1.0
-    fast_approach_height_ft: Positive = 100.0
-    fast_descent_fps: Positive = 3.0
-    fast_climb_back_fps: Positive = 3.0
+    approach_height_ft: PosFt = 200.0
+    descent_fps: Fps = 2.0
+    recentre_top_ft: PosFt = 50.0
+    recentre_radius_ft: PosFt = 20.0
+    climb_back_fps: Fps = 2.0
+    climb_back_height_ft: PosFt = 60.0
+    final_height_ft: PosFt = 15.0
+    final_descent_fps: Fps = 1.0
+    fast_approach_height_ft: PosFt = 100.0
+    fast_descent_fps: Fps = 3.0
+    fast_climb_back_fps: Fps = 3.0
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -239,25 +247,25 @@ class GuidanceParams:
         than the model's overshoots into a limit cycle that never comes to rest.
     """
 
-    hover_margin_h_ft: Positive = 10.0
-    hover_margin_z_ft: Positive = 5.0
-    rest_speed_fps: Positive = 1.5
-    brake_accel_fps2: Positive = 3.0
-    transition_margin_h_ft: Positive = 60.0
-    transition_margin_z_ft: Positive = 20.0
-    next_map_distance_ft: NonNegative = 300.0
-    contour_lookahead_ft: Positive = 600.0
-    contour_margin_plus_ft: NonNegative = 25.0
-    contour_margin_minus_ft: NonNegative = 15.0
-    contour_sample_ft: Positive = 50.0
+    hover_margin_h_ft: PosFt = 10.0
+    hover_margin_z_ft: PosFt = 5.0
+    rest_speed_fps: Fps = 1.5
+    brake_accel_fps2: Fps2 = 3.0
+    transition_margin_h_ft: PosFt = 60.0
+    transition_margin_z_ft: PosFt = 20.0
+    next_map_distance_ft: Ft = 300.0
+    contour_lookahead_ft: PosFt = 600.0
+    contour_margin_plus_ft: Ft = 25.0
+    contour_margin_minus_ft: Ft = 15.0
+    contour_sample_ft: Spacing = 50.0
     contour_max_segments: Annotated[int, Field(ge=1, le=20)] = 5
-    contour_cross_gain_per_s: NonNegative = 0.5
-    contour_slope_lookahead_ft: Positive = 2000.0
-    contour_min_speed_fps: Positive = 10.0
-    contour_center_weight: NonNegative = 1.0
+    contour_cross_gain_per_s: Annotated[float, Field(ge=0, le=100.0)] = 0.5
+    contour_slope_lookahead_ft: PosFt = 2000.0
+    contour_min_speed_fps: Fps = 10.0
+    contour_center_weight: Weight = 1.0
     contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
-    max_consecutive_failures: Annotated[int, Field(ge=1)] = 5
-    hover_input_rate_weight: NonNegative = 1.0
+    max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
+    hover_input_rate_weight: Weight = 1.0
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -284,22 +292,22 @@ class SimulationParams:
         these planning times report a solver failure.
     """
 
-    substep_s: Positive = 0.1
-    wind_speed_fps: NonNegative = 0.0
-    wind_from_deg: float = 0.0
-    gust_fps: NonNegative = 0.0
-    gust_tau_s: Positive = 5.0
-    drag_per_s: NonNegative = 0.1
-    truth_tau_h_s: Positive | None = None
-    truth_tau_z_s: Positive | None = None
+    substep_s: Annotated[float, Field(ge=0.001, le=10.0)] = 0.1
+    wind_speed_fps: Fps0 = 0.0
+    wind_from_deg: Annotated[float, Field(ge=-360.0, le=720.0)] = 0.0
+    gust_fps: Fps0 = 0.0
+    gust_tau_s: Lag = 5.0
+    drag_per_s: Annotated[float, Field(ge=0, le=100.0)] = 0.1
+    truth_tau_h_s: Lag | None = None
+    truth_tau_z_s: Lag | None = None
     envelope: bool = True
-    max_accel_h_fps2: Positive | None = None
-    min_accel_z_fps2: float | None = None
-    max_accel_z_fps2: Positive | None = None
-    min_speed_z_fps: float | None = None
-    max_speed_z_fps: Positive | None = None
-    max_sim_s: Positive = 3600.0
-    fail_solves_at_s: tuple[float, ...] = ()
+    max_accel_h_fps2: Fps2 | None = None
+    min_accel_z_fps2: Annotated[float, Field(ge=-1_000.0, le=1_000.0)] | None = None
+    max_accel_z_fps2: Fps2 | None = None
+    min_speed_z_fps: Annotated[float, Field(ge=-2_000.0, le=2_000.0)] | None = None
+    max_speed_z_fps: Fps | None = None
+    max_sim_s: Annotated[float, Field(gt=0, le=604_800.0)] = 3600.0
+    fail_solves_at_s: tuple[Annotated[float, Field(ge=0, le=604_800.0)], ...] = ()
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -313,6 +321,11 @@ class Params:
     landing: LandingParams = LandingParams()
     guidance: GuidanceParams = GuidanceParams()
     simulation: SimulationParams = SimulationParams()
+
+    def __post_init__(self) -> None:
+        if self.simulation.substep_s > self.milp.step_s:
+            raise ValueError(f"simulation.substep_s ({self.simulation.substep_s:g} s) must not "
+                             f"exceed milp.step_s ({self.milp.step_s:g} s)")
 
 
 PARAMETER_SETS: Mapping[str, Params] = MappingProxyType({"renegade": Params()})

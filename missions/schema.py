@@ -18,7 +18,14 @@ from .model import AltRef, LandingMode, TakeoffMode
 
 Lat = Annotated[float, Field(ge=-90.0, le=90.0, description="latitude, degrees")]
 Lon = Annotated[float, Field(ge=-180.0, le=180.0, description="longitude, degrees")]
-PositiveFt = Annotated[float, Field(gt=0.0)]
+# Bounds a user can understand (SCHEMA.md, "Bounds"): a local frame spans at most
+# 1,000,000 ft (190 miles) each way, altitudes lie between the Dead Sea and the
+# stratosphere, obstacles are at most 100,000 ft across; outside them nothing runs.
+MAX_EXTENT_FT = 1_000_000.0
+PositiveFt = Annotated[float, Field(gt=0.0, le=100_000.0)]
+Coord = Annotated[float, Field(ge=-MAX_EXTENT_FT, le=MAX_EXTENT_FT)]
+Alt = Annotated[float, Field(ge=-2_000.0, le=100_000.0)]
+Heading = Annotated[float, Field(ge=-360.0, le=720.0)]
 Name = Annotated[str, Field(min_length=1, max_length=200)]
 
 WAYPOINT_TYPES_HELP = ("expected a waypoint type 0-7 (0 simple/hover, 1 urban/hover, "
@@ -35,8 +42,8 @@ class _Positioned(_Model):
 
     lat: Lat | None = None
     lon: Lon | None = None
-    north_ft: float | None = None
-    east_ft: float | None = None
+    north_ft: Coord | None = None
+    east_ft: Coord | None = None
 
     @model_validator(mode="after")
     def _one_position(self) -> "_Positioned":
@@ -64,7 +71,7 @@ class RawOrigin(_Model):
 
 class RawTerrain(_Model):
     file: str | None = None
-    flat_alt_ft: float | None = None
+    flat_alt_ft: Alt | None = None
     vertical_units: Literal["m", "ft"] | None = None
     sea_level_floor: bool | None = None
 
@@ -80,14 +87,14 @@ class RawTerrain(_Model):
 
 
 class RawStart(_Positioned):
-    alt_ft: float = 0.0
+    alt_ft: Alt = 0.0
     alt_ref: AltRef = AltRef.AGL
 
 
 class RawWaypoint(_Positioned):
     name: Name
     type: int
-    alt_ft: float
+    alt_ft: Alt
     alt_ref: AltRef = AltRef.AGL
 
     @field_validator("type", mode="before")
@@ -103,7 +110,7 @@ class RawBuilding(_Positioned):
     length_ft: PositiveFt
     width_ft: PositiveFt
     height_ft: PositiveFt
-    heading_deg: float = 0.0
+    heading_deg: Heading = 0.0
 
 
 class RawNoFlyZone(_Positioned):
@@ -113,7 +120,7 @@ class RawNoFlyZone(_Positioned):
 
 class RawMove(_Positioned):
     name: Name
-    alt_ft: float | None = None
+    alt_ft: Alt | None = None
     alt_ref: AltRef | None = None
 
 
@@ -128,7 +135,7 @@ EVENT_ACTIONS = ("add_building", "add_no_fly_zone", "remove_obstacle", "move_way
 
 
 class RawEvent(_Model):
-    at_s: Annotated[float, Field(ge=0.0)]
+    at_s: Annotated[float, Field(ge=0.0, le=604_800.0)]
     add_building: RawBuilding | None = None
     add_no_fly_zone: RawNoFlyZone | None = None
     remove_obstacle: Name | None = None

@@ -1,0 +1,244 @@
+"""Files and folders as an attacker (or an unlucky user) hands them: no write outside --out,
+no corrupted or half-written outputs, one-line errors with exit 2 (issue 12)."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from ctgplan.cli.app import app
+from ctgplan.reports.batch import plan_runs
+from ctgplan.reports.log_reader import read_log
+from ctgplan.reports.outputs import LOCK_NAME, locked_folder, slug
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
+DTED = EXAMPLES / "terrain" / "jacksboro_n36_w085.dt1"
+runner = CliRunner()
+
+
+def _files(root: Path) -> set[Path]:
+    return {p for p in root.rglob("*") if p.is_file()}
+
+
+# a small mission on the Jacksboro DTED tile; TERRAIN is the file reference under test
+MINI = """name: "../../../../etc/x"
+origin: {lat: 36.58, lon: -84.17}
+terrain: {file: TERRAIN}
+start: {lat: 36.5800, lon: -84.1700, alt_ft: 200, alt_ref: agl}
+waypoints:
+  - {name: "../W/1", type: 3, lat: 36.5820, lon: -84.1700, alt_ft: 200, alt_ref: agl}
+"""
+
+
+def _fly_short(mission_text: str, where: Path, out: Path) -> None:
+    where.mkdir(parents=True, exist_ok=True)
+    m = where / "m.yaml"
+    m.write_text(mission_text)
+    r = runner.invoke(app, ["fly", str(m), "--out", str(out), "--max-sim-s", "5"])
+    assert r.exit_code in (0, 5), r.output
+    assert (out / "run.mcap").exists()
+
+
+@pytest.mark.parametrize("ref", ["absolute", "dotdot", "odd"])
+def test_a_log_naming_any_terrain_path_makes_report_write_only_under_its_out(tmp_path, monkeypatch,
+                                                                             ref):
+    # the attacker's machine: a DEM at a path of their choosing, a mission naming it
+    attacker = tmp_path / "attacker"
+    target = {"absolute": tmp_path / "victim" / "abs" / "x.dt1",
+              "dotdot": attacker / "a" / ".." / ".." / "victim" / "rel" / "x.dt1",
+              "odd": attacker / "a" / "dem; rm -rf ~ $(x) 'é'.dt1"}[ref]
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_bytes(DTED.read_bytes())
+    name = {"absolute": str(target), "dotdot": "../../victim/rel/x.dt1",
+            "odd": "dem; rm -rf ~ $(x) 'é'.dt1"}[ref]
+    text = MINI.replace("TERRAIN", json.dumps(name))
+    _fly_short(text, attacker / "a", tmp_path / "run")
+    target.unlink()                               # the victim has no such file
+    # the victim reports the log; private temporary folders go under tmp/sys
+    sys_tmp = tmp_path / "sys"
+    sys_tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(sys_tmp))
+    before = _files(tmp_path)
+    r = runner.invoke(app, ["report", str(tmp_path / "run"), "--out", str(tmp_path / "rep")])
+    assert r.exit_code == 0, r.output
+    new = _files(tmp_path) - before
+    assert new and all((tmp_path / "rep") in p.parents for p in new), sorted(new)
+    assert not target.exists() and _files(sys_tmp) == set()
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "could not be rebuilt" not in page and "is not attached" not in page   # terrain used
+
+
+def test_waypoint_names_become_safe_unique_file_names(tmp_path, monkeypatch):
+    text = (EXAMPLES / "u_trap.yaml").read_text()
+    text = text.replace("name: GOAL", 'name: "../../../../X/GOAL"')
+    text = text.replace("name: u-trap", 'name: "../../up/u"')
+    m = tmp_path / "m.yaml"
+    m.write_text(text)
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    r = runner.invoke(app, ["ctg-map", str(m)])
+    assert r.exit_code == 0, r.output
+    made = _files(tmp_path) - {m}
+    assert made and all(work / "out" in p.parents for p in made), sorted(made)
+    assert {p.parent.name for p in made} == {"ctg-up-u-X-GOAL"}
+    r = runner.invoke(app, ["fly", str(m), "--out", str(work / "run")])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["report", str(work / "run"), "--out", str(work / "rep")])
+    assert r.exit_code == 0, r.output
+    assert (work / "rep" / "ctg_X-GOAL_horizontal.png").exists()
+    assert all(work in p.parents for p in _files(tmp_path) - {m})
+
+
+def test_slugs_are_safe_and_unique():
+    taken: set[str] = set()
+    names = ["W1", "w1", "../..", "a/b", "a\\b", "", ".", "é", "a b", "W1"]
+    out = [slug(n, taken) for n in names]
+    assert len({o.lower() for o in out}) == len(out)
+    assert all(o and "/" not in o and "\\" not in o and o not in (".", "..") for o in out)
+    assert out[:2] == ["W1", "w1-2"] and out[4] == "a-b-2"
+
+
+def test_batch_runs_of_missions_with_one_file_name_get_their_own_folders(tmp_path):
+    a, b = tmp_path / "a" / "m.yaml", tmp_path / "b" / "m.yaml"
+    specs = plan_runs([a, b], 2, [])
+    names = [s.name for s in specs]
+    assert len(set(names)) == 4 and all(n.startswith("m-") for n in names)
+    assert names == [s.name for s in plan_runs([a, b], 2, [])]        # the same on a rerun
+    assert [s.name for s in plan_runs([EXAMPLES / "u_trap.yaml"], 1, [("x/../y", ())])] == \
+        ["u_trap-s0-x-..-y"]
+
+
+def test_a_second_writer_is_refused_naming_the_lock_and_the_run_survives(tmp_path):
+    out = tmp_path / "out"
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    first = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "fly",
+                              str(EXAMPLES / "city_tour.yaml"), "--out", str(out)],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (out / "run.mcap.part").exists():
+        time.sleep(0.05)
+    assert (out / "run.mcap.part").exists()
+    for args in ([], ["--overwrite"]):
+        r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(out), *args])
+        assert r.exit_code == 2, r.output
+        assert LOCK_NAME in r.output and "another ctgplan process" in r.output
+        assert len(r.output.strip().splitlines()) == 1
+    r = runner.invoke(app, ["report", str(out), "--out", str(out)])
+    assert r.exit_code == 2 and LOCK_NAME in r.output
+    _, err = first.communicate(timeout=120)
+    assert first.returncode == 0, err.decode()
+    s = json.loads((out / "summary.json").read_text())
+    log = read_log(out / "run.mcap")
+    assert not log.truncated and s["mission"] == "city-tour"
+    assert log.outcome["t_s"] == s["mission_time_s"] and s["planning_steps"] == len(
+        log.messages("/ctgplan/step"))
+
+
+def test_overwrite_keeps_the_previous_run_until_the_new_one_is_complete(tmp_path):
+    out = tmp_path / "out"
+    r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block_over.yaml"), "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    old = {n: (out / n).read_bytes() for n in ("run.mcap", "summary.json")}
+    # refused by the checks before flight: the previous run is untouched
+    bad = tmp_path / "bad.yaml"
+    bad.write_text((EXAMPLES / "u_trap.yaml").read_text().replace(
+        "north_ft: 1600, east_ft: 0, alt_ft: 60", "north_ft: 1200, east_ft: 0, alt_ft: 60"))
+    r = runner.invoke(app, ["fly", str(bad), "--out", str(out), "--overwrite"])
+    assert r.exit_code == 4
+    assert {n: (out / n).read_bytes() for n in old} == old
+    # held by another writer: refused, untouched
+    with locked_folder(out, "test"):
+        r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(out),
+                                "--overwrite"])
+    assert r.exit_code == 2 and {n: (out / n).read_bytes() for n in old} == old
+    # a complete new run replaces both files
+    r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(out), "--overwrite"])
+    assert r.exit_code == 0
+    assert json.loads((out / "summary.json").read_text())["mission"] == "city-block"
+    assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME, "run.mcap", "summary.json"]
+
+
+def test_a_report_that_fails_half_way_leaves_nothing_and_the_next_one_is_not_refused(
+        tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    assert runner.invoke(app, ["fly", str(EXAMPLES / "city_block_over.yaml"), "--out",
+                               str(out)]).exit_code == 0
+    import ctgplan.reports.report_html as rh
+
+    def broken(v):
+        raise RuntimeError("figure failed")
+    monkeypatch.setattr(rh, "_summary_table", broken)
+    r = runner.invoke(app, ["report", str(out), "--out", str(tmp_path / "rep")])
+    assert r.exit_code == 1 and "internal error" in r.output
+    assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == [LOCK_NAME]
+    monkeypatch.undo()
+    r = runner.invoke(app, ["report", str(out), "--out", str(tmp_path / "rep")])
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "rep" / "index.html").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("case", ["out_is_a_file", "out_under_a_file", "negative_seed",
+                                  "disk_full"])
+def test_bad_outputs_and_options_are_one_line_exit_2_and_leave_nothing(tmp_path, monkeypatch, case):
+    out = tmp_path / "out"
+    args = ["fly", str(EXAMPLES / "city_block_over.yaml"), "--out", str(out)]
+    if case == "out_is_a_file":
+        out.write_text("x")
+    elif case == "out_under_a_file":
+        (tmp_path / "f").write_text("x")
+        args[3] = str(tmp_path / "f" / "out")
+    elif case == "negative_seed":
+        args += ["--seed", "-1"]
+    else:
+        from ctgplan.reports import log_writer
+
+        def full(self, *a, **k):
+            raise OSError(28, "No space left on device")
+        monkeypatch.setattr(log_writer.RunLog, "write", full)
+    r = runner.invoke(app, args)
+    assert r.exit_code == 2, r.output
+    assert "internal error" not in r.output and "Traceback" not in r.output
+    if case != "negative_seed":
+        assert len(r.output.strip().splitlines()) == 1
+    if case == "out_is_a_file":
+        assert "is a file" in r.output and out.read_text() == "x"
+    elif case == "out_under_a_file":
+        assert str(tmp_path / "f") in r.output
+    elif case == "negative_seed":
+        assert "--seed" in r.output and not out.exists()
+    else:
+        assert "run.mcap.part" in r.output and "No space left on device" in r.output
+        assert not (out / "run.mcap").exists() and not (out / "summary.json").exists()
+
+
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
+def test_sigterm_exits_143_with_the_log_and_summary_written(tmp_path):
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "fly",
+                             str(EXAMPLES / "city_tour.yaml"), "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            env=dict(os.environ, PYTHONUNBUFFERED="1"), preexec_fn=_default_sigint)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and not (out / "run.mcap.part").exists():
+        time.sleep(0.05)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 143, err.decode()
+    assert "terminated by SIGTERM" in err.decode()
+    s = json.loads((out / "summary.json").read_text())
+    assert s["outcome"] == "interrupted" and s["reason"] == "interrupted by SIGTERM"
+    assert read_log(out / "run.mcap").outcome["status"] == "interrupted"

@@ -1,0 +1,87 @@
+"""Mission YAML as an attacker writes it: duplicate keys, alias bombs, deep nesting, huge files."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from ctgplan.cli.app import app
+from ctgplan.missions.errors import MissionError
+from ctgplan.missions.loader import load_mission, parse_mission
+from ctgplan.missions.yamlsafe import MAX_BYTES, load_yaml
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
+runner = CliRunner()
+
+
+def _problem(text: str) -> str:
+    with pytest.raises(MissionError) as exc:
+        parse_mission(text, file=Path("m.yaml"), base_dir=EXAMPLES)
+    return exc.value.report()
+
+
+def test_a_duplicate_key_is_an_error_naming_both_lines():
+    text = (EXAMPLES / "city_block.yaml").read_text()
+    lines = text.splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("waypoints:")) + 1
+    text += "\nwaypoints:\n  - {name: X, type: 0, north_ft: 0, east_ft: 0, alt_ft: 100}\n"
+    second = len(lines) + 2
+    msg = _problem(text)
+    assert f"m.yaml:{second}: duplicate key 'waypoints' (first on line {first})" in msg
+    # inside an item too
+    msg = _problem(text.replace("waypoints:\n  - {name: X,", "waypoints_:\n  - {name: X,")
+                   .replace("type: 1, north_ft", "type: 1, type: 0, north_ft", 1))
+    assert "duplicate key 'type'" in msg
+
+
+def test_an_alias_bomb_is_refused_quickly():
+    bomb = ["a: &a [x, x, x, x, x, x, x, x, x, x]"]
+    for i in range(1, 9):
+        bomb.append(f"{chr(97 + i)}: &{chr(97 + i)} [" + ", ".join([f"*{chr(96 + i)}"] * 10) + "]")
+    text = "\n".join(bomb) + "\n"
+    assert len(text) < 1200
+    t0 = time.perf_counter()
+    with pytest.raises(MissionError, match="expands to more than"):
+        load_yaml(text)
+    assert time.perf_counter() - t0 < 1.0
+    # aliases as such are fine
+    assert load_yaml("a: &x [1, 2]\nb: *x\n")[0] == {"a": [1, 2], "b": [1, 2]}
+
+
+def test_a_recursive_alias_and_deep_nesting_are_refused():
+    with pytest.raises(MissionError, match="refers to the item that contains it"):
+        load_yaml("a: &a [1, *a]\n")
+    deep = "a: " + "[" * 5000 + "]" * 5000 + "\n"
+    with pytest.raises(MissionError, match="nesting deeper than"):
+        load_yaml(deep)
+    block = "".join("  " * i + f"k{i}:\n" for i in range(100)) + "  " * 100 + "v: 1\n"
+    with pytest.raises(MissionError, match="nesting deeper than"):
+        load_yaml(block)
+
+
+def test_a_huge_file_is_refused_before_it_is_read(tmp_path):
+    big = tmp_path / "big.yaml"
+    big.write_text("name: x\n" + "# padding\n" * 400_000)          # 4 MB
+    assert big.stat().st_size > 4 * MAX_BYTES
+    t0 = time.perf_counter()
+    r = runner.invoke(app, ["validate", str(big)])
+    assert r.exit_code == 2 and "at most 1,000,000" in r.output
+    assert time.perf_counter() - t0 < 1.0
+    with pytest.raises(MissionError, match="at most"):
+        load_mission(big)
+
+
+def test_an_alias_bomb_in_a_mission_is_one_line_through_the_cli(tmp_path):
+    text = (EXAMPLES / "city_block.yaml").read_text()
+    bomb = "\n".join(["x0: &x0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]"] + [
+        f"x{i}: &x{i} [" + ", ".join([f"*x{i - 1}"] * 10) + "]" for i in range(1, 8)])
+    m = tmp_path / "m.yaml"
+    m.write_text(text + "\nevents:\n  - at_s: 1\n    set_parameters:\n" +
+                 "\n".join("      " + line for line in bomb.splitlines()) + "\n")
+    t0 = time.perf_counter()
+    r = runner.invoke(app, ["validate", str(m)])
+    assert r.exit_code == 2 and "expands to more than" in r.output
+    assert time.perf_counter() - t0 < 2.0
