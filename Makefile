@@ -9,7 +9,7 @@ STAMP  := $(VENV)/.installed
 DEMO_MISSION ?= missions/examples/city_block.yaml
 OUT    ?= out
 
-.PHONY: demo test bench terrain venv clean browser
+.PHONY: demo test test-fast bench terrain venv clean browser
 
 venv: $(STAMP)
 
@@ -33,9 +33,16 @@ browser:
 	echo "make test: chromium not installed; the browser test will be skipped" >&2
 
 # pytest exits 5 when it collected no test: fail loudly instead of passing.
+# -n auto: one pytest-xdist worker per core (the example flights are flown once and shared).
 test: $(STAMP) browser
-	@$(BIN)/python -m pytest -q; rc=$$?; \
+	@$(BIN)/python -m pytest -q -n auto; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: no tests were collected" >&2; exit 1; fi; exit $$rc
+
+# What to run while working: everything but the closed-loop flights, batches and reports.
+test-fast: $(STAMP)
+	@$(BIN)/python -m pytest -q -n auto tests/missions tests/terrain tests/planner \
+	  tests/cli/test_validate_cli.py tests/cli/test_mutated_missions.py tests/test_readme.py; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make test-fast: no tests were collected" >&2; exit 1; fi; exit $$rc
 
 bench: $(STAMP)
 	mkdir -p bench-results

@@ -50,9 +50,15 @@ def run_context(ctx: typer.Context) -> RunContext:
 
 
 def configure_logging(verbosity: int) -> None:
-    level = logging.WARNING if verbosity < 0 else logging.INFO if verbosity == 0 else logging.DEBUG
-    logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s",
-                        stream=sys.stderr, force=True)
+    """ctgplan's own messages at INFO (DEBUG with -v); the libraries' only from -vv.
+
+    Libraries log their own diagnostics at INFO (rasterio: "GDAL signalled an
+    error" next to the one-line message ctgplan already gives for the same file).
+    """
+    own = logging.WARNING if verbosity < 0 else logging.INFO if verbosity == 0 else logging.DEBUG
+    logging.basicConfig(level=logging.DEBUG if verbosity >= 2 else logging.WARNING,
+                        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr, force=True)
+    logging.getLogger("ctgplan").setLevel(own)
 
 
 @contextmanager

@@ -108,6 +108,42 @@ def _overrides(base: Params, overrides: Mapping[str, Any], loc: tuple, ctx: _Ctx
     return params
 
 
+def check_references(data: Mapping[str, Any], locate: Locate, line_of: LineOf) -> list[Problem]:
+    """The events' references to unknown names, from the raw data (when the schema failed).
+
+    Lenient: a name is known if any waypoint, obstacle or event of the file
+    declares it; the order in time is checked once the file is valid.
+    """
+    ctx = _Ctx(locate, line_of)
+    named = lambda items: {i.get("name") for i in items if isinstance(i, Mapping)} \
+        if isinstance(items, list) else set()  # noqa: E731
+    waypoints = named(data.get("waypoints"))
+    obstacles = named(data.get("buildings")) | named(data.get("no_fly_zones"))
+    events = data.get("events") if isinstance(data.get("events"), list) else []
+    for ev in (e for e in events if isinstance(e, Mapping)):
+        for key in ("add_building", "add_no_fly_zone"):
+            if isinstance(ev.get(key), Mapping):
+                obstacles.add(ev[key].get("name"))
+        ins = ev.get("insert_waypoint")
+        if isinstance(ins, Mapping) and isinstance(ins.get("waypoint"), Mapping):
+            waypoints.add(ins["waypoint"].get("name"))
+    for i, ev in enumerate(events):
+        if not isinstance(ev, Mapping):
+            continue
+        refs = [("remove_obstacle", (), ev.get("remove_obstacle"), obstacles, "building or no-fly zone"),
+                ("delete_waypoint", (), ev.get("delete_waypoint"), waypoints, "waypoint")]
+        if isinstance(ev.get("move_waypoint"), Mapping):
+            refs.append(("move_waypoint", ("name",), ev["move_waypoint"].get("name"), waypoints,
+                         "waypoint"))
+        if isinstance(ev.get("insert_waypoint"), Mapping):
+            refs.append(("insert_waypoint", ("before",), ev["insert_waypoint"].get("before"),
+                         waypoints, "waypoint"))
+        for action, sub, name, known, what in refs:
+            if isinstance(name, str) and name not in known:
+                ctx.add(("events", i, action, *sub), f"no {what} of this name in the file", name)
+    return ctx.problems
+
+
 def check_planner(overrides: Mapping[str, Any], locate: Locate, line_of: LineOf) -> list[Problem]:
     """Check ``planner:`` overrides on their own (when the rest of the file is invalid)."""
     ctx = _Ctx(locate, line_of)

@@ -57,6 +57,8 @@ def parse_mission(text: str, *, file: Path | None = None, base_dir: Path | None 
     if raw is None and isinstance(data.get("planner"), Mapping):
         problems += convert.check_planner(data["planner"], lambda loc: _label(loc, data),
                                           lines.line_of)
+    if raw is None:
+        problems += convert.check_references(data, lambda loc: _label(loc, data), lines.line_of)
     if raw is not None:
         mission, more = convert.to_mission(raw, file=file, base_dir=base_dir or Path.cwd(),
                                            locate=lambda loc: _label(loc, data),

@@ -13,9 +13,13 @@ limit is hit (reported as such).
 
 from __future__ import annotations
 
+import os
+import sys
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from enum import StrEnum
+from typing import Iterator
 
 import numpy as np
 import scipy.sparse as sp
@@ -134,6 +138,30 @@ def _model_builder(model: MilpModel):
     return m
 
 
+@contextmanager
+def _native_output_silenced() -> Iterator[None]:
+    """The solver's C-level stdout and stderr go to /dev/null during a solve.
+
+    SCIP prints some warnings past every verbosity setting straight to the C
+    streams ("EMAISM: numerical violation after disaggregating variable", on
+    models with large weights): they would land between ctgplan's own lines and,
+    with ``fly --json``, in the JSON. The statuses say what matters.
+    """
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = (os.dup(1), os.dup(2))
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, devnull):
+            os.close(fd)
+
+
 def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | None):
     from ortools.linear_solver.python import model_builder as mb
 
@@ -150,7 +178,8 @@ def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | Non
     if hinted:
         for j, value in enumerate(np.asarray(hint, float)):
             m.add_hint(m.var_from_index(j), float(value))
-    st = solver.solve(m)
+    with _native_output_silenced():
+        st = solver.solve(m)
     status = {mb.SolveStatus.OPTIMAL: SolveStatus.OPTIMAL,
               mb.SolveStatus.FEASIBLE: SolveStatus.FEASIBLE,
               mb.SolveStatus.INFEASIBLE: SolveStatus.INFEASIBLE,

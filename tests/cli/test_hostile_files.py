@@ -242,3 +242,43 @@ def test_sigterm_exits_143_with_the_log_and_summary_written(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["outcome"] == "interrupted" and s["reason"] == "interrupted by SIGTERM"
     assert read_log(out / "run.mcap").outcome["status"] == "interrupted"
+
+
+def test_a_bad_terrain_file_is_one_line_without_library_chatter(tmp_path):
+    (tmp_path / "bad.tif").write_text("not a raster")
+    m = tmp_path / "m.yaml"
+    m.write_text(MINI.replace("TERRAIN", "bad.tif"))
+    proc = subprocess.run([sys.executable, "-m", "ctgplan.cli", "validate", str(m)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 3, proc.stderr
+    lines = (proc.stdout + proc.stderr).strip().splitlines()
+    assert len(lines) == 1 and "cannot read terrain" in lines[0], lines     # no rasterio INFO line
+
+
+@pytest.mark.parametrize("args, text", [
+    (["--set", "simulation.substep_s=1e-9"], "simulation.substep_s"),
+    (["--set", "milp.step_s=1e-9"], "milp.step_s"),
+    (["--set", "vehicle.max_speed_h_fps=1e308"], "vehicle.max_speed_h_fps"),
+    (["--set", "simulation.substep_s=2"], "must not exceed milp.step_s"),
+])
+def test_values_without_physical_sense_are_refused_before_anything_runs(tmp_path, args, text):
+    t0 = time.perf_counter()
+    r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(tmp_path / "o"),
+                            *args])
+    assert r.exit_code == 2 and text in r.output, r.output
+    assert time.perf_counter() - t0 < 5.0 and not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("old, new", [
+    ("north_ft: 1900, east_ft: 900", "north_ft: 1.0e+308, east_ft: 900"),
+    ("length_ft: 500", "length_ft: 1.0e+300"),
+    ("alt_ft: 24.6", "alt_ft: -1.0e+9"),
+])
+def test_positions_and_sizes_out_of_bounds_are_schema_errors(tmp_path, old, new):
+    text = (EXAMPLES / "city_block.yaml").read_text()
+    assert old in text
+    m = tmp_path / "m.yaml"
+    m.write_text(text.replace(old, new, 1))
+    r = runner.invoke(app, ["validate", str(m)])
+    assert r.exit_code == 2, r.output
+    assert len(r.output.strip().splitlines()) == 1 and "Traceback" not in r.output

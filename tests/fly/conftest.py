@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,19 +42,43 @@ class Flight:
 
 def fly(out: Path, mission: str, *args: str) -> Flight:
     result = runner.invoke(app, ["fly", str(EXAMPLES / mission), "--out", str(out), *args])
-    summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
-    log = read_log(out / "run.mcap") if (out / "run.mcap").exists() else None
-    return Flight(result.exit_code, result.output + (result.stderr or ""), out, summary, log)
+    return _read(out, result.exit_code, result.output + (result.stderr or ""))
 
 
 @pytest.fixture(scope="session")
 def flown(tmp_path_factory):
-    """``flown("city_block.yaml")``: the example flown with seed 0 (cached for the session)."""
+    """``flown("city_block.yaml")``: the example flown with seed 0, once per test run.
+
+    Under pytest-xdist the workers share one folder of flights: the first worker
+    that needs a mission flies it holding that mission's lock, the others wait
+    for it and read the same files (the flights are deterministic), so no
+    flight is flown twice however the tests are distributed.
+    """
+    base = tmp_path_factory.getbasetemp()
+    root = (base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base) / "flights"
+    root.mkdir(exist_ok=True)
     cache: dict[str, Flight] = {}
 
     def get(mission: str) -> Flight:
         if mission not in cache:
-            cache[mission] = fly(tmp_path_factory.mktemp(Path(mission).stem), mission)
+            out = root / Path(mission).stem
+            # result.json lives beside the run folder: the folder holds what fly wrote only
+            done = root / f"{Path(mission).stem}.result.json"
+            with open(root / f"{Path(mission).stem}.lock", "w") as lock:
+                fcntl.flock(lock, fcntl.LOCK_EX)           # released when the file closes
+                if done.exists():
+                    r = json.loads(done.read_text())
+                    cache[mission] = _read(out, r["exit_code"], r["output"])
+                else:
+                    f = fly(out, mission)
+                    done.write_text(json.dumps({"exit_code": f.exit_code, "output": f.output}))
+                    cache[mission] = f
         return cache[mission]
 
     return get
+
+
+def _read(out: Path, exit_code: int, output: str) -> Flight:
+    summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
+    log = read_log(out / "run.mcap") if (out / "run.mcap").exists() else None
+    return Flight(exit_code, output, out, summary, log)

@@ -85,3 +85,12 @@ def test_an_alias_bomb_in_a_mission_is_one_line_through_the_cli(tmp_path):
     r = runner.invoke(app, ["validate", str(m)])
     assert r.exit_code == 2 and "expands to more than" in r.output
     assert time.perf_counter() - t0 < 2.0
+
+
+def test_schema_errors_do_not_hide_reference_errors():
+    text = (EXAMPLES / "jacksboro.yaml").read_text()
+    text = text.replace("type: 3, lat", "type: 9, lat")                      # a schema error
+    text = text.replace("move_waypoint: {name: W4,", "move_waypoint: {name: W44,")  # a reference
+    msg = _problem(text)
+    assert "expected a waypoint type 0-7" in msg
+    assert "events[1].move_waypoint.name = 'W44': no waypoint of this name in the file" in msg

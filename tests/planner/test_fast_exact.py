@@ -164,3 +164,22 @@ def test_tent_objective_is_the_raise_of_a_two_segment_fit():
     # apex at w = 1 (100 ft), line down to (201, 0): raises 50 at w = 101
     assert tent_objective(w, z, 2) == pytest.approx(50.0)
     assert tent_objective(w, z, 1) == 0.0                     # the straight line cannot clear it
+
+
+def test_solver_warnings_never_reach_the_terminal(capfd):
+    # these starts beyond the limits make SCIP print "EMAISM: numerical violation after
+    # disaggregating variable" on its C streams (seen before the solves were silenced)
+    rng = np.random.default_rng(0)
+    for i in range(8):
+        sp, hd = rng.uniform(42, 60), rng.uniform(0, 2 * np.pi)
+        vz = rng.choice([-1, 1]) * rng.uniform(3.5, 6)
+        x0 = start(10, (sp * np.cos(hd), sp * np.sin(hd)))
+        x0[5], x0[6:8] = vz, rng.uniform(-2, 2, 2)
+        goal = np.array([*rng.uniform(-60, 60, 2), 10 + rng.uniform(-10, 10)])
+        if i % 2:
+            x0[3:5] *= DISTINCT.max_speed_h_fps / VEH.max_speed_h_fps
+        p = SingleGoal(DISTINCT if i % 2 else VEH, x0, goal)
+        assert solve_single_goal(p, Settings(horizon=5), SolverOptions()).ok
+        assert solve(build_single_goal(p, Settings(horizon=5, fast=False)), absolute_gap=1e-2).ok
+    out, err = capfd.readouterr()
+    assert "EMAISM" not in out + err and out + err == ""
