@@ -108,6 +108,13 @@ def _overrides(base: Params, overrides: Mapping[str, Any], loc: tuple, ctx: _Ctx
     return params
 
 
+def _names(items: Any) -> set[str]:
+    """The string names of the mappings in ``items`` (anything else is ignored)."""
+    if not isinstance(items, list):
+        return set()
+    return {i["name"] for i in items if isinstance(i, Mapping) and isinstance(i.get("name"), str)}
+
+
 def check_references(data: Mapping[str, Any], locate: Locate, line_of: LineOf) -> list[Problem]:
     """The events' references to unknown names, from the raw data (when the schema failed).
 
@@ -115,18 +122,15 @@ def check_references(data: Mapping[str, Any], locate: Locate, line_of: LineOf) -
     declares it; the order in time is checked once the file is valid.
     """
     ctx = _Ctx(locate, line_of)
-    named = lambda items: {i.get("name") for i in items if isinstance(i, Mapping)} \
-        if isinstance(items, list) else set()  # noqa: E731
+    named = _names
     waypoints = named(data.get("waypoints"))
     obstacles = named(data.get("buildings")) | named(data.get("no_fly_zones"))
     events = data.get("events") if isinstance(data.get("events"), list) else []
     for ev in (e for e in events if isinstance(e, Mapping)):
-        for key in ("add_building", "add_no_fly_zone"):
-            if isinstance(ev.get(key), Mapping):
-                obstacles.add(ev[key].get("name"))
+        obstacles |= named([ev.get("add_building"), ev.get("add_no_fly_zone")])
         ins = ev.get("insert_waypoint")
-        if isinstance(ins, Mapping) and isinstance(ins.get("waypoint"), Mapping):
-            waypoints.add(ins["waypoint"].get("name"))
+        if isinstance(ins, Mapping):
+            waypoints |= named([ins.get("waypoint")])
     for i, ev in enumerate(events):
         if not isinstance(ev, Mapping):
             continue

@@ -94,3 +94,10 @@ def test_schema_errors_do_not_hide_reference_errors():
     msg = _problem(text)
     assert "expected a waypoint type 0-7" in msg
     assert "events[1].move_waypoint.name = 'W44': no waypoint of this name in the file" in msg
+
+
+def test_names_of_any_type_in_a_broken_file_are_problems_not_crashes():
+    # found by the mutation property: a list as a building's name next to a schema error
+    text = (EXAMPLES / "city_block.yaml").read_text().replace("name: T1,", "name: [],")
+    msg = _problem(text)
+    assert "buildings[0].name" in msg
