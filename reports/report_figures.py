@@ -23,6 +23,12 @@ from .report_data import RunView
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
 
 
+def _legend(ax, **kw) -> None:
+    """A legend only where something is labelled (a log cut short may have nothing to draw)."""
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(**kw)
+
+
 def _bounds(v: RunView, pad_ft: float = 300.0) -> tuple[float, float, float, float]:
     pts = [v.x[:, :2]] if len(v.x) else []
     m = v.mission
@@ -100,7 +106,7 @@ def plan_view(v: RunView) -> Figure:
     ax.set_aspect("equal")
     ax.set_xlabel("east (ft)")
     ax.set_ylabel("north (ft)")
-    ax.legend(loc="best", fontsize=7)
+    _legend(ax, loc="best", fontsize=7)
     ax.set_title(f"{v.name}: plan view")
     return fig
 
@@ -124,7 +130,7 @@ def profile(v: RunView) -> Figure:
         _contour_bands(self_agl, v)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("ft MSL")
-    ax.legend(loc="upper left", fontsize=7)
+    _legend(ax, loc="upper left", fontsize=7)
     ax.set_title(f"{v.name}: altitude profile")
     return fig
 
@@ -202,7 +208,7 @@ def speeds(v: RunView) -> Figure:
             axs[2].axhline(veh.max_accel_h_hover_fps2, color="grey", ls=":", lw=0.8)
     for ax, label in zip(axs, ("ft/s", "ft/s", "ft/s²")):
         ax.set_ylabel(label)
-        ax.legend(loc="upper right", fontsize=7)
+        _legend(ax, loc="upper right", fontsize=7)
     axs[-1].set_xlabel("time (s)")
     axs[0].set_title(f"{v.name}: speeds and accelerations against their limits")
     return fig
@@ -227,7 +233,7 @@ def solve_times(v: RunView) -> Figure:
     a1.set_yscale("log")
     a1.set_xlabel("time (s)")
     a1.set_ylabel("build + solve (ms)")
-    a1.legend(fontsize=7)
+    _legend(a1, fontsize=7)
     a1.set_title(f"{v.name}: solve time per planning step")
     forms: dict[str, list[float]] = {}
     for s, w in zip(v.steps, v.step_wall_s):
@@ -235,7 +241,7 @@ def solve_times(v: RunView) -> Figure:
             forms.setdefault("+".join(q["formulation"] for q in s["solves"]), []).append(w * 1000)
     if forms:
         a2.hist(list(forms.values()), bins=30, label=list(forms), stacked=True)
-        a2.legend(fontsize=7)
+        _legend(a2, fontsize=7)
     a2.set_xlabel("ms")
     a2.set_title("distribution by formulation", fontsize=9)
     nv = [s["solves"][-1]["n_vars"] for s in v.steps if s["solves"]]
@@ -244,7 +250,7 @@ def solve_times(v: RunView) -> Figure:
     a3.plot(ts, nv, label="variables")
     a3.plot(ts, nb, label="binaries")
     a3.set_xlabel("time (s)")
-    a3.legend(fontsize=7)
+    _legend(a3, fontsize=7)
     a3.set_title("model size", fontsize=9)
     return fig
 
@@ -258,7 +264,7 @@ def comparison(views: list[RunView]) -> Figure:
     if views and views[0].mission is not None:
         _obstacles(a1, views[0])
     a1.set_aspect("equal")
-    a1.legend(fontsize=7)
+    _legend(a1, fontsize=7)
     a1.set_title("tracks")
     data = [v.step_wall_s * 1000 for v in views]
     a2.boxplot(data, tick_labels=[v.data.path.parent.name or v.name for v in views], showfliers=True)

@@ -144,3 +144,28 @@ def test_report_opens_in_headless_chromium(reports):
                     (folder / "index.html").as_uri()], capture_output=True, timeout=120)
     img = image.imread(shot)
     assert img.shape[0] >= 1000 and img[..., :3].std() > 0.05
+
+
+@pytest.mark.parametrize("share, recovered", [(0.002, False), (0.995, True)])
+def test_a_log_cut_anywhere_reports_without_warnings_and_says_what_was_recovered(
+        reports, tmp_path, share, recovered):
+    import warnings
+
+    from ctgplan.reports.report_html import write_report
+
+    f, _, _ = reports["city_tour.yaml"]
+    data = (f.out / "run.mcap").read_bytes()
+    cut = tmp_path / "cut" / "run.mcap"
+    cut.parent.mkdir()
+    cut.write_bytes(data[: int(len(data) * share)])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rep = write_report([cut], tmp_path / "rep")
+    assert rep.runs and not rep.errors
+    assert [str(w.message) for w in caught] == []           # no legend or library warnings
+    page = (tmp_path / "rep" / "index.html").read_text()
+    assert "Truncated log" in page
+    if recovered:
+        assert "its outcome was recovered: completed" in page
+    else:
+        assert "no outcome was recorded" in page
