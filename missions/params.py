@@ -237,6 +237,14 @@ class GuidanceParams:
     contour_margin_use: the share of the band's margin the speed bound lets a
         climb or descent spend (1: ride to the band's edge; less keeps room for
         the lag and the crests between terrain samples).
+    local_goal: how CTG legs choose the MILP's goal: ``disc`` (the thesis,
+        §2.4.1: where the CTG route leaves the largest obstacle-free disc around
+        the vehicle, speed from the table) or ``sight`` (the farthest point of the
+        route within the horizon's reach whose straight way is clear, speed
+        bounded by stopping there at ``sight_brake_accel_fps2`` after the
+        command lag). ``sight`` flies calm-air urban legs 20-30 % faster but
+        ignores disturbances the MILP cannot see: with wind it hit a building.
+    sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach).
     max_consecutive_failures: abort after this many failed solves in a row.
     hover_input_rate_weight: weight of sum |input[t] - input[t-1]| (ft/s^2, from
         the command flown now) in the objective of hover arrivals (arrive and
@@ -264,6 +272,8 @@ class GuidanceParams:
     contour_min_speed_fps: Fps = 10.0
     contour_center_weight: Weight = 1.0
     contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
+    local_goal: Literal["disc", "sight"] = "disc"
+    sight_brake_accel_fps2: Fps2 = 6.0
     max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
     hover_input_rate_weight: Weight = 1.0
 

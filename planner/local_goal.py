@@ -63,6 +63,54 @@ def point_along(path: NDArray, start: NDArray, radius_ft: float) -> tuple[NDArra
     return a + np.clip(s, 0.0, 1.0) * (b - a), False
 
 
+def along(path: NDArray, s_ft: NDArray) -> NDArray:
+    """Points of the polyline ``path`` at arc lengths ``s_ft`` (clipped to its length)."""
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = np.clip(np.asarray(s_ft, float), 0.0, cum[-1])
+    return np.stack([np.interp(s, cum, path[:, k]) for k in range(path.shape[1])], axis=1)
+
+
+def sight_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft: float,
+                     speed_limit: Callable[[float], float], clearance_ft: float,
+                     terrain_clearance_ft: float, brake_accel_fps2: float, lag_s: float = 0.0,
+                     step_ft: float = 25.0) -> LocalGoal | None:
+    """The farthest point of the CTG route (within reach) seen from the vehicle with clearance.
+
+    Along the route, every ``step_ft``, up to the first point whose straight way
+    from the vehicle is blocked; the speed bound is the table at that distance,
+    capped by the speed from which the vehicle can stop there (the route may
+    turn beyond it).
+    """
+    p = np.asarray(position_ft, float)
+    path = ctg.path_to_goal(p)
+    if len(path) < 2:
+        return None
+    total = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
+    s = np.arange(step_ft, min(total, reach_ft) + step_ft, step_ft)
+    pts = along(path, np.minimum(s, total))
+    agl = float(p[2] - env.ground_ft(p[None])[0])
+    tc = max(min(terrain_clearance_ft, agl) if np.isfinite(agl) else terrain_clearance_ft, 0.0)
+    blocked = env.segment_blocked(np.repeat(p[None], len(pts), 0), pts, clearance_ft, tc)
+    k = int(np.argmax(blocked)) if blocked.any() else len(pts)
+    goal = pts[max(k - 1, 0)]
+    final = k == len(pts) and s[-1] >= total
+    dist = float(np.linalg.norm(goal - p))
+    bound = min(speed_limit(dist), stopping_speed_fps(dist, brake_accel_fps2, lag_s)) \
+        if not final else speed_limit(dist)
+    return LocalGoal(goal if not final else path[-1], bound, dist, np.nan, final, total)
+
+
+def stopping_speed_fps(distance_ft: float, accel_fps2: float, lag_s: float) -> float:
+    """The highest speed from which the vehicle stops within ``distance_ft``.
+
+    Braking at ``accel_fps2`` after a command lag of ``lag_s`` (flown at the
+    initial speed): v lag + v^2 / (2 a) = d.
+    """
+    d = max(float(distance_ft), 0.0)
+    return float(accel_fps2 * (-lag_s + np.sqrt(lag_s ** 2 + 2.0 * d / accel_fps2)))
+
+
 def ctg_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft: float,
                    speed_limit: Callable[[float], float], clearance_ft: float, terrain_clearance_ft: float,
                    min_radius_ft: float = 20.0) -> LocalGoal | None:

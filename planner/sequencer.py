@@ -25,11 +25,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..missions.model import LandingMode, TakeoffMode, Waypoint, WaypointType
+from ..missions.params import GuidanceParams
 from ..terrain.world import World
 from .ctg_cache import CtgCache
 from .events import Change
 from .guidance import ContourTask, GoTask, Task, ThroughTask
-from .local_goal import (approach_speed_fps, contour_local_goal, ctg_local_goal,
+from .local_goal import (approach_speed_fps, contour_local_goal, ctg_local_goal, sight_local_goal,
+                         stopping_speed_fps,
                          straight_local_goal)
 from .vehicle import VehicleModel
 
@@ -249,23 +251,36 @@ class Sequencer:
             return self._contour_task(world, wp, xp, target, margins, vehicle)
         ctg = self.cache.get(world, wp.name, xp[:3], "leg")
         c = m.params.ctg
-        lg = ctg_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
-                            c.clearance_ft, c.terrain_clearance_ft)
+        pick = self._local_goal_rule(g, vehicle)
+        lg = pick(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
+                  c.clearance_ft, c.terrain_clearance_ft)
         if lg is None:      # off the map's window (after a detour or an event): map again here
             self.cache.drop(world, wp.name)
             ctg = self.cache.get(world, wp.name, xp[:3], "vehicle outside the window")
-            lg = ctg_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
-                                c.clearance_ft, c.terrain_clearance_ft)
+            lg = pick(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
+                      c.clearance_ft, c.terrain_clearance_ft)
         if lg is None:
             return NoTask(f"no route on the CTG map of {wp.name} from north {xp[0]:.0f} ft, "
                           f"east {xp[1]:.0f} ft, alt {xp[2]:.0f} ft")
         bound = lg.max_speed_fps
-        if wp.type.hover:
+        if wp.type.hover and g.local_goal == "sight":
+            bound = min(bound, stopping_speed_fps(lg.remaining_ft, g.sight_brake_accel_fps2,
+                                                  vehicle_lag_s(vehicle, vertical=False)))
+        elif wp.type.hover:
             bound = min(bound, approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
                                                   vehicle.speed_limit_fps))
         if lg.final:
             return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
         return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False)
+
+    @staticmethod
+    def _local_goal_rule(g: GuidanceParams, vehicle: VehicleModel):
+        """``guidance.local_goal``: the thesis's free disc, or the farthest point in sight."""
+        if g.local_goal != "sight":
+            return ctg_local_goal
+        lag = vehicle_lag_s(vehicle, vertical=False)
+        return lambda ctg, env, p, reach, sl, cl, tcl: sight_local_goal(
+            ctg, env, p, reach, sl, cl, tcl, brake_accel_fps2=g.sight_brake_accel_fps2, lag_s=lag)
 
     def _next_waypoint(self, world: World) -> Waypoint | None:
         wps = world.mission.waypoints
@@ -375,9 +390,10 @@ class Sequencer:
         return max(float(np.min(s[ok] / t_need)), g.contour_min_speed_fps)
 
 
-def vehicle_lag_s(vehicle: VehicleModel) -> float:
-    """The vertical command lag of the model, s (from its discrete acceleration pole)."""
-    alpha = float(vehicle.hover.a[3 * vehicle.axes - 1, 3 * vehicle.axes - 1])
+def vehicle_lag_s(vehicle: VehicleModel, vertical: bool = True) -> float:
+    """The vertical (or horizontal) command lag of the model, s (from its discrete pole)."""
+    k = 3 * vehicle.axes - 1 if vertical else 2 * vehicle.axes
+    alpha = float(vehicle.hover.a[k, k])
     return float(-vehicle.dt_s / np.log(alpha)) if 0 < alpha < 1 else 0.0
 
 

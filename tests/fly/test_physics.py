@@ -61,9 +61,32 @@ def test_no_leg_is_faster_than_its_lower_bound(flown, mission):
     assert f.summary["lower_bound_s"] == pytest.approx(sum(leg["lower_bound_s"] for leg in legs))
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: time_ratio <= 1.3 on every leg not reached; "
-                   "the thesis's local waypoint (free disc + speed table) flies urban legs at "
-                   "1.2-3x their lower bound (README, 'Physical limits')")
+@pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml", "city_block_over.yaml"])
+def test_sight_local_goals_fly_calm_urban_legs_within_1_3_of_their_bound(tmp_path, mission):
+    # guidance.local_goal = sight: the farthest point of the CTG route in sight, bounded by
+    # stopping there after the command lag (measured 1.24 / 1.28 / 1.28; the thesis's free
+    # disc: 1.68 / 1.76 / 1.22); the limits and the obstacles hold as with the disc
+    f = fly(tmp_path / "s", mission, "--set", "guidance.local_goal=sight")
+    assert f.exit_code == 0, f.output
+    assert f.summary["incursions"] == 0 and f.summary["outcome"] == "completed"
+    assert all(leg["time_ratio"] <= 1.3 for leg in f.summary["legs"]), f.summary["legs"]
+    _check_limits(f)
+
+
+def test_stopping_speed_covers_the_lag_and_the_braking():
+    from ctgplan.planner.local_goal import stopping_speed_fps
+
+    for d, a, lag in ((600.0, 6.0, 1.0), (100.0, 3.0, 0.5), (5.0, 6.0, 1.0)):
+        v = stopping_speed_fps(d, a, lag)
+        assert v * lag + v * v / (2 * a) == pytest.approx(d)
+    assert stopping_speed_fps(600.0, 6.0, 0.0) == pytest.approx(np.sqrt(2 * 6.0 * 600.0))
+    assert stopping_speed_fps(0.0, 6.0, 1.0) == 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="issue 11: time_ratio <= 1.3 on every leg not reached "
+                   "with the thesis's local waypoint (free disc + speed table, the default: "
+                   "1.7x on urban legs); guidance.local_goal=sight reaches it in calm air but "
+                   "not safely in wind (README, 'Physical limits')")
 @pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml"])
 def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert all(leg["time_ratio"] <= 1.3 for leg in flown(mission).summary["legs"])
