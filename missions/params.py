@@ -245,6 +245,9 @@ class GuidanceParams:
         command lag). ``sight`` flies calm-air urban legs 20-30 % faster but
         ignores disturbances the MILP cannot see: with wind it hit a building.
     sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach).
+        ``auto``: ``sight`` while the one-step prediction error (the larger of
+        ft and ft/s, a peak decaying by 0.8 per step) stays at most
+        ``sight_max_error``, the free disc otherwise (wind, a lag mismatch).
     max_consecutive_failures: abort after this many failed solves in a row.
     hover_input_rate_weight: weight of sum |input[t] - input[t-1]| (ft/s^2, from
         the command flown now) in the objective of hover arrivals (arrive and
@@ -272,8 +275,9 @@ class GuidanceParams:
     contour_min_speed_fps: Fps = 10.0
     contour_center_weight: Weight = 1.0
     contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
-    local_goal: Literal["disc", "sight"] = "disc"
+    local_goal: Literal["disc", "sight", "auto"] = "disc"
     sight_brake_accel_fps2: Fps2 = 6.0
+    sight_max_error: Annotated[float, Field(ge=0, le=1_000.0)] = 0.5
     max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
     hover_input_rate_weight: Weight = 1.0
 

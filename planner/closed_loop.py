@@ -156,6 +156,7 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None,
                           f"(last: {step.message})")
             return
         x, samples = _integrate(models.truth, wind, x, command, t, dt, seq.phase)
+        seq.observe_prediction(xp, x)
         recent = samples.states
         c = clearances(world.env, samples.states)
         samples = replace(samples, building_ft=c.building_ft, zone_ft=c.zone_ft,

@@ -69,6 +69,7 @@ class Sequencer:
         self.start_ft = world.position_ft(m.start)
         self.start_ground_ft = float(world.terrain.height_ft(m.start.north_ft, m.start.east_ft))
         self.p = Progress(phase="takeoff" if m.takeoff != TakeoffMode.NONE else "leg")
+        self.disturbance = 0.0       # decaying peak of the one-step prediction error (auto rule)
 
     # -- the state machine, on the measured state ------------------------------------------
     @property
@@ -263,7 +264,7 @@ class Sequencer:
             return NoTask(f"no route on the CTG map of {wp.name} from north {xp[0]:.0f} ft, "
                           f"east {xp[1]:.0f} ft, alt {xp[2]:.0f} ft")
         bound = lg.max_speed_fps
-        if wp.type.hover and g.local_goal == "sight":
+        if wp.type.hover and self._sight(g):
             bound = min(bound, stopping_speed_fps(lg.remaining_ft, g.sight_brake_accel_fps2,
                                                   vehicle_lag_s(vehicle, vertical=False)))
         elif wp.type.hover:
@@ -273,10 +274,23 @@ class Sequencer:
             return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
         return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False)
 
-    @staticmethod
-    def _local_goal_rule(g: GuidanceParams, vehicle: VehicleModel):
+    def observe_prediction(self, predicted: NDArray, measured: NDArray) -> None:
+        """The one-step prediction error, ft and ft/s (max of both): what the model misses.
+
+        Kept as a peak decaying by half a step's worth per step, so one gust
+        keeps ``auto`` on the free disc for a few seconds.
+        """
+        err = max(float(np.linalg.norm(measured[:3] - predicted[:3])),
+                  float(np.linalg.norm(measured[3:6] - predicted[3:6])))
+        self.disturbance = max(err, 0.8 * self.disturbance)
+
+    def _sight(self, g: GuidanceParams) -> bool:
+        return g.local_goal == "sight" or (
+            g.local_goal == "auto" and self.disturbance <= g.sight_max_error)
+
+    def _local_goal_rule(self, g: GuidanceParams, vehicle: VehicleModel):
         """``guidance.local_goal``: the thesis's free disc, or the farthest point in sight."""
-        if g.local_goal != "sight":
+        if not self._sight(g):
             return ctg_local_goal
         lag = vehicle_lag_s(vehicle, vertical=False)
         return lambda ctg, env, p, reach, sl, cl, tcl: sight_local_goal(

@@ -73,6 +73,21 @@ def test_sight_local_goals_fly_calm_urban_legs_within_1_3_of_their_bound(tmp_pat
     _check_limits(f)
 
 
+def test_auto_local_goals_are_fast_in_calm_air_and_safe_in_wind(tmp_path):
+    # auto: sight while the model predicts the truth (calm air: 49 s, 1.24 of the bound),
+    # the free disc while the one-step prediction error exceeds 0.5 (wind, gusts and a
+    # 0.8 s truth lag: sight alone flew into T1 there; auto 141 s, the disc 104 s)
+    calm = fly(tmp_path / "c", "city_block.yaml", "--set", "guidance.local_goal=auto")
+    assert calm.exit_code == 0 and calm.summary["legs"][0]["time_ratio"] <= 1.3
+    windy = fly(tmp_path / "w", "city_block.yaml", "--seed", "2", "--set", "guidance.local_goal=auto",
+                "--set", "simulation.wind_speed_fps=20", "--set", "simulation.wind_from_deg=60",
+                "--set", "simulation.gust_fps=5", "--set", "simulation.truth_tau_h_s=0.8",
+                "--set", "simulation.truth_tau_z_s=0.8")
+    assert windy.exit_code == 0, windy.output
+    assert windy.summary["incursions"] == 0 and windy.summary["outcome"] == "completed"
+    _check_limits(windy, max_held_share=0.4)
+
+
 def test_stopping_speed_covers_the_lag_and_the_braking():
     from ctgplan.planner.local_goal import stopping_speed_fps
 
