@@ -12,6 +12,9 @@ the waypoint, at the waypoint's height above the ground there.
 
 Either way the step's speed bound is the §2.4.1 table read at the distance
 to the local waypoint (``speed_limit``: ``VehicleModel.speed_limit_fps``).
+:func:`sight_local_goal` (``guidance.local_goal: sight``) is the alternative
+to the free disc: the farthest point of the route in sight, its bound the
+speed from which the vehicle stops there after its command lag.
 Toward a hover waypoint the sequencer also caps it with the braking speed
 for the distance left along the route (:func:`approach_speed_fps`): the
 table alone, read at a local waypoint short of the goal, lets the vehicle
@@ -89,8 +92,7 @@ def sight_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_
     total = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
     s = np.arange(step_ft, min(total, reach_ft) + step_ft, step_ft)
     pts = along(path, np.minimum(s, total))
-    agl = float(p[2] - env.ground_ft(p[None])[0])
-    tc = max(min(terrain_clearance_ft, agl) if np.isfinite(agl) else terrain_clearance_ft, 0.0)
+    tc = _terrain_clearance_ft(env, p, terrain_clearance_ft)
     blocked = env.segment_blocked(np.repeat(p[None], len(pts), 0), pts, clearance_ft, tc)
     k = int(np.argmax(blocked)) if blocked.any() else len(pts)
     goal = pts[max(k - 1, 0)]
@@ -99,6 +101,18 @@ def sight_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_
     bound = min(speed_limit(dist), stopping_speed_fps(dist, brake_accel_fps2, lag_s)) \
         if not final else speed_limit(dist)
     return LocalGoal(goal if not final else path[-1], bound, dist, np.nan, final, total)
+
+
+def _terrain_clearance_ft(env: Environment, p: NDArray, terrain_clearance_ft: float) -> float:
+    """The terrain clearance the free-space checks use at ``p``.
+
+    A vehicle flying lower than the node clearance (thesis city block: 25-33 ft)
+    must not see flat ground as an obstacle: terrain counts where it rises above
+    what is under the vehicle.
+    """
+    agl = float(p[2] - env.ground_ft(p[None])[0])
+    tc = min(terrain_clearance_ft, agl) if np.isfinite(agl) else terrain_clearance_ft
+    return max(tc, 0.0)
 
 
 def stopping_speed_fps(distance_ft: float, accel_fps2: float, lag_s: float) -> float:
@@ -119,11 +133,8 @@ def ctg_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft
     path = ctg.path_to_goal(p)
     if len(path) < 2:
         return None
-    # a vehicle flying lower than the node clearance (thesis city block: 25-33 ft) must not
-    # see flat ground as an obstacle: terrain counts where it rises above what is under it
-    agl = float(p[2] - env.ground_ft(p[None])[0])
-    tc = min(terrain_clearance_ft, agl) if np.isfinite(agl) else terrain_clearance_ft
-    disc = float(env.free_disc_radius_ft(p[None], reach_ft, clearance_ft, max(tc, 0.0))[0])
+    tc = _terrain_clearance_ft(env, p, terrain_clearance_ft)
+    disc = float(env.free_disc_radius_ft(p[None], reach_ft, clearance_ft, tc)[0])
     # never less than the distance to the first node: the map's arcs are obstacle-free
     first = float(np.linalg.norm(path[1, :2] - p[:2]))
     radius = min(max(disc, min(first, reach_ft), min_radius_ft), reach_ft)

@@ -41,6 +41,12 @@ class RunSpec:
     set_name: str = ""
     name: str = ""          # the run's folder under OUT: unique, a safe slug (plan_runs)
 
+    def __post_init__(self) -> None:
+        if not self.name:   # never OUT itself: a spec built by hand gets its own folder
+            stem = slug(f"{Path(self.mission).stem}-s{self.seed}"
+                        + (f"-{self.set_name}" if self.set_name else ""))
+            object.__setattr__(self, "name", stem)
+
 
 def mission_keys(missions: list[Path]) -> dict[str, str]:
     """A folder-safe key per mission file, unique and the same on every rerun (resume).

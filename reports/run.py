@@ -16,6 +16,7 @@ log is finished, leaves the previous run as it was).
 
 from __future__ import annotations
 
+import errno
 import json
 import platform
 import time
@@ -25,8 +26,6 @@ from pathlib import Path
 from typing import Callable
 
 import yaml
-
-import errno
 
 from ..missions.errors import InputError, InvalidMissionError, OutputError
 from ..missions.loader import load_mission
