@@ -9,14 +9,14 @@ STAMP  := $(VENV)/.installed
 DEMO_MISSION ?= missions/examples/city_block.yaml
 OUT    ?= out
 
-.PHONY: demo test test-fast bench terrain venv clean browser
+.PHONY: demo test test-fast lint typecheck bench terrain venv clean browser
 
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,bench,dask]'
+	$(BIN)/python -m pip install --quiet -e '.[test,lint,bench,dask]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -43,6 +43,17 @@ test-fast: $(STAMP)
 	@$(BIN)/python -m pytest -q -n auto tests/missions tests/terrain tests/planner \
 	  tests/cli/test_validate_cli.py tests/cli/test_mutated_missions.py tests/test_readme.py; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test-fast: no tests were collected" >&2; exit 1; fi; exit $$rc
+
+# ruff (configured in pyproject.toml): clean, and kept clean.
+lint: $(STAMP)
+	$(BIN)/ruff check .
+
+# mypy through .lint/ctgplan -> the repository root (the package maps ctgplan.<sub> to the
+# top-level folders). Not clean yet: about 70 errors remain (Optional narrowing, numpy
+# shapes), listed in the closing note of 2026-12-16; `make lint` will run it once they are gone.
+typecheck: $(STAMP)
+	@mkdir -p .lint && ln -sfn .. .lint/ctgplan
+	$(BIN)/mypy -p ctgplan.cli -p ctgplan.planner -p ctgplan.missions -p ctgplan.terrain -p ctgplan.reports
 
 bench: $(STAMP)
 	mkdir -p bench-results

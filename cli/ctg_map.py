@@ -14,7 +14,6 @@ from ..reports.ctg_products import default_out, default_waypoint, make_ctg_produ
 from .context import guarded, run_context
 
 
-
 class EnvironmentChoice(str, Enum):
     """The CTG decomposition profiles of ``planner.ctg`` (urban and terrain waypoints)."""
 

@@ -135,7 +135,8 @@ def fly(
 def _one_line(s: dict, folder: Path) -> str:
     st = s["solve_time_s"]
     clear = s["min_clearance"]
-    fmt = (lambda v: "-" if v is None else f"{v:.0f} ft")
+    def fmt(v):
+        return ("-" if v is None else f"{v:.0f} ft")
     solve = "-" if st["p95"] is None else f"median {st['median']:.3f} s, p95 {st['p95']:.3f} s"
     return (f"{s['mission']}: {s['outcome']}{(' (' + s['reason'] + ')') if s['reason'] else ''} "
             f"at t={s['mission_time_s']:.0f} s; {s['solves']} solves ({solve}), "

@@ -6,20 +6,35 @@ the parameter set, and event references followed in time order.
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, Callable, Mapping
-
+from typing import Any
 
 from .errors import MissionError, Problem
-from .yamlsafe import load_yaml
 from .geodesy import LocalFrame
-from .model import (AddBuilding, AddNoFlyZone, Building, DeleteWaypoint, Event,
-                    InsertWaypoint, LaunchPlanner, Mission, MoveWaypoint, NoFlyZone,
-                    RemoveObstacle, SetParameters, Start, StopPlanner, TerrainSource,
-                    Waypoint, WaypointType, frozen_mapping)
+from .model import (
+    AddBuilding,
+    AddNoFlyZone,
+    Building,
+    DeleteWaypoint,
+    Event,
+    InsertWaypoint,
+    LaunchPlanner,
+    Mission,
+    MoveWaypoint,
+    NoFlyZone,
+    RemoveObstacle,
+    SetParameters,
+    Start,
+    StopPlanner,
+    TerrainSource,
+    Waypoint,
+    WaypointType,
+    frozen_mapping,
+)
 from .params import PARAMETER_SETS, Params, apply_overrides
-from .schema import (RawBuilding, RawEvent, RawMission, RawNoFlyZone, RawWaypoint,
-                     _Positioned, expected)
+from .schema import RawBuilding, RawEvent, RawMission, RawNoFlyZone, RawWaypoint, _Positioned, expected
+from .yamlsafe import load_yaml
 
 Locate = Callable[[tuple], str]
 LineOf = Callable[[tuple], int | None]
@@ -62,7 +77,7 @@ def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Lo
 def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:
     if raw.origin is not None:
         return LocalFrame(raw.origin.lat, raw.origin.lon)
-    if raw.start.is_geographic:
+    if raw.start.lat is not None and raw.start.lon is not None:
         return LocalFrame(raw.start.lat, raw.start.lon)
     geo_items = [("waypoints", i) for i, w in enumerate(raw.waypoints) if w.is_geographic]
     geo_items += [("buildings", i) for i, b in enumerate(raw.buildings) if b.is_geographic]
@@ -125,7 +140,8 @@ def check_references(data: Mapping[str, Any], locate: Locate, line_of: LineOf) -
     named = _names
     waypoints = named(data.get("waypoints"))
     obstacles = named(data.get("buildings")) | named(data.get("no_fly_zones"))
-    events = data.get("events") if isinstance(data.get("events"), list) else []
+    raw_events = data.get("events")
+    events: list[Any] = raw_events if isinstance(raw_events, list) else []
     for ev in (e for e in events if isinstance(e, Mapping)):
         obstacles |= named([ev.get("add_building"), ev.get("add_no_fly_zone")])
         ins = ev.get("insert_waypoint")
@@ -134,8 +150,9 @@ def check_references(data: Mapping[str, Any], locate: Locate, line_of: LineOf) -
     for i, ev in enumerate(events):
         if not isinstance(ev, Mapping):
             continue
-        refs = [("remove_obstacle", (), ev.get("remove_obstacle"), obstacles, "building or no-fly zone"),
-                ("delete_waypoint", (), ev.get("delete_waypoint"), waypoints, "waypoint")]
+        refs: list[tuple[str, tuple[str, ...], Any, set[str], str]] = [
+            ("remove_obstacle", (), ev.get("remove_obstacle"), obstacles, "building or no-fly zone"),
+            ("delete_waypoint", (), ev.get("delete_waypoint"), waypoints, "waypoint")]
         if isinstance(ev.get("move_waypoint"), Mapping):
             refs.append(("move_waypoint", ("name",), ev["move_waypoint"].get("name"), waypoints,
                          "waypoint"))
@@ -177,16 +194,17 @@ def _params_file(ref: str, base_dir: Path, ctx: _Ctx) -> Params | None:
         ctx.add(("vehicle",), "the parameter file must hold a mapping", ref)
         return None
     params, errors = apply_overrides(PARAMETER_SETS["renegade"], data)
-    for loc, msg, value in errors:
+    for loc, msg, _value in errors:
         ctx.add(("vehicle",), f"{path.name}: {'.'.join(map(str, loc))}: {msg}", None)
     return params
 
 
 def _local(item: _Positioned, frame: LocalFrame) -> tuple[float, float]:
-    if item.is_geographic:
+    # the schema gives an item lat/lon or north_ft/east_ft, both of a pair
+    if item.lat is not None and item.lon is not None:
         north, east = frame.to_local(item.lat, item.lon)
         return float(north), float(east)
-    return float(item.north_ft), float(item.east_ft)
+    return float(item.north_ft or 0.0), float(item.east_ft or 0.0)
 
 
 def _waypoint(w: RawWaypoint, frame: LocalFrame) -> Waypoint:
@@ -219,25 +237,28 @@ def _events(raw: RawMission, frame: LocalFrame, params: Params | None,
 
 def _action(ev: RawEvent, frame: LocalFrame, params: Params | None, loc: tuple,
             wp_names: list[str], obstacle_names: set[str], ctx: _Ctx):
+    # the schema lets exactly one action of an event be set: the one named action_name
     name = ev.action_name
-    if name in ("add_building", "add_no_fly_zone"):
-        item = ev.add_building if name == "add_building" else ev.add_no_fly_zone
+    if ev.add_building is not None or ev.add_no_fly_zone is not None:
+        item = ev.add_building if ev.add_building is not None else ev.add_no_fly_zone
+        assert item is not None
         if item.name in obstacle_names:
             ctx.add((*loc, "name"), "an obstacle of this name already exists then", item.name)
         obstacle_names.add(item.name)
-        return (AddBuilding(_building(item, frame)) if name == "add_building"
-                else AddNoFlyZone(_zone(item, frame)))
-    if name == "remove_obstacle":
+        if isinstance(item, RawBuilding):
+            return AddBuilding(_building(item, frame))
+        return AddNoFlyZone(_zone(item, frame))
+    if ev.remove_obstacle is not None:
         if ev.remove_obstacle not in obstacle_names:
             ctx.add(loc, "no building or no-fly zone of this name exists then", ev.remove_obstacle)
         obstacle_names.discard(ev.remove_obstacle)
         return RemoveObstacle(ev.remove_obstacle)
-    if name == "move_waypoint":
+    if ev.move_waypoint is not None:
         m = ev.move_waypoint
         if m.name not in wp_names:
             ctx.add((*loc, "name"), "no waypoint of this name exists then", m.name)
         return MoveWaypoint(m.name, *_local(m, frame), m.alt_ft, m.alt_ref)
-    if name == "insert_waypoint":
+    if ev.insert_waypoint is not None:
         ins = ev.insert_waypoint
         if ins.waypoint.name in wp_names:
             ctx.add((*loc, "waypoint", "name"), "a waypoint of this name already exists then",
@@ -247,13 +268,13 @@ def _action(ev: RawEvent, frame: LocalFrame, params: Params | None, loc: tuple,
         at = wp_names.index(ins.before) if ins.before in wp_names else len(wp_names)
         wp_names.insert(at, ins.waypoint.name)
         return InsertWaypoint(_waypoint(ins.waypoint, frame), ins.before)
-    if name == "delete_waypoint":
+    if ev.delete_waypoint is not None:
         if ev.delete_waypoint not in wp_names:
             ctx.add(loc, "no waypoint of this name exists then", ev.delete_waypoint)
         else:
             wp_names.remove(ev.delete_waypoint)
         return DeleteWaypoint(ev.delete_waypoint)
-    if name == "set_parameters":
+    if ev.set_parameters is not None:
         if params is not None:
             _overrides(params, ev.set_parameters, loc, ctx)
         return SetParameters(frozen_mapping(ev.set_parameters))

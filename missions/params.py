@@ -10,13 +10,14 @@ key with its full path (``planner.ctg.urban.spacing_ft``).
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from types import MappingProxyType
-from typing import Annotated, Any, Literal, Mapping
+from typing import Annotated, Any, Literal
 
 from pydantic import ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic.dataclasses import dataclass
 
 from .geodesy import FT_PER_M
-from pydantic.dataclasses import dataclass
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, strict=False)
 

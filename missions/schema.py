@@ -46,7 +46,7 @@ class _Positioned(_Model):
     east_ft: Coord | None = None
 
     @model_validator(mode="after")
-    def _one_position(self) -> "_Positioned":
+    def _one_position(self) -> _Positioned:
         geo = (self.lat is not None, self.lon is not None)
         local = (self.north_ft is not None, self.east_ft is not None)
         if any(geo) and any(local):
@@ -76,7 +76,7 @@ class RawTerrain(_Model):
     sea_level_floor: bool | None = None
 
     @model_validator(mode="after")
-    def _file_or_flat(self) -> "RawTerrain":
+    def _file_or_flat(self) -> RawTerrain:
         if self.file is not None and self.flat_alt_ft is not None:
             raise ValueError("give either file (a DEM) or flat_alt_ft (flat ground), not both")
         if self.file is None and self.vertical_units is not None:
@@ -147,7 +147,7 @@ class RawEvent(_Model):
     launch_planner: bool | None = None
 
     @model_validator(mode="after")
-    def _one_action(self) -> "RawEvent":
+    def _one_action(self) -> RawEvent:
         given = [a for a in EVENT_ACTIONS if getattr(self, a) not in (None, False)]
         if len(given) != 1:
             raise ValueError(f"an event needs exactly one action of {', '.join(EVENT_ACTIONS)}; "

@@ -22,8 +22,8 @@ marked, its message says so).
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import replace
-from typing import Iterator
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,13 +34,23 @@ from ..terrain.world import World
 from .ctg_cache import CtgCache
 from .events import apply_event
 from .guidance import ContourTask, GoTask, StepPlan, Task, ThroughTask, solve_task
+from .lower_bound import mission_leg_bound
 from .milp.formulation import Settings
 from .milp.plan import Plan
 from .milp.solve import SolverOptions
 from .monitor import clearances, incursions
-from .lower_bound import mission_leg_bound
-from .records import (EventRecord, IncursionRecord, LegRecord, MapRecord, Outcome, Record, Samples,
-                      SolveRecord, StepRecord, TransitionRecord)
+from .records import (
+    EventRecord,
+    IncursionRecord,
+    LegRecord,
+    MapRecord,
+    Outcome,
+    Record,
+    Samples,
+    SolveRecord,
+    StepRecord,
+    TransitionRecord,
+)
 from .sequencer import NoTask, Sequencer
 from .truth import TruthModel, Wind
 from .vehicle import VehicleModel
@@ -77,8 +87,7 @@ class Flight:
         self.world, self.seed, self.cache = world, seed, cache
 
     def records(self) -> Iterator[Record]:
-        for r in fly(self.world, self.seed, self, self.cache):
-            yield r
+        yield from fly(self.world, self.seed, self, self.cache)
 
 
 def fly(world: World, seed: int = 0, flight: Flight | None = None,

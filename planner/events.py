@@ -14,9 +14,19 @@ from dataclasses import dataclass, replace
 import shapely
 
 from ..missions.errors import InputError
-from ..missions.model import (AddBuilding, AddNoFlyZone, DeleteWaypoint, Event, InsertWaypoint,
-                              LaunchPlanner, MoveWaypoint, RemoveObstacle, SetParameters,
-                              StopPlanner, Waypoint)
+from ..missions.model import (
+    AddBuilding,
+    AddNoFlyZone,
+    DeleteWaypoint,
+    Event,
+    InsertWaypoint,
+    LaunchPlanner,
+    MoveWaypoint,
+    RemoveObstacle,
+    SetParameters,
+    StopPlanner,
+    Waypoint,
+)
 from ..missions.params import apply_overrides
 from ..terrain.obstacles import Environment, building_footprint, zone_footprint
 from ..terrain.world import World
@@ -35,15 +45,21 @@ class Change:
 
 def describe(event: Event) -> str:
     a = event.action
-    return {AddBuilding: lambda: f"add building {a.building.name}",
-            AddNoFlyZone: lambda: f"add no-fly zone {a.zone.name}",
-            RemoveObstacle: lambda: f"remove obstacle {a.name}",
-            MoveWaypoint: lambda: f"move waypoint {a.name}",
-            InsertWaypoint: lambda: f"insert waypoint {a.waypoint.name}",
-            DeleteWaypoint: lambda: f"delete waypoint {a.name}",
-            SetParameters: lambda: "set parameters " + ", ".join(sorted(a.overrides)),
-            StopPlanner: lambda: "stop planner",
-            LaunchPlanner: lambda: "launch planner"}[type(a)]()
+    if isinstance(a, AddBuilding):
+        return f"add building {a.building.name}"
+    if isinstance(a, AddNoFlyZone):
+        return f"add no-fly zone {a.zone.name}"
+    if isinstance(a, RemoveObstacle):
+        return f"remove obstacle {a.name}"
+    if isinstance(a, MoveWaypoint):
+        return f"move waypoint {a.name}"
+    if isinstance(a, InsertWaypoint):
+        return f"insert waypoint {a.waypoint.name}"
+    if isinstance(a, DeleteWaypoint):
+        return f"delete waypoint {a.name}"
+    if isinstance(a, SetParameters):
+        return "set parameters " + ", ".join(sorted(a.overrides))
+    return "stop planner" if isinstance(a, StopPlanner) else "launch planner"
 
 
 def apply_event(world: World, event: Event) -> tuple[World, Change]:

@@ -23,8 +23,8 @@ arrive too fast to stop when the goal enters the free disc late.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 from numpy.typing import NDArray

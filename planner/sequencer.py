@@ -30,9 +30,14 @@ from ..terrain.world import World
 from .ctg_cache import CtgCache
 from .events import Change
 from .guidance import ContourTask, GoTask, Task, ThroughTask
-from .local_goal import (approach_speed_fps, contour_local_goal, ctg_local_goal, sight_local_goal,
-                         stopping_speed_fps,
-                         straight_local_goal)
+from .local_goal import (
+    approach_speed_fps,
+    contour_local_goal,
+    ctg_local_goal,
+    sight_local_goal,
+    stopping_speed_fps,
+    straight_local_goal,
+)
 from .vehicle import VehicleModel
 
 

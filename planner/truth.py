@@ -28,7 +28,6 @@ from numpy.typing import NDArray
 from ..missions.params import Params
 from .vehicle import continuous, discretize
 
-
 SAT_ACCEL_H, SAT_ACCEL_Z, SAT_SPEED_Z = 1, 2, 4
 SAT_BITS = {"accel_h": SAT_ACCEL_H, "accel_z": SAT_ACCEL_Z, "speed_z": SAT_SPEED_Z}
 
@@ -43,11 +42,12 @@ class Envelope:
     speed_z_fps: tuple[float, float]
 
     @classmethod
-    def from_params(cls, p: Params) -> "Envelope | None":
+    def from_params(cls, p: Params) -> Envelope | None:
         v, s = p.vehicle, p.simulation
         if not s.envelope:
             return None
-        pick = (lambda own, veh: veh if own is None else own)
+        def pick(own, veh):
+            return (veh if own is None else own)
         return cls(pick(s.max_accel_h_fps2, v.max_accel_h_hover_fps2),
                    pick(s.max_accel_h_fps2, v.max_accel_h_cruise_fps2),
                    (pick(s.min_accel_z_fps2, v.min_accel_z_fps2), pick(s.max_accel_z_fps2, v.max_accel_z_fps2)),
@@ -86,7 +86,7 @@ class TruthModel:
     envelope: Envelope | None = None
 
     @classmethod
-    def from_params(cls, p: Params) -> "TruthModel":
+    def from_params(cls, p: Params) -> TruthModel:
         v, s = p.vehicle, p.simulation
         tau_h = s.truth_tau_h_s or v.tau_h_s
         tau_z = s.truth_tau_z_s or v.tau_z_s

@@ -81,7 +81,7 @@ class VehicleModel:
     speed_table: tuple[tuple[float, ...], tuple[float, ...]] = field(default=((0.0,), (1e9,)))
 
     @classmethod
-    def from_params(cls, v: VehicleParams, milp: MilpParams, axes: int = 3) -> "VehicleModel":
+    def from_params(cls, v: VehicleParams, milp: MilpParams, axes: int = 3) -> VehicleModel:
         """The model of ``v`` for a planning step of ``milp.step_s`` (axes 3, or 2 for contour)."""
         hover = discretize(*continuous(v.tau_h_s, v.tau_z_s, axes), milp.step_s)
         cruise = discretize(*continuous(v.tau_h_cruise_s or v.tau_h_s,

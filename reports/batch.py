@@ -19,12 +19,12 @@ import json
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 from xml.sax.saxutils import escape, quoteattr
-
 
 from ..missions.errors import InputError
 from ..missions.yamlsafe import load_yaml
@@ -131,7 +131,8 @@ def run_batch(specs: list[RunSpec], out: Path, jobs: int = 1, timeout_s: float =
             progress(n_done, len(specs), failed, per * (len(specs) - n_done))
 
     if scheduler:
-        from dask.distributed import Client, LocalCluster, as_completed as dask_completed
+        from dask.distributed import Client, LocalCluster
+        from dask.distributed import as_completed as dask_completed
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=False,
                                dashboard_address=None) if scheduler == "local" else None
         with Client(cluster if cluster is not None else scheduler) as client:
@@ -196,8 +197,8 @@ def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> l
     for r in rows:
         s = r["summary"]
 
-        def fail(gate, value, limit):
-            fails.append({"run": r["run"], "gate": gate, "value": value, "limit": limit})
+        def fail(gate, value, limit, run=r["run"]):
+            fails.append({"run": run, "gate": gate, "value": value, "limit": limit})
 
         if gates.get("completion_required", True) and s.get("outcome") != "completed":
             fail("completion_required", s.get("outcome"), "completed")

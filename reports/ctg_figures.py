@@ -148,7 +148,7 @@ def vertical_figure(ctg: CtgMap, costs: np.ndarray, title: str,
 def _draw_obstacles_section(ax, ctg: CtgMap, north: float, extent) -> None:
     env = ctg.env
     line = shapely.LineString([(north, extent[0] - 1e6), (north, extent[1] + 1e6)])
-    for fp, top, name in zip(env.footprints, env.tops_ft, env.names):
+    for fp, top, _name in zip(env.footprints, env.tops_ft, env.names):
         cut = fp.intersection(line)
         if cut.is_empty:
             continue

@@ -18,8 +18,9 @@ wind's push on the velocity is a disturbance, not something the rotor does.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ class Limits:
     vlim_fps: float
 
     @classmethod
-    def from_params(cls, params: Mapping[str, Any]) -> "Limits":
+    def from_params(cls, params: Mapping[str, Any]) -> Limits:
         """From the resolved parameters as a dict (``params.json`` of a log)."""
         v = params["vehicle"]
         return cls(*(float(v[k]) for k in (

@@ -22,8 +22,17 @@ from mcap_protobuf.schema import register_schema
 
 from ..missions.model import Mission
 from ..missions.params import params_to_dict
-from ..planner.records import (EventRecord, IncursionRecord, LegRecord, MapRecord, Outcome, Record,
-                               Samples, StepRecord, TransitionRecord)
+from ..planner.records import (
+    EventRecord,
+    IncursionRecord,
+    LegRecord,
+    MapRecord,
+    Outcome,
+    Record,
+    Samples,
+    StepRecord,
+    TransitionRecord,
+)
 from ..terrain.world import World
 from . import log_foxglove as fg
 from . import log_topics as lt

@@ -36,11 +36,11 @@ _NEIGHBOURS = 27
 class CtgMap:
     """A solved cost-to-go map toward ``goal_ft``.
 
-    ``lattice_index`` (M, 3) [layer, i, j] of every node, ``xyz_ft`` (M, 3) their positions, ``cost_s`` (M,) time to the goal (inf when
-    the node cannot reach it), ``next_node`` (M,) the next node on the way (M
-    means the goal itself, -1 unreachable), ``graph`` the (M+1, M+1) transposed
-    arc-time matrix whose last row and column are the goal (empty arc slots are
-    zero-time self-loops), ``n_arcs`` its number of real arcs.
+    ``lattice_index`` (M, 3) [layer, i, j] of every node, ``xyz_ft`` (M, 3) their
+    positions, ``cost_s`` (M,) time to the goal (inf when the node cannot reach it),
+    ``next_node`` (M,) the next node on the way (M means the goal itself, -1
+    unreachable), ``graph`` the (M+1, M+1) transposed arc-time matrix whose last
+    row and column are the goal (empty arc slots are zero-time self-loops), ``n_arcs`` its number of real arcs.
     """
 
     decomposition: Decomposition

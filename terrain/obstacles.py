@@ -81,7 +81,7 @@ class Environment:
         object.__setattr__(self, "names", tuple(o.name for o in (*self.buildings, *self.zones)))
 
     @classmethod
-    def from_mission(cls, mission: Mission, terrain: Terrain) -> "Environment":
+    def from_mission(cls, mission: Mission, terrain: Terrain) -> Environment:
         return cls(terrain, mission.buildings, mission.no_fly_zones)
 
     def inflated(self, clearance_ft: float) -> list[shapely.Polygon]:

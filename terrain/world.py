@@ -25,7 +25,7 @@ class World:
     env: Environment
 
     @classmethod
-    def from_mission(cls, mission: Mission) -> "World":
+    def from_mission(cls, mission: Mission) -> World:
         terrain = load_terrain(mission.terrain, mission.frame)
         return cls(mission, terrain, Environment.from_mission(mission, terrain))
 

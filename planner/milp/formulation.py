@@ -15,8 +15,17 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import (BigM, add_abs, add_initial_state, add_mode_switching, add_moded_dynamics,
-                     add_moded_value, add_soft_polygon_limit, add_soft_range, polygon_norm)
+from .blocks import (
+    BigM,
+    add_abs,
+    add_initial_state,
+    add_mode_switching,
+    add_moded_dynamics,
+    add_moded_value,
+    add_soft_polygon_limit,
+    add_soft_range,
+    polygon_norm,
+)
 from .lp import MilpModel, ModelBuilder
 
 INPUT_WEIGHT = 0.001            # eq. (2.33): minimal-energy term

@@ -10,8 +10,8 @@ s) is one numpy call. ``freeze`` returns the immutable :class:`MilpModel`
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Mapping
 
 import numpy as np
 import scipy.sparse as sp
@@ -164,13 +164,13 @@ class ModelBuilder:
         n = self._n
         rows, cols, vals, lo, hi = [], [], [], [], []
         start = 0
-        for c, k, l, h in self._rows:
+        for c, k, row_lo, row_hi in self._rows:
             r = c.shape[0]
             rows.append(np.repeat(np.arange(start, start + r), c.shape[1]))
             cols.append(c.ravel())
             vals.append(k.ravel())
-            lo.append(l)
-            hi.append(h)
+            lo.append(row_lo)
+            hi.append(row_hi)
             start += r
         if rows:
             r_all, c_all, v_all = map(np.concatenate, (rows, cols, vals))

@@ -19,10 +19,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import (BigM, add_arrival, add_distance, add_input_rate, add_stay, polygon,
-                     polygon_norm)
-from .formulation import (Formulation, Settings, add_vehicle, arrival_weights, hover_flags,
-                          input_bound, polygon_scale, scaled, speed_bounds)
+from .blocks import BigM, add_arrival, add_distance, add_input_rate, add_stay, polygon, polygon_norm
+from .formulation import (
+    Formulation,
+    Settings,
+    add_vehicle,
+    arrival_weights,
+    hover_flags,
+    input_bound,
+    polygon_scale,
+    scaled,
+    speed_bounds,
+)
 from .lp import ModelBuilder
 from .plan import Plan, extract
 from .solve import SolveResult, SolveStatus, solve_model
@@ -174,7 +182,7 @@ def solve_single_goal(p: SingleGoal, s: Settings, options, hint_inputs: NDArray 
         p.vehicle.hover.a, p.vehicle.cruise.a) and np.array_equal(p.vehicle.hover.b,
                                                                   p.vehicle.cruise.b)
     inputs = hint_inputs
-    for iteration in range(1, s.horizon + 2):
+    for iteration in range(1, s.horizon + 2):  # noqa: B007 - the count is returned
         budget = options.time_limit_s - total_solve - total_build
         f = build_single_goal(p, s, lazy_steps=steps if lazy else None)
         hint = complete_single_goal(p, s, f, inputs) if inputs is not None else None

@@ -16,10 +16,10 @@ from __future__ import annotations
 import os
 import sys
 import time
+from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from enum import StrEnum
-from typing import Iterator
 
 import numpy as np
 import scipy.sparse as sp

@@ -16,10 +16,10 @@ from ctgplan.missions.params import MilpParams, VehicleParams
 from ctgplan.planner.milp.contour import Contour, build_contour
 from ctgplan.planner.milp.formulation import Settings
 from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
-from ctgplan.planner.milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
 from ctgplan.planner.milp.plan import extract
 from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, solve_single_goal
 from ctgplan.planner.milp.solve import SolverOptions, solve_model
+from ctgplan.planner.milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
 from ctgplan.planner.vehicle import VehicleModel
 
 SETS = {

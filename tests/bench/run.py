@@ -121,7 +121,7 @@ def bench_examples(repeat: int) -> dict:
     for mission_file, wp in (("city_block.yaml", "GOAL"), ("jacksboro.yaml", "W1"),
                              ("jacksboro.yaml", "W2")):
         world = World.from_mission(load_mission(EXAMPLES / mission_file))
-        med, _, ctg = timed(lambda: world.ctg_map(wp), repeat)
+        med, _, ctg = timed(lambda world=world, wp=wp: world.ctg_map(wp), repeat)
         out[f"{mission_file}:{wp}"] = {"median_s": med, "nodes": int(ctg.n_nodes),
                                        "arcs": ctg.n_arcs}
     return out

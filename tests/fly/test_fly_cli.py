@@ -13,10 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ctgplan.cli.app import app
 from ctgplan.reports import log_topics as lt
 from ctgplan.reports.log_reader import read_log
-
-from ctgplan.cli.app import app
 
 from .conftest import EXAMPLES, runner
 

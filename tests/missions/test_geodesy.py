@@ -32,4 +32,5 @@ def test_axes_are_north_and_east_in_international_feet():
 
 def test_frame_crs_is_azimuthal_equidistant_in_feet():
     crs = LocalFrame(34.6, -117.3).crs
-    assert "Azimuthal Equidistant" in crs.coordinate_operation.method_name and crs.axis_info[0].unit_name in ("foot", "international foot")
+    assert "Azimuthal Equidistant" in crs.coordinate_operation.method_name
+    assert crs.axis_info[0].unit_name in ("foot", "international foot")

@@ -8,8 +8,7 @@ import textwrap
 import pytest
 
 from ctgplan.missions import MissionError, load_mission, parse_mission
-from ctgplan.missions.model import (AddNoFlyZone, AltRef, MoveWaypoint, StopPlanner,
-                                    WaypointType)
+from ctgplan.missions.model import AddNoFlyZone, AltRef, MoveWaypoint, StopPlanner, WaypointType
 
 GOOD = textwrap.dedent("""\
     name: good

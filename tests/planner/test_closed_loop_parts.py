@@ -4,16 +4,30 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from ctgplan.missions.loader import load_mission
-from ctgplan.missions.model import (AddBuilding, Building, DeleteWaypoint, Event, InsertWaypoint,
-                                    MoveWaypoint, RemoveObstacle, Waypoint)
+from ctgplan.missions.model import (
+    AddBuilding,
+    Building,
+    DeleteWaypoint,
+    Event,
+    InsertWaypoint,
+    MoveWaypoint,
+    RemoveObstacle,
+    Waypoint,
+)
 from ctgplan.missions.params import Params, apply_overrides
 from ctgplan.planner.ctg_cache import CtgCache
 from ctgplan.planner.events import apply_event
-from ctgplan.planner.local_goal import (approach_speed_fps, contour_local_goal, ctg_local_goal,
-                                        point_along, straight_local_goal)
+from ctgplan.planner.local_goal import (
+    approach_speed_fps,
+    contour_local_goal,
+    ctg_local_goal,
+    point_along,
+    straight_local_goal,
+)
 from ctgplan.planner.monitor import clearances, incursions
 from ctgplan.planner.sequencer import Sequencer
 from ctgplan.planner.truth import SAT_BITS, TruthModel, Wind

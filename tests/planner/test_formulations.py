@@ -15,8 +15,12 @@ from ctgplan.planner.milp.contour import Contour, build_contour
 from ctgplan.planner.milp.formulation import Settings
 from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
 from ctgplan.planner.milp.plan import extract
-from ctgplan.planner.milp.single_goal import (SingleGoal, build_single_goal, complete_single_goal,
-                                               solve_single_goal)
+from ctgplan.planner.milp.single_goal import (
+    SingleGoal,
+    build_single_goal,
+    complete_single_goal,
+    solve_single_goal,
+)
 from ctgplan.planner.milp.solve import SolverOptions, SolveStatus, solve_model
 from ctgplan.planner.milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
 from ctgplan.planner.vehicle import VehicleModel

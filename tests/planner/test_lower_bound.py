@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from ctgplan.planner.lower_bound import (Kinematics, contour_time_s, leg_bound, min_time_s,
-                                         shortest_path_ft)
+from ctgplan.planner.lower_bound import Kinematics, contour_time_s, leg_bound, min_time_s, shortest_path_ft
 
 K = Kinematics(speed_h_fps=100.0, accel_h_fps2=5.0, climb_fps=10.0, descent_fps=10.0,
                accel_z_fps2=5.0)

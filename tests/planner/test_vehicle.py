@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ctgplan.missions.params import MilpParams, Params, VehicleParams
-from ctgplan.planner.vehicle import AN, N, VN, VehicleModel, continuous, discretize
+from ctgplan.planner.vehicle import AN, VN, N, VehicleModel, continuous, discretize
 
 
 def test_exact_discretization_of_the_lagged_triple_integrator():
