@@ -44,13 +44,12 @@ test-fast: $(STAMP)
 	  tests/cli/test_validate_cli.py tests/cli/test_mutated_missions.py tests/test_readme.py; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test-fast: no tests were collected" >&2; exit 1; fi; exit $$rc
 
-# ruff (configured in pyproject.toml): clean, and kept clean.
-lint: $(STAMP)
+# ruff and mypy (both configured in pyproject.toml): clean, and kept clean.
+lint: $(STAMP) typecheck
 	$(BIN)/ruff check .
 
 # mypy through .lint/ctgplan -> the repository root (the package maps ctgplan.<sub> to the
-# top-level folders). Not clean yet: about 70 errors remain (Optional narrowing, numpy
-# shapes), listed in the closing note of 2026-12-16; `make lint` will run it once they are gone.
+# top-level folders, which mypy cannot follow through the editable install).
 typecheck: $(STAMP)
 	@mkdir -p .lint && ln -sfn .. .lint/ctgplan
 	$(BIN)/mypy -p ctgplan.cli -p ctgplan.planner -p ctgplan.missions -p ctgplan.terrain -p ctgplan.reports

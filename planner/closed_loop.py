@@ -153,7 +153,7 @@ def fly(world: World, seed: int = 0, flight: Flight | None = None,
         for note in cache.take_notes():
             yield MapRecord(t, note)
         waypoint = seq.current(world)
-        if step.ok:
+        if step.ok and step.inputs is not None:
             failures, last_good, new_command, fallback = 0, (k, step.inputs), step.inputs[0], None
         else:
             failures += 1
@@ -222,9 +222,8 @@ def _integrate(truth: TruthModel, wind: Wind, x: NDArray, command: NDArray, t: f
         states.append(x)
         flags.append(held)
         times.append(t + (i + 1) * dt / n)
-    states = np.array(states)
     empty = np.zeros(0)
-    return x, Samples(np.array(times), states, command.copy(), np.array(winds), phase,
+    return x, Samples(np.array(times), np.array(states), command.copy(), np.array(winds), phase,
                       empty, empty, empty, np.array(flags, dtype=int))
 
 

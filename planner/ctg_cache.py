@@ -52,7 +52,7 @@ class CtgCache:
     def has(self, world: World, name: str) -> bool:
         return self.key(world, name) in self._maps
 
-    def get(self, world: World, name: str, from_ft: NDArray, reason: str) -> CtgMap:
+    def get(self, world: World, name: str, from_ft: NDArray | None, reason: str) -> CtgMap:
         """The map toward ``name``; computed over the window from ``from_ft`` when missing.
 
         Raises the terrain layer's errors (goal blocked or unreachable, window

@@ -108,9 +108,9 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
                        hover_input_rate_weight if _settling(task, state0) else 0.0, command)
         return _as_step((solve_single_goal(p, settings, options, hint),))
     if isinstance(task, ThroughTask):
-        p = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,
-                          task.margin_h_ft, task.margin_z_ft)
-        f = build_multi_waypoint(p, settings)
+        mw = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,
+                           task.margin_h_ft, task.margin_z_ft)
+        f = build_multi_waypoint(mw, settings)
         return _as_step((extract(f, solve_model(f.model, options)),))
     return _solve_contour(task, vehicle2, state0, settings, options)
 
@@ -138,7 +138,7 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
     fit = Plan(fit_f.name, fit_r.status, fit_r.solver, None, None, None, (), fit_r.objective,
                solve_time_s=fit_r.wall_time_s, build_time_s=fit_f.build_time_s, n_vars=m.n_vars,
                n_binaries=m.n_binaries, n_rows=m.n_rows, message=fit_r.message)
-    if not fit.ok:
+    if not fit.ok or fit_r.x is None:
         return StepPlan((fit,), None, None, f"terrain fit failed: {fit.status} {fit.message}".strip())
     z_fit, slopes = fitted_profile(fit_f, fit_r.x)
     w_model, z_model = breakpoints(task.w_ft, z_fit, slopes)
@@ -151,7 +151,7 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
                 margin_z_ft=task.margin_z_ft, stay=task.stay, center_weight=task.center_weight)
     f = build_contour(p, settings)
     plan = extract(f, solve_model(f.model, options))
-    if not plan.ok:
+    if not plan.ok or plan.states is None or plan.inputs is None:
         return StepPlan((fit, plan), None, None,
                         f"contour: {plan.status} {plan.message}".strip())
     states, inputs = _from_plane(plan.states, plan.inputs, state0, task, vehicle2)
@@ -203,10 +203,10 @@ def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: Conto
                          -room, room)
         u_cross[t] = (a_next - alpha * cross[-1][4]) / beta
         cross.append(vehicle2.step(cross[-1], np.array([u_cross[t], 0.0]), True))
-    cross = np.array(cross)
+    across = np.array(cross)
     states = np.zeros((h + 1, 9))
     for k in range(3):          # position, velocity, acceleration
-        states[:, 3 * k:3 * k + 2] = np.outer(states2[:, 2 * k], d) + np.outer(cross[:, 2 * k], c)
+        states[:, 3 * k:3 * k + 2] = np.outer(states2[:, 2 * k], d) + np.outer(across[:, 2 * k], c)
         states[:, 3 * k + 2] = states2[:, 2 * k + 1]
     states[:, 0:2] += task.origin_ne_ft
     inputs = np.zeros((h, 3))

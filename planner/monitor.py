@@ -64,7 +64,7 @@ def incursions(c: Clearances, times_s: NDArray, points: NDArray, ground_contact_
                ) -> list[Incursion]:
     out = []
     for i, t in enumerate(times_s):
-        pos = tuple(float(v) for v in points[i][:3])
+        pos = (float(points[i][0]), float(points[i][1]), float(points[i][2]))
         if c.building_ft[i] <= 0.0:
             out.append(Incursion(float(t), "building", c.building[i], 0.0, pos))
         if c.zone_ft[i] <= 0.0:

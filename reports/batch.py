@@ -114,10 +114,14 @@ def run_batch(specs: list[RunSpec], out: Path, jobs: int = 1, timeout_s: float =
               scheduler: str | None = None,
               progress: Callable[[int, int, int, float], None] | None = None) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
-    rows, todo = [], []
+    rows: list[dict[str, Any]] = []
+    todo: list[RunSpec] = []
     for spec in specs:
         done = _done(out, spec)
-        (rows if done else todo).append(done or spec)
+        if done is not None:
+            rows.append(done)
+        else:
+            todo.append(spec)
     t0, failed = time.perf_counter(), 0
 
     def tick(row):

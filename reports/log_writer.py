@@ -43,7 +43,7 @@ MAX_TERRAIN_ATTACHMENT_BYTES = 32 * 1024 * 1024
 class RunLog:
     """An MCAP log being written; use as a context manager or call :meth:`finish`."""
 
-    def __init__(self, path: Path, world: World, meta: dict[str, str], flush_every_s: float = 5.0):
+    def __init__(self, path: Path, world: World, meta: dict[str, Any], flush_every_s: float = 5.0):
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
         self._file = open(self.part, "wb")
@@ -60,7 +60,7 @@ class RunLog:
         self.finished = False
 
     # -- set-up --------------------------------------------------------------------------------
-    def _write_header(self, mission: Mission, meta: dict[str, str]) -> None:
+    def _write_header(self, mission: Mission, meta: dict[str, Any]) -> None:
         self._w.add_metadata(lt.METADATA_NAME, {k: str(v) for k, v in meta.items()})
         if mission.file is not None and Path(mission.file).is_file():
             self._attach(lt.MISSION_ATTACHMENT, Path(mission.file).read_bytes(), "application/yaml")
@@ -116,7 +116,8 @@ class RunLog:
 
     def _wp(self, w) -> tuple[float, float, float]:
         try:
-            return tuple(float(v) for v in self.world.position_ft(w))
+            p = self.world.position_ft(w)
+            return float(p[0]), float(p[1]), float(p[2])
         except Exception:       # a waypoint off the terrain is reported elsewhere; draw it at 0
             return (w.north_ft, w.east_ft, w.alt_ft)
 

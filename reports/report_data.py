@@ -85,9 +85,9 @@ def _private_files(raw: dict, data: RunData, base: Path) -> str:
     if isinstance(raw.get("vehicle"), str) and raw["vehicle"] not in PARAMETER_SETS:
         raw["vehicle"] = "renegade"          # the attached params.json replaces it
     terrain = raw.get("terrain")
-    rel = terrain.get("file") if isinstance(terrain, dict) else None
-    if not rel:
+    if not isinstance(terrain, dict) or not terrain.get("file"):
         return ""
+    rel = terrain["file"]
     name = PurePosixPath(str(rel).replace("\\", "/")).name
     blob = data.attachments.get(lt.TERRAIN_ATTACHMENT_PREFIX + name)
     if blob is None:

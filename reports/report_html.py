@@ -170,12 +170,12 @@ def _run_section(v: RunView, folder: Path, prefix: str, report: Report) -> str:
         report.pngs.append(png)
         parts.append(_img(png, f"{v.name}: {key.replace('_', ' ')}"))
     parts.append("<h3>Cost-to-go maps</h3>")
-    for png, caption in _ctg_pngs(v, folder, prefix):
-        if png is None:
+    for ctg_png, caption in _ctg_pngs(v, folder, prefix):
+        if ctg_png is None:
             parts.append(f"<p class='warn'>{_e(caption)}</p>")
         else:
-            report.pngs.append(png)
-            parts.append(_img(png, caption))
+            report.pngs.append(ctg_png)
+            parts.append(_img(ctg_png, caption))
     params = v.data.attachments.get("params.json", b"{}").decode()
     parts.append(f"<details><summary>Parameters</summary><pre>{_e(params)}</pre></details>")
     return "\n".join(parts)

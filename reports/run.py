@@ -140,7 +140,8 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
     flight = Flight(world, o.seed, maps)
     t0 = time.perf_counter()
     counts = {"solves": 0, "fallbacks": 0}
-    interrupted = error = None
+    interrupted: KeyboardInterrupt | None = None
+    error: Exception | None = None
     try:
         for r in flight.records():
             log.write(r, flight.world)

@@ -116,7 +116,7 @@ def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dic
         target = next((s["goal_ft"] for s in reversed(leg_steps) if s["goal_ft"] is not None), None)
         for s in leg_steps:
             step = s["solves"][-1]["arrival_step"] if s["solves"] else None
-            if step is not None and s["goal_ft"] is not None and np.linalg.norm(
+            if step is not None and s["goal_ft"] is not None and target is not None and np.linalg.norm(
                     np.subtract(s["goal_ft"], target)) < 1.0:
                 planned = float(s["t_s"]) + 1.0 + float(step)
                 break

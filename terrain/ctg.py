@@ -150,7 +150,7 @@ class CtgMap:
         """
         dec = self.decomposition
         w = dec.window
-        out = np.full(dec.active.shape, np.inf)
+        out: NDArray = np.full(dec.active.shape, np.inf)
         out[tuple(self.lattice_index.T)] = self.cost_s
         gaps = dec.free & ~dec.active
         if gaps.any():

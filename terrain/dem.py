@@ -48,7 +48,8 @@ class ElevationGrid:
 
     @property
     def shape(self) -> tuple[int, int]:
-        return self.heights_ft.shape  # type: ignore[return-value]
+        rows, cols = self.heights_ft.shape
+        return int(rows), int(cols)
 
 
 def read_dem(path: str | Path, vertical_units: str | None = None) -> ElevationGrid:

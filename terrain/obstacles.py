@@ -78,7 +78,8 @@ class Environment:
         tops = np.concatenate([tops, np.full(len(self.zones), np.inf)])
         object.__setattr__(self, "footprints", tuple(prints))
         object.__setattr__(self, "tops_ft", tops)
-        object.__setattr__(self, "names", tuple(o.name for o in (*self.buildings, *self.zones)))
+        names = [b.name for b in self.buildings] + [z.name for z in self.zones]
+        object.__setattr__(self, "names", tuple(names))
 
     @classmethod
     def from_mission(cls, mission: Mission, terrain: Terrain) -> Environment:
@@ -135,7 +136,7 @@ class Environment:
         t = np.linspace(0.0, 1.0, max(n, 2))
         pts = a[:, None, :] + (b - a)[:, None, :] * t[None, :, None]
         hit = self.blocked(pts.reshape(-1, 3), clearance_ft, terrain_clearance_ft)
-        return hit.reshape(len(a), -1).any(axis=1)
+        return np.asarray(hit.reshape(len(a), -1).any(axis=1))
 
     def obstacle_distance_ft(self, points: ArrayLike) -> NDArray:
         """Horizontal distance to the nearest obstacle reaching each point's altitude.
@@ -174,8 +175,8 @@ class Environment:
         north = p[:, 0, None, None] + dn[None]
         east = p[:, 1, None, None] + de[None]
         g = self.terrain.height_ft(north, east, strict=False)
-        high = ~(g + terrain_clearance_ft <= p[:, 2, None, None])     # (N, rings, bearings)
-        ring_hit = high.any(axis=2)
+        high = np.asarray(~(g + terrain_clearance_ft <= p[:, 2, None, None]))   # (N, rings, bearings)
+        ring_hit: NDArray = np.any(high, axis=2)
         first = np.where(ring_hit.any(axis=1), radii[np.argmax(ring_hit, axis=1)] - ring_step_ft,
                          np.inf)
         return np.minimum(r, np.maximum(first, 0.0))

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -36,7 +37,7 @@ def jacksboro_source() -> tuple[np.ndarray, float, float]:
     """(elevation_m (rows, cols) int16, north edge lat, west edge lon)."""
     from matplotlib import cbook
 
-    dem = cbook.get_sample_data("jacksboro_fault_dem.npz")
+    dem: Any = cbook.get_sample_data("jacksboro_fault_dem.npz")   # an NpzFile
     return np.asarray(dem["elevation"]), float(dem["ymin"]), float(dem["xmin"])
 
 
@@ -88,7 +89,7 @@ def coastal_source() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     from matplotlib import cbook
     from pyproj import Transformer
 
-    d = cbook.get_sample_data("topobathy.npz")
+    d: Any = cbook.get_sample_data("topobathy.npz")
     lon = np.asarray(d["longitude"], float) - 360.0
     lat = np.asarray(d["latitude"], float)
     to_merc = Transformer.from_crs("EPSG:4326", "EPSG:3857", always_xy=True)

@@ -33,7 +33,7 @@ def polygon_norm(north: NDArray, east: NDArray, c: int) -> NDArray:
     return np.max(np.multiply.outer(north, s) + np.multiply.outer(east, co), axis=-1)
 
 
-def row_big_m(mb_lb: NDArray, mb_ub: NDArray, cols: NDArray, coefs: NDArray) -> NDArray:
+def row_big_m(mb_lb: NDArray, mb_ub: NDArray, cols: NDArray, coefs: NDArray) -> tuple[NDArray, NDArray]:
     """For rows sum coefs * x[cols]: (max over the box of the row, min over it), per row."""
     lo, hi = mb_lb[cols], mb_ub[cols]
     top = np.where(coefs > 0, coefs * hi, coefs * lo)
@@ -156,8 +156,8 @@ def add_soft_polygon_limit(mb: ModelBuilder, name: str, north: NDArray, east: ND
                 -INF, np.repeat(np.broadcast_to(limit, north.shape), c))
 
 
-def add_soft_range(mb: ModelBuilder, name: str, value: NDArray, lo: float, hi: float,
-                   slack: NDArray) -> None:
+def add_soft_range(mb: ModelBuilder, name: str, value: NDArray, lo: float | NDArray,
+                   hi: float | NDArray, slack: NDArray) -> None:
     """Eqs. (2.12)-(2.14) and (2.17)-(2.19): value - hi <= slack, lo - value <= slack."""
     mb.rows(f"{name}-upper", np.stack([value, slack], 1), [1.0, -1.0], -INF, hi)
     mb.rows(f"{name}-lower", np.stack([value, slack], 1), [-1.0, -1.0], -INF, -lo)

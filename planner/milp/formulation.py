@@ -279,7 +279,7 @@ def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_
     scale = polygon_scale(vehicle, s)
     v_h, vz_lo, vz_hi = speed_bounds(vehicle, x0, max_speed_h_fps, s)
     free = np.setdiff1d(np.arange(h + 1), idx)
-    if len(idx):
+    if len(idx) and hov is not None:
         cir = mb.binary("CirBin", (len(idx), s.polygon_sides))
         _add_mode_switch(mb, [v[idx] for v in vel_h], hov, cir, vehicle.vlim_fps,
                          s.polygon_sides, big_m)                                 # (2.7)-(2.9)

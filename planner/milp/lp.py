@@ -73,11 +73,11 @@ class MilpModel:
     def violations(self, x: NDArray, tol: float = 1e-6) -> list[str]:
         """Names of the rows and bounds ``x`` violates by more than ``tol``."""
         ax = self.a @ x
-        bad = [self.row_name(i) for i in np.flatnonzero((ax < self.row_lo - tol)
-                                                        | (ax > self.row_hi + tol))]
-        bad += [self.var_name(j) for j in np.flatnonzero((x < self.lb - tol) | (x > self.ub + tol))]
+        bad = [self.row_name(int(i)) for i in np.flatnonzero((ax < self.row_lo - tol)
+                                                             | (ax > self.row_hi + tol))]
+        bad += [self.var_name(int(j)) for j in np.flatnonzero((x < self.lb - tol) | (x > self.ub + tol))]
         frac = np.abs(x - np.round(x)) > tol
-        bad += [self.var_name(j) + " (not integral)" for j in np.flatnonzero(self.is_int & frac)]
+        bad += [self.var_name(int(j)) + " (not integral)" for j in np.flatnonzero(self.is_int & frac)]
         return bad
 
     def objective(self, x: NDArray) -> float:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -78,7 +79,7 @@ def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] | No
     if arrival_blocks is None:
         arrival_blocks = tuple(n for n in f.model.var_blocks if n.startswith("TimeBin"))
     m = f.model
-    common = dict(formulation=f.name, status=r.status, solver=r.solver, solve_time_s=r.wall_time_s,
+    common: dict[str, Any] = dict(formulation=f.name, status=r.status, solver=r.solver, solve_time_s=r.wall_time_s,
                   build_time_s=f.build_time_s, n_vars=m.n_vars, n_binaries=m.n_binaries,
                   n_rows=m.n_rows, message=r.message, hinted=r.hinted)
     if not r.status.has_solution or r.x is None:

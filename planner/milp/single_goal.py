@@ -106,7 +106,7 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     _put(m, x, "state", states)
     _put(m, x, "input", u)
     _put(m, x, "uabs", np.abs(u))
-    if "durate" in m.var_blocks:
+    if "durate" in m.var_blocks and p.prev_input is not None:
         _put(m, x, "durate", np.abs(np.diff(np.vstack([p.prev_input, u]), axis=0)))
     vmax = veh.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     fill_vehicle_aux(veh, s, f, x, states, hov, vmax)
@@ -224,6 +224,8 @@ def _out_of_time(p: SingleGoal, s: Settings, steps: tuple[int, ...], candidates:
 
 def _hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list[int]:
     """Steps without binaries where the plan is in hover but uses more than its limit."""
+    if plan.states is None:
+        return []
     x, ax, c = plan.states, veh.axes, s.polygon_sides
     speed = polygon_norm(x[:, ax], x[:, ax + 1], c)
     accel = polygon_norm(x[:, 2 * ax], x[:, 2 * ax + 1], c)

@@ -130,8 +130,8 @@ def _model_builder(model: MilpModel):
 
     m = mb.Model()
     h = m.helper
-    h.fill_model_from_sparse_data(model.lb, model.ub, model.c, model.row_lo, model.row_hi,
-                                  sp.csr_matrix(model.a))
+    bounds = (model.lb, model.ub, model.c, model.row_lo, model.row_hi)
+    h.fill_model_from_sparse_data(*bounds, sp.csr_matrix(model.a))  # type: ignore[arg-type]
     for j in np.flatnonzero(model.is_int):
         h.set_var_integrality(int(j), True)
     h.set_objective_offset(model.offset)
@@ -196,7 +196,7 @@ def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | Non
 
 
 def _solve_cbc(model: MilpModel, o: SolverOptions):
-    from ortools.linear_solver import pywraplp
+    from ortools.linear_solver import pywraplp  # type: ignore[attr-defined]
 
     proto = _model_builder(model).export_to_proto()
     solver = pywraplp.Solver.CreateSolver("CBC")
