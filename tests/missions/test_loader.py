@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 import textwrap
 
 import pytest
@@ -177,4 +176,6 @@ def test_missing_file_is_a_mission_error(tmp_path):
 def test_nan_anywhere_is_refused():
     got = problems(GOOD.replace("alt_ft: 100}", "alt_ft: .nan}"))
     assert any("waypoints[0] (A).alt_ft = nan: expected a finite number" in g for g in got)
-    assert not math.isnan(0.0)
+    # and in a planner parameter, an infinity too
+    got = problems(GOOD.replace("fast_speed_fps: 80", "fast_speed_fps: .inf"))
+    assert any("planner.ctg.fast_speed_fps" in g for g in got), got

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from ctgplan.missions.model import Building
@@ -267,7 +267,14 @@ def test_infeasible_and_no_solution_are_statuses_not_exceptions():
                                                     np.array([500.0, 300.0, 50.0])),
                                          Settings(horizon=20)).model,
                        SolverOptions(node_limit=1, time_limit_s=5))
-    assert isinstance(tiny.status, SolveStatus)
+    # a node limit hit is a status, with an incumbent (checked feasible) or without one
+    assert tiny.status in (SolveStatus.OPTIMAL, SolveStatus.FEASIBLE, SolveStatus.NO_SOLUTION)
+    if tiny.status.has_solution:
+        model = build_single_goal(SingleGoal(DISTINCT, start(10, (30, 0)), np.array([500.0, 300.0, 50.0])),
+                                  Settings(horizon=20)).model
+        assert tiny.x is not None and model.violations(tiny.x, 1e-5) == []
+    else:
+        assert tiny.x is None
 
 
 @settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -275,8 +282,7 @@ def test_infeasible_and_no_solution_are_statuses_not_exceptions():
        de=st.floats(-600, 600), dz=st.floats(-40, 40), distinct=st.booleans())
 def test_plans_obey_dynamics_limits_and_modes(vn, ve, dn, de, dz, distinct):
     vehicle = DISTINCT if distinct else RENEGADE
-    if np.hypot(vn, ve) > vehicle.max_speed_h_fps * 0.95:
-        return
+    assume(np.hypot(vn, ve) <= vehicle.max_speed_h_fps * 0.95)
     p = SingleGoal(vehicle, start(50, (vn, ve)), np.array([dn, de, 50 + dz]))
     s = Settings(horizon=6 if distinct else 10)
     f = build_single_goal(p, s)

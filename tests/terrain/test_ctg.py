@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from ctgplan.missions.errors import GoalBlockedError, GoalUnreachableError, WindowTooLargeError
@@ -158,12 +158,12 @@ building = st.builds(
 def test_no_arc_enters_an_obstacle_and_costs_obey_bellman_and_the_speed_bound(buildings):
     env = Environment(FLAT, tuple(buildings))
     goal = np.array([1000.0, 1000.0, 60.0])
-    if env.inside_obstacle(goal[None])[0]:
-        return
+    assume(not env.inside_obstacle(goal[None])[0])
     p = params(margin=100)
     try:
         ctg = build_ctg_map(env, [0, 0, 60], goal, p)
     except GoalUnreachableError:
+        assume(False)
         return
     g = ctg.graph.tocoo()
     keep = (g.row < ctg.n_nodes) & (g.col < ctg.n_nodes)
