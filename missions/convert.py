@@ -137,16 +137,15 @@ def check_references(data: Mapping[str, Any], locate: Locate, line_of: LineOf) -
     declares it; the order in time is checked once the file is valid.
     """
     ctx = _Ctx(locate, line_of)
-    named = _names
-    waypoints = named(data.get("waypoints"))
-    obstacles = named(data.get("buildings")) | named(data.get("no_fly_zones"))
+    waypoints = _names(data.get("waypoints"))
+    obstacles = _names(data.get("buildings")) | _names(data.get("no_fly_zones"))
     raw_events = data.get("events")
     events: list[Any] = raw_events if isinstance(raw_events, list) else []
     for ev in (e for e in events if isinstance(e, Mapping)):
-        obstacles |= named([ev.get("add_building"), ev.get("add_no_fly_zone")])
+        obstacles |= _names([ev.get("add_building"), ev.get("add_no_fly_zone")])
         ins = ev.get("insert_waypoint")
         if isinstance(ins, Mapping):
-            waypoints |= named([ins.get("waypoint")])
+            waypoints |= _names([ins.get("waypoint")])
     for i, ev in enumerate(events):
         if not isinstance(ev, Mapping):
             continue

@@ -32,8 +32,9 @@ def load_mission(path: str | Path):
     """
     path = Path(path)
     try:
-        if path.stat().st_size > MAX_BYTES:     # before reading it whole
-            raise MissionError(path, [Problem("", f"the file is {path.stat().st_size:,} bytes; "
+        size = path.stat().st_size
+        if size > MAX_BYTES:     # before reading it whole
+            raise MissionError(path, [Problem("", f"the file is {size:,} bytes; "
                                                   f"a mission is at most {MAX_BYTES:,}")])
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:

@@ -100,7 +100,7 @@ def sight_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_
     dist = float(np.linalg.norm(goal - p))
     bound = min(speed_limit(dist), stopping_speed_fps(dist, brake_accel_fps2, lag_s)) \
         if not final else speed_limit(dist)
-    return LocalGoal(goal if not final else path[-1], bound, dist, np.nan, final, total)
+    return LocalGoal(goal, bound, dist, np.nan, final, total)     # final: goal is path[-1]
 
 
 def _terrain_clearance_ft(env: Environment, p: NDArray, terrain_clearance_ft: float) -> float:
