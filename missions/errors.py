@@ -111,6 +111,11 @@ class GoalUnreachableError(PlanningError, ValueError):
     """No node of the decomposition can connect to the goal."""
 
 
+class ModelError(PlanningError, ValueError):
+    """A step's MILP cannot be built from its inputs (unbounded relaxed rows, bad terrain
+    points): the closed loop counts the step as failed and falls back."""
+
+
 class InvalidMissionError(CtgplanError):
     """The mission parses but fails the checks before flight (``ctgplan validate``)."""
 

@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 from .ctg_cache import MapComputed
 from .lower_bound import LegBound
 from .monitor import Incursion
-from .sequencer import Transition
+from .phases import Transition
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..missions.params import Params
-from .vehicle import continuous, discretize
+from .vehicle import VNE, continuous, discretize
 
 SAT_ACCEL_H, SAT_ACCEL_Z, SAT_SPEED_Z = 1, 2, 4
 SAT_BITS = {"accel_h": SAT_ACCEL_H, "accel_z": SAT_ACCEL_Z, "speed_z": SAT_SPEED_Z}
@@ -98,12 +98,12 @@ class TruthModel:
 
     def step(self, x: NDArray, u: NDArray, d: NDArray) -> tuple[NDArray, int]:
         """The state one substep on, and the envelope's flags (0: no limit held it)."""
-        hover = float(np.hypot(x[3], x[4])) <= self.vlim_fps
+        hover = float(np.hypot(*x[VNE])) <= self.vlim_fps
         phi, gam = (self.phi_hover, self.gam_hover) if hover else (self.phi_cruise, self.gam_cruise)
         nxt = phi @ x + gam @ np.concatenate([u, d])
         if self.envelope is None:
             return nxt, 0
-        return self.envelope.hold(nxt, float(np.hypot(nxt[3], nxt[4])) <= self.vlim_fps)
+        return self.envelope.hold(nxt, float(np.hypot(*nxt[VNE])) <= self.vlim_fps)
 
 
 def _discrete(tau_h: float, tau_z: float, dt: float) -> tuple[NDArray, NDArray]:
@@ -140,3 +140,31 @@ class Wind:
             r = np.exp(-self.dt / self.tau_s)
             self.gust = r * self.gust + self.gust_fps * np.sqrt(1 - r * r) * self.rng.standard_normal(2)
         return push
+
+
+@dataclass(frozen=True)
+class Flown:
+    """The truth over one planning step: every substep's time, state, wind and envelope flags."""
+
+    t_s: NDArray             # (n,)
+    states: NDArray          # (n, 9)
+    wind_fps: NDArray        # (n, 2)
+    saturated: NDArray       # (n,) int: truth.SAT_BITS, 0 = free
+
+    @property
+    def end(self) -> NDArray:
+        return self.states[-1]
+
+
+def integrate(truth: TruthModel, wind: Wind, x: NDArray, command: NDArray, t: float,
+              dt: float) -> Flown:
+    """Fly ``command`` from ``x`` at time ``t`` for ``dt`` in ``truth.substep_s`` substeps."""
+    n = max(int(round(dt / truth.substep_s)), 1)
+    states, winds, flags = [], [], []
+    for _ in range(n):
+        winds.append(wind.velocity_fps())
+        x, held = truth.step(x, command, wind.advance())
+        states.append(x)
+        flags.append(held)
+    times = np.array([t + (i + 1) * dt / n for i in range(n)])
+    return Flown(times, np.array(states), np.array(winds), np.array(flags, dtype=int))

@@ -30,6 +30,7 @@ from ..missions.params import MilpParams, VehicleParams
 
 N, E, U, VN, VE, VU, AN, AE, AU = range(9)
 POS, VEL, ACC = slice(0, 3), slice(3, 6), slice(6, 9)
+NE, VNE, ANE = slice(0, 2), slice(3, 5), slice(6, 8)      # the horizontal parts
 N_STATES, N_INPUTS = 9, 3
 
 
@@ -128,3 +129,10 @@ class VehicleModel:
         """Hover when the horizontal speed is at most vlim (the exact norm)."""
         ax = self.axes
         return float(np.linalg.norm(x[ax:2 * ax - 1])) <= self.vlim_fps
+
+
+def vehicle_lag_s(vehicle: VehicleModel, vertical: bool = True) -> float:
+    """The vertical (or horizontal) command lag of the model, s (from its discrete pole)."""
+    k = 3 * vehicle.axes - 1 if vertical else 2 * vehicle.axes
+    alpha = float(vehicle.hover.a[k, k])
+    return float(-vehicle.dt_s / np.log(alpha)) if 0 < alpha < 1 else 0.0

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from ...missions.errors import ModelError
 from ..vehicle import Mode
 from .lp import INF, ModelBuilder
 
@@ -59,7 +60,7 @@ class BigM:
         lb, ub = self.mb.bounds()
         top, _ = row_big_m(lb, ub, cols, coefs)
         if not np.all(np.isfinite(top)):
-            raise ValueError("a relaxed row has unbounded variables: give them bounds")
+            raise ModelError("a relaxed row has unbounded variables: give them bounds")
         # a row the box already satisfies needs no M: 0 takes the binary out of it (an M
         # of 1e-6 next to O(1) coefficients gave SCIP "unresolved numerical troubles")
         m = top - rhs

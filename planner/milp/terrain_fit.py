@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ...missions.errors import ModelError
 from .formulation import Formulation, Settings
 from .lp import INF, ModelBuilder
 
@@ -68,7 +69,7 @@ def build_terrain_fit(p: TerrainFit, s: Settings = Settings()) -> Formulation:
     w, zi = np.asarray(p.w_ft, float), np.asarray(p.z_ft, float)
     n = len(w)
     if n < 2 or np.any(np.diff(w) <= 0):
-        raise ValueError("terrain points need at least two strictly increasing abscissae")
+        raise ModelError("terrain points need at least two strictly increasing abscissae")
     mb = ModelBuilder()
     dw = np.diff(w)
     if s.fast:       # exact: no fit at least as good as the tent rises above zi + F

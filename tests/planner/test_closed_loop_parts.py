@@ -29,7 +29,7 @@ from ctgplan.planner.local_goal import (
     straight_local_goal,
 )
 from ctgplan.planner.monitor import clearances, incursions
-from ctgplan.planner.sequencer import Sequencer
+from ctgplan.planner.phases import Phases
 from ctgplan.planner.truth import SAT_BITS, TruthModel, Wind
 from ctgplan.planner.vehicle import VehicleModel
 from ctgplan.terrain.dem import FlatTerrain
@@ -166,9 +166,9 @@ def test_monitor_clearances_and_incursions():
     assert [(i.at_s, i.kind, i.obstacle) for i in inc] == [(2.0, "building", "B"), (3.0, "terrain", "ground")]
 
 
-def test_events_edit_the_world_and_keep_the_sequencer_in_place():
+def test_events_edit_the_world_and_keep_the_phases_in_place():
     world = World.from_mission(load_mission(EXAMPLES / "jacksboro.yaml"))
-    seq = Sequencer(world, CtgCache())
+    seq = Phases(world)
     seq.p.phase, seq.p.index = "leg", 2                     # flying to W3
     x = np.zeros(9)
     wp = Waypoint("NEW", world.mission.waypoints[0].type, 0.0, 0.0, 100.0,

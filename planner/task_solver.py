@@ -1,22 +1,15 @@
-"""One planning step: a task from the sequencer -> built, solved and read-back MILPs.
-
-Tasks are frozen descriptions of what the step must achieve:
-
-- :class:`GoTask`: one goal (single-goal MILP, eqs. 2.1-2.33; ``stay`` for
-  hover arrivals, eq. 1.19), optionally with a vertical speed range (take-off
-  and landing rates, §4.3.1);
-- :class:`ThroughTask`: pass the goals in order (multi-waypoint MILP, §3.1);
-- :class:`ContourTask`: the terrain fit (§3.2.1) of the points along the
-  line to the local goal, then the contour MILP (§3.2.2) in that plane.
+"""Solve one step's task: build, solve and read back its MILPs, in that order.
 
 :func:`solve_task` never raises for a solver outcome: a :class:`StepPlan`
 carries every plan (for the log) and, when one succeeded, the 3-D states and
-commands over the horizon.
+commands over the horizon. A contour task is solved in the vertical plane
+through the predicted position toward the local goal (:func:`to_plane`,
+:func:`from_plane`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,66 +21,8 @@ from .milp.plan import Plan, extract
 from .milp.single_goal import SingleGoal, solve_single_goal
 from .milp.solve import SolverOptions, solve_model
 from .milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
+from .tasks import ContourTask, GoTask, StepPlan, Task, ThroughTask
 from .vehicle import VehicleModel
-
-
-@dataclass(frozen=True)
-class GoTask:
-    goal_ft: NDArray
-    max_speed_fps: float
-    margin_h_ft: float
-    margin_z_ft: float
-    stay: bool
-    vz_range_fps: tuple[float, float] | None = None
-
-
-@dataclass(frozen=True)
-class ThroughTask:
-    goals_ft: NDArray             # (n, 3)
-    max_speed_fps: float
-    margin_h_ft: float
-    margin_z_ft: float
-
-
-@dataclass(frozen=True)
-class ContourTask:
-    origin_ne_ft: NDArray         # the plane starts at the predicted position
-    direction_ne: NDArray         # unit vector toward the local goal
-    goal_w_ft: float
-    w_ft: NDArray                 # terrain points along the line
-    ground_ft: NDArray
-    height_ft: float              # above the modelled terrain
-    margin_plus_ft: float
-    margin_minus_ft: float
-    max_segments: int
-    max_speed_fps: float
-    margin_w_ft: float
-    margin_z_ft: float
-    stay: bool
-    cross_gain_per_s: float
-    center_weight: float = 0.0
-
-    @property
-    def goal_ft(self) -> NDArray:
-        ne = self.origin_ne_ft + self.goal_w_ft * self.direction_ne
-        return np.array([ne[0], ne[1], float(self.ground_ft[-1]) + self.height_ft])
-
-
-Task = GoTask | ThroughTask | ContourTask
-
-
-@dataclass(frozen=True)
-class StepPlan:
-    """What one step's solves produced: every plan, and the 3-D result when one succeeded."""
-
-    plans: tuple[Plan, ...]
-    states: NDArray | None        # (H+1, 9)
-    inputs: NDArray | None        # (H, 3)
-    message: str = ""
-
-    @property
-    def ok(self) -> bool:
-        return self.inputs is not None
 
 
 def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0: NDArray,

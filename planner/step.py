@@ -1,0 +1,194 @@
+"""One planning step (thesis §4.3.2), in order: predict -> task -> hint -> solve -> fallback.
+
+At time t, on the measured state x(t) and the command being flown:
+
+1. **predict** the state at t + dt, because the new commands can only apply
+   once the solve is done (:func:`predict`);
+2. **task**: compute the CTG maps the step needs (ahead, and the current
+   leg's), then build the task (:func:`.task_builder.build_task`); off the
+   map's window, map again from the predicted position;
+3. **hint**: the last good plan's commands, shifted to this step (warm start);
+4. **solve** the task's MILPs (:func:`.task_solver.solve_task`);
+5. **fallback** when it failed (a solver status, no route, an injected fault):
+   the rest of the last good plan, else braking to hover.
+
+:class:`PlanningStep` keeps what carries from one step to the next: the last
+good plan, the count of failures in a row and the prediction error (which the
+``auto`` local-goal rule reads). A map that cannot be computed raises its
+:class:`~ctgplan.missions.errors.CtgplanError` (the mission cannot go on); a
+model that cannot be built is a failed step (:class:`ModelError`); anything
+else is a bug and is not hidden.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..missions.errors import ModelError
+from ..missions.params import Params
+from ..terrain.world import World
+from .ctg_cache import CtgCache, MapComputed
+from .milp.formulation import Settings
+from .milp.plan import Plan
+from .milp.solve import SolverOptions
+from .phases import Phases
+from .records import SolveRecord, StepRecord
+from .task_builder import OffWindow, build_task, leg_map, map_requests, no_route
+from .task_solver import solve_task
+from .tasks import GoTask, NoTask, StepPlan, Task, task_goal, task_kind
+from .truth import TruthModel
+from .vehicle import POS, VEL, VehicleModel
+
+BRAKE_TIME_S = 2.0           # the hover fallback commands -v / BRAKE_TIME_S
+
+
+class Models:
+    """Vehicle models, truth model, solver settings and options of one parameter set."""
+
+    def __init__(self, p: Params) -> None:
+        self.params = p
+        self.vehicle = VehicleModel.from_params(p.vehicle, p.milp)
+        self.vehicle2 = VehicleModel.from_params(p.vehicle, p.milp, axes=2)
+        self.truth = TruthModel.from_params(p)
+        m = p.milp
+        self.settings = Settings(m.horizon_steps, m.polygon_sides, m.big_m, True, m.limits)
+        self.options = SolverOptions(m.solver, m.time_limit_s, m.node_limit, m.relative_gap,
+                                     m.absolute_gap, m.threads, 0)
+
+
+@dataclass(frozen=True)
+class StepResult:
+    """What one step decided: the command flown from t + dt, and why."""
+
+    t_s: float
+    predicted: NDArray            # (9,) the state at t + dt the task was built from
+    task: Task | NoTask
+    plan: StepPlan
+    command: NDArray              # (3,) flown from t + dt
+    fallback: str | None          # None, or: plan | hover
+
+    def record(self, phase: str, waypoint: str | None) -> StepRecord:
+        bound = getattr(self.task, "max_speed_fps", None)
+        return StepRecord(self.t_s, phase, waypoint, task_kind(self.task), self.predicted,
+                          task_goal(self.task), None if bound is None else float(bound),
+                          self.plan.states, tuple(_solve_record(p) for p in self.plan.plans),
+                          np.asarray(self.command, float), self.fallback, self.plan.message)
+
+
+def predict(vehicle: VehicleModel, x: NDArray, command: NDArray) -> NDArray:
+    """The state one step on under ``command`` (the planner's own model)."""
+    return vehicle.step(x, command, vehicle.is_hover(x))
+
+
+class PlanningStep:
+    """The planner of a flight, one step at a time (:meth:`plan`)."""
+
+    def __init__(self, params: Params, cache: CtgCache) -> None:
+        self.models, self.cache = Models(params), cache
+        self.last_good: tuple[int, NDArray] | None = None   # (step it was solved at, its inputs)
+        self.failures = 0             # failed steps in a row
+        self.disturbance = 0.0        # decaying peak of the one-step prediction error
+
+    def reconfigure(self, params: Params) -> None:
+        """New parameters (a set_parameters event) from the next step on."""
+        self.models = Models(params)
+
+    def plan(self, world: World, phases: Phases, x: NDArray, command: NDArray,
+             t: float, k: int) -> StepResult:
+        """Step ``k`` at time ``t`` from the measured state ``x``, flying ``command``."""
+        xp = predict(self.models.vehicle, x, command)                     # 1. predict
+        task = self._task(world, phases, xp)                              # 2. task
+        hint = self._hint(world, task, k)                                 # 3. hint
+        plan = self._solve(world, task, xp, t, hint, command)             # 4. solve
+        if plan.ok and plan.inputs is not None:
+            self.failures, self.last_good = 0, (k, plan.inputs)
+            return StepResult(t, xp, task, plan, plan.inputs[0], None)
+        self.failures += 1                                                # 5. fallback
+        fallback_command, kind = self._fallback(k, xp)
+        return StepResult(t, xp, task, plan, fallback_command, kind)
+
+    def observe(self, predicted: NDArray, measured: NDArray) -> None:
+        """The one-step prediction error, ft and ft/s (max of both): what the model misses.
+
+        Kept as a peak decaying by a fifth per step, so one gust keeps ``auto``
+        on the free disc for a few seconds.
+        """
+        err = max(float(np.linalg.norm(measured[POS] - predicted[POS])),
+                  float(np.linalg.norm(measured[VEL] - predicted[VEL])))
+        self.disturbance = max(err, 0.8 * self.disturbance)
+
+    def take_notes(self) -> list[MapComputed]:
+        """The CTG maps computed since the last call, for the log."""
+        return self.cache.take_notes()
+
+    # -- 2. task -------------------------------------------------------------------------------
+    def _sight(self, world: World) -> bool:
+        """``guidance.local_goal``: the farthest point in sight, or the thesis's free disc
+        (``auto``: in sight while the prediction error stays small)."""
+        g = world.mission.params.guidance
+        return g.local_goal == "sight" or (
+            g.local_goal == "auto" and self.disturbance <= g.sight_max_error)
+
+    def _task(self, world: World, phases: Phases, xp: NDArray) -> Task | NoTask:
+        phases.hold_point(xp, world.mission.params.guidance.rest_speed_fps)
+        for req in map_requests(world, phases, xp):
+            if not self.cache.has(world, req.waypoint):
+                self.cache.get(world, req.waypoint, req.from_ft, req.reason)
+        name = leg_map(world, phases)
+        ctg = None if name is None else self.cache.get(world, name, xp[POS], "leg")
+        vehicle, sight = self.models.vehicle, self._sight(world)
+        task = build_task(world, phases, xp, vehicle, ctg, sight)
+        if isinstance(task, OffWindow) and name is not None:
+            # off the map's window (after a detour or an event): map again from here
+            self.cache.drop(world, name)
+            ctg = self.cache.get(world, name, xp[POS], "vehicle outside the window")
+            task = build_task(world, phases, xp, vehicle, ctg, sight)
+        if isinstance(task, OffWindow):
+            return no_route(name or "?", xp)
+        return task
+
+    # -- 3. hint, 4. solve ---------------------------------------------------------------------
+    def _hint(self, world: World, task: Task | NoTask, k: int) -> NDArray | None:
+        """The last good plan's commands from this step on, the last one repeated."""
+        if not (world.mission.params.milp.warm_start and self.last_good is not None
+                and isinstance(task, GoTask)):
+            return None
+        j, inputs = self.last_good
+        shift = k - j + 1
+        if shift >= len(inputs):
+            return None
+        return np.vstack([inputs[shift:], np.repeat(inputs[-1:], shift, axis=0)])
+
+    def _solve(self, world: World, task: Task | NoTask, xp: NDArray, t: float,
+               hint: NDArray | None, command: NDArray) -> StepPlan:
+        if isinstance(task, NoTask):
+            return StepPlan((), None, None, task.reason)
+        if any(abs(t - f) < 1e-9 for f in world.mission.params.simulation.fail_solves_at_s):
+            return StepPlan((), None, None, "injected solver failure")
+        m = self.models
+        try:
+            return solve_task(task, m.vehicle, m.vehicle2, xp, m.settings, m.options, hint,
+                              m.params.guidance.hover_input_rate_weight, command)
+        except ModelError as exc:     # a model that cannot be built: this step falls back
+            return StepPlan((), None, None, f"planning error: {exc}")
+
+    # -- 5. fallback ---------------------------------------------------------------------------
+    def _fallback(self, k: int, xp: NDArray) -> tuple[NDArray, str]:
+        """The rest of the last good plan, else brake to hover (commands -v / BRAKE_TIME_S)."""
+        if self.last_good is not None:
+            j, inputs = self.last_good
+            if k - j < len(inputs):
+                return inputs[k - j].copy(), "plan"
+        veh = self.models.vehicle
+        u = -xp[VEL] / BRAKE_TIME_S
+        lim = np.array([veh.hover.max_accel_h_fps2, veh.hover.max_accel_h_fps2, veh.max_accel_z_fps2])
+        return np.clip(u, -lim, lim), "hover"
+
+
+def _solve_record(p: Plan) -> SolveRecord:
+    return SolveRecord(p.formulation, str(p.status), p.solver, float(p.objective),
+                       p.arrival_step, p.n_vars, p.n_binaries, p.n_rows, p.iterations, p.hinted,
+                       p.message, p.build_time_s, p.solve_time_s)

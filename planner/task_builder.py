@@ -1,0 +1,263 @@
+"""The step's task from the predicted state (thesis §4.3.2): pure functions.
+
+Given the phase (:class:`.phases.Progress`), the predicted state and, for a
+CTG leg, the leg's map, :func:`build_task` returns what the step must achieve;
+it reads the world and changes nothing. The maps it needs are named first by
+:func:`map_requests` (computed ahead: the fast take-off's first leg, the next
+leg's near the end of a transition) and :func:`leg_map` (the current leg's),
+so that the planning step (:mod:`.step`) computes them where it can be seen.
+
+- simple types 0, 3: straight to the waypoint; type 3 passes it on the way to
+  the next one (multi-waypoint MILP, §3.1);
+- urban and terrain types 1, 2, 6, 7: the local waypoint on the CTG map
+  (§2.4.1, or the ``sight`` rule); :data:`OFF_WINDOW` when the vehicle has
+  left the map's window (the step maps again from where it is);
+- contour types 4, 5: the terrain along the line to the local goal, for the
+  terrain fit and the contour MILP (§3.2);
+- take-off, landing stages and hold: hover goals with vertical rate ranges.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..missions.model import LandingMode, TakeoffMode, Waypoint, WaypointType
+from ..terrain.ctg import CtgMap
+from ..terrain.world import World
+from .local_goal import (
+    approach_speed_fps,
+    contour_local_goal,
+    ctg_local_goal,
+    sight_local_goal,
+    stopping_speed_fps,
+    straight_local_goal,
+)
+from .phases import Phases
+from .tasks import ContourTask, GoTask, NoTask, Task, ThroughTask
+from .vehicle import NE, VehicleModel, vehicle_lag_s
+
+
+@dataclass(frozen=True)
+class MapRequest:
+    """A CTG map the step needs: toward ``waypoint``, its window around ``from_ft``."""
+
+    waypoint: str
+    from_ft: NDArray | None
+    reason: str
+
+
+class OffWindow:
+    """The vehicle is outside the CTG map's window: map again from where it is."""
+
+
+OFF_WINDOW = OffWindow()
+
+
+def map_requests(world: World, phases: Phases, xp: NDArray) -> list[MapRequest]:
+    """Maps to compute ahead (when missing): the fast take-off's first leg; the next
+    leg's (types 5, 6, 7) within ``next_map_distance_ft`` of the current goal."""
+    m, p = world.mission, phases.p
+    if p.phase == "takeoff":
+        if m.takeoff == TakeoffMode.FAST and m.waypoints and m.waypoints[0].type.uses_ctg:
+            return [MapRequest(m.waypoints[0].name, None, "fast take-off: first leg")]
+        return []
+    wp = phases.current(world) if p.phase == "leg" else None
+    nxt = phases.next_waypoint(world) if wp is not None else None
+    if wp is None or nxt is None or not nxt.type.uses_ctg or wp.type.hover:
+        return []
+    target = world.position_ft(wp)
+    if float(np.linalg.norm(xp[NE] - target[NE])) <= m.params.guidance.next_map_distance_ft:
+        return [MapRequest(nxt.name, target, f"next map, near {wp.name}")]
+    return []
+
+
+def leg_map(world: World, phases: Phases) -> str | None:
+    """The waypoint whose CTG map the current leg flies on (urban and terrain types)."""
+    wp = phases.current(world) if phases.p.phase == "leg" else None
+    return wp.name if wp is not None and wp.type.uses_ctg else None
+
+
+def build_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
+               ctg: CtgMap | None = None, sight: bool = False) -> Task | NoTask | OffWindow:
+    """The task of the step flown from the predicted state ``xp``.
+
+    ``ctg`` is the map of :func:`leg_map` (None on other legs); ``sight`` picks
+    the farthest-point-in-sight rule instead of the thesis's free disc.
+    """
+    g = world.mission.params.guidance
+    phase = phases.p.phase
+    if phase == "hold":
+        # brake where it is (the goal moves with the vehicle until it is at rest), then
+        # hold that point
+        goal = xp[:3] if phases.p.hold_ft is None else phases.p.hold_ft
+        return GoTask(np.array(goal, float), vehicle.vlim_fps, g.hover_margin_h_ft,
+                      g.hover_margin_z_ft, True)
+    if phase == "takeoff":
+        return _takeoff_task(world, phases, vehicle)
+    if phase == "landing":
+        return _landing_task(world, phases, xp, vehicle)
+    wp = phases.current(world)
+    if wp is None:       # done: stay where we are
+        return GoTask(np.array(xp[:3]), vehicle.vlim_fps, g.hover_margin_h_ft,
+                      g.hover_margin_z_ft, True)
+    margins = (g.hover_margin_h_ft, g.hover_margin_z_ft) if wp.type.hover else \
+        (g.transition_margin_h_ft, g.transition_margin_z_ft)
+    env = wp.type.environment
+    if env == "simple":
+        return _simple_task(world, phases, wp, xp, vehicle, margins)
+    if env == "contour":
+        return _contour_task(world, wp, xp, vehicle, margins)
+    if ctg is None:
+        raise ValueError(f"the leg to {wp.name} needs its CTG map")
+    return _ctg_task(world, wp, xp, vehicle, margins, ctg, sight)
+
+
+def _reach_ft(world: World, vehicle: VehicleModel) -> float:
+    m = world.mission.params.milp
+    return m.horizon_steps * m.step_s * vehicle.max_speed_h_fps
+
+
+def _simple_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray,
+                 vehicle: VehicleModel, margins: tuple[float, float]) -> Task:
+    g, target = world.mission.params.guidance, world.position_ft(wp)
+    nxt = phases.next_waypoint(world)
+    if wp.type == WaypointType.SIMPLE_TRANSITION and nxt is not None:
+        goals = np.array([target, world.position_ft(nxt)])
+        route = float(np.linalg.norm(goals[0] - xp[:3]) + np.linalg.norm(goals[1] - goals[0]))
+        # eq. 3.21 rewards only the second arrival: with the second waypoint beyond the
+        # horizon's reach every plan passes the first "later", and the closed loop
+        # never gets there; then fly to the first alone (and pass it)
+        if route <= _reach_ft(world, vehicle):
+            return ThroughTask(goals, vehicle.speed_limit_fps(route), *margins)
+    lg = straight_local_goal(xp[:3], target, vehicle.speed_limit_fps)
+    bound = approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
+                               vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
+    return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
+
+
+def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
+              margins: tuple[float, float], ctg: CtgMap, sight: bool) -> Task | NoTask | OffWindow:
+    g, c = world.mission.params.guidance, world.mission.params.ctg
+    reach = _reach_ft(world, vehicle)
+    if sight:
+        lg = sight_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps, c.clearance_ft,
+                              c.terrain_clearance_ft, brake_accel_fps2=g.sight_brake_accel_fps2,
+                              lag_s=vehicle_lag_s(vehicle, vertical=False))
+    else:
+        lg = ctg_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
+                            c.clearance_ft, c.terrain_clearance_ft)
+    if lg is None:
+        return OFF_WINDOW
+    bound = lg.max_speed_fps
+    if wp.type.hover and sight:
+        bound = min(bound, stopping_speed_fps(lg.remaining_ft, g.sight_brake_accel_fps2,
+                                              vehicle_lag_s(vehicle, vertical=False)))
+    elif wp.type.hover:
+        bound = min(bound, approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
+                                              vehicle.speed_limit_fps))
+    if lg.final:
+        return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
+    return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False)
+
+
+def no_route(wp_name: str, xp: NDArray) -> NoTask:
+    return NoTask(f"no route on the CTG map of {wp_name} from north {xp[0]:.0f} ft, "
+                  f"east {xp[1]:.0f} ft, alt {xp[2]:.0f} ft")
+
+
+def _takeoff_task(world: World, phases: Phases, vehicle: VehicleModel) -> Task:
+    m, tp, g = world.mission, world.mission.params.takeoff, world.mission.params.guidance
+    fast = m.takeoff == TakeoffMode.FAST
+    climb, height = (tp.fast_climb_fps, tp.fast_height_ft) if fast else \
+        (tp.normal_climb_fps, tp.normal_height_ft)
+    start = phases.start_ft
+    goal = np.array([start[0], start[1], phases.start_ground_ft + height])
+    if fast:     # aim past the transition height so that the climb does not slow down
+        goal[2] += 2 * g.hover_margin_z_ft
+    return GoTask(goal, vehicle.vlim_fps, g.hover_margin_h_ft, g.hover_margin_z_ft, True,
+                  (vehicle.min_speed_z_fps, climb))
+
+
+def _landing_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel) -> Task:
+    m, lp, g = world.mission, world.mission.params.landing, world.mission.params.guidance
+    fast = m.landing == LandingMode.FAST
+    wp = m.waypoints[-1]
+    ground = float(world.terrain.height_ft(wp.north_ft, wp.east_ft))
+    st = phases.p.stage
+    descent = lp.fast_descent_fps if fast else lp.descent_fps
+    climb = lp.fast_climb_back_fps if fast else lp.climb_back_fps
+    if st == "approach":
+        height = lp.fast_approach_height_ft if fast else lp.approach_height_ft
+        goal = np.array([wp.north_ft, wp.east_ft, ground + height])
+        d = float(np.linalg.norm(goal - xp[:3]))
+        return GoTask(goal, vehicle.speed_limit_fps(d), g.hover_margin_h_ft,
+                      g.hover_margin_z_ft, True)
+    height, rate = {"descend": (lp.recentre_top_ft, (-descent, vehicle.max_speed_z_fps)),
+                    "recentre": (max(xp[2] - ground, lp.final_height_ft), (-0.1, 0.1)),
+                    "low": (lp.final_height_ft, (-descent, vehicle.max_speed_z_fps)),
+                    "climb_back": (lp.climb_back_height_ft, (-descent, climb)),
+                    "final": (0.0, (-lp.final_descent_fps, vehicle.max_speed_z_fps))}[st]
+    goal = np.array([wp.north_ft, wp.east_ft, ground + height])
+    return GoTask(goal, vehicle.vlim_fps, 1.0, 0.25, True, rate)
+
+
+def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
+                  margins: tuple[float, float]) -> Task | NoTask:
+    g, target = world.mission.params.guidance, world.position_ft(wp)
+    height = float(target[2] - world.terrain.height_ft(wp.north_ft, wp.east_ft))
+    dist = float(np.linalg.norm(xp[NE] - target[NE]))
+    if dist <= 2 * g.hover_margin_h_ft:      # at the waypoint: no plane to fly in
+        return GoTask(target, vehicle.speed_limit_fps(dist), *margins, wp.type.hover)
+    ne, final = contour_local_goal(xp, target[NE], g.contour_lookahead_ft)
+    d = (ne - xp[NE]) / np.linalg.norm(ne - xp[NE])
+    w_goal = float(np.linalg.norm(ne - xp[NE]))
+    n = max(int(np.ceil(w_goal / g.contour_sample_ft)), 1)
+    w = np.linspace(0.0, w_goal, n + 1)
+    pts = xp[NE] + np.outer(w, d)
+    ground = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
+    if np.isnan(ground).any():
+        return NoTask(f"terrain unknown along the contour line to {wp.name}")
+    mh, mz = margins if final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
+    bound = min(vehicle.speed_limit_fps(w_goal), _climb_bound_fps(world, xp, target, height, vehicle))
+    if wp.type.hover:
+        bound = min(bound, approach_speed_fps(dist, g.brake_accel_fps2, vehicle.speed_limit_fps))
+    return ContourTask(xp[NE].copy(), d, w_goal, w, ground, height,
+                       g.contour_margin_plus_ft, g.contour_margin_minus_ft,
+                       g.contour_max_segments, bound, mh, mz,
+                       final and wp.type.hover, g.contour_cross_gain_per_s,
+                       g.contour_center_weight)
+
+
+def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
+                     vehicle: VehicleModel) -> float:
+    """Contour: the speed at which the climb or descent ahead can still be flown.
+
+    Every point at distance s ahead on the line (up to contour_slope_lookahead_ft)
+    needs |dz| - margin of altitude change; at the vertical speed limit that
+    takes (|dz| - margin) / vz, so the horizontal speed is at most
+    s * vz / (|dz| - margin). The thesis's table alone lets the vehicle meet a
+    valley or a ridge of the real DEM faster than it can follow it.
+    """
+    g = world.mission.params.guidance
+    d = target[NE] - xp[NE]
+    span = min(float(np.linalg.norm(d)), g.contour_slope_lookahead_ft)
+    if span < g.contour_sample_ft:
+        return np.inf
+    s = np.arange(g.contour_sample_ft, span + 1e-9, g.contour_sample_ft)
+    pts = xp[NE] + np.outer(s, d / np.linalg.norm(d))
+    dz = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False) + height - xp[2]
+    use = g.contour_margin_use
+    need = np.where(dz > 0, dz - use * g.contour_margin_plus_ft,
+                    -dz - use * g.contour_margin_minus_ft)
+    vz = np.where(dz > 0, vehicle.max_speed_z_fps, -vehicle.min_speed_z_fps)
+    az = np.where(dz > 0, vehicle.max_accel_z_fps2, -vehicle.min_accel_z_fps2)
+    ok = np.isfinite(need) & (need > 0)
+    if not ok.any():
+        return np.inf
+    # the climb takes need / vz plus the time to reach vz at the vertical acceleration
+    # limit (and the lag): the hard limits no longer let a plan catch up beyond them
+    t_need = need[ok] / vz[ok] + vz[ok] / az[ok] + vehicle_lag_s(vehicle)
+    return max(float(np.min(s[ok] / t_need)), g.contour_min_speed_fps)
