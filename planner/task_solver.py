@@ -68,14 +68,10 @@ def _as_step(plans: tuple[Plan, ...]) -> StepPlan:
 def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
                    settings: Settings, options: SolverOptions) -> StepPlan:
     fit_f = build_terrain_fit(TerrainFit(task.w_ft, task.ground_ft, task.max_segments), settings)
-    fit_r = solve_model(fit_f.model, options)
-    m = fit_f.model
-    fit = Plan(fit_f.name, fit_r.status, fit_r.solver, None, None, None, (), fit_r.objective,
-               solve_time_s=fit_r.wall_time_s, build_time_s=fit_f.build_time_s, n_vars=m.n_vars,
-               n_binaries=m.n_binaries, n_rows=m.n_rows, message=fit_r.message)
-    if not fit.ok or fit_r.x is None:
+    fit = extract(fit_f, solve_model(fit_f.model, options))
+    if not fit.ok or fit.x is None:
         return StepPlan((fit,), None, None, f"terrain fit failed: {fit.status} {fit.message}".strip())
-    z_fit, slopes = fitted_profile(fit_f, fit_r.x)
+    z_fit, slopes = fitted_profile(fit_f, fit.x)
     w_model, z_model = breakpoints(task.w_ft, z_fit, slopes)
     d = task.direction_ne
     x2 = _to_plane(state0, task.origin_ne_ft, d)

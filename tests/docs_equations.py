@@ -24,7 +24,6 @@ TAG = re.compile(r"eq\. \(([23]\.\d+)\)")
 # What no code line implements, and why (a definition, a bound, the thesis's own text).
 NOT_IMPLEMENTED: dict[str, str] = {
     "2.6": "the text's reading of eqs. 2.2-2.5 in hover (a consequence, not a row)",
-    "3.9": "the text's case analysis of eqs. 3.7-3.8 (no row of its own)",
     "3.12": "eq. 3.11 rewritten for TimeBin1 = 0 in the text (no row of its own)",
 }
 

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...missions.model import Building, NoFlyZone
-from .blocks import BigM
+from .blocks import BigM, add_indicator_rows
 from .formulation import Formulation, Settings, VehicleVars
 from .lp import INF, ModelBuilder
 from .single_goal import SingleGoal, build_single_goal
@@ -63,13 +63,10 @@ def add_obstacle_avoidance(mb: ModelBuilder, v: VehicleVars, obstacles: list[lis
     for o, faces in enumerate(obstacles):
         b = mb.binary(f"bobs{o}", (steps, len(faces)))
         for f, face in enumerate(faces):
-            cols = pos
-            coefs = np.broadcast_to(-face.normal, pos.shape)
-            # -n.p <= -offset + M (1 - b)  ->  -n.p + M b <= -offset + M        (1.41)-(1.46)
-            m = big_m.upper(cols, coefs, -face.offset)
-            mb.rows(f"obs{o}-face{f}", np.hstack([cols, b[:, f][:, None]]),
-                    np.hstack([coefs, m[:, None]]), -INF, -face.offset + m)
-        mb.rows(f"obs{o}-any", b, 1.0, 1.0, INF)                                 # eq. (1.47)
+            # -n.p <= -offset + M (1 - b): beyond face f when b = 1             eqs. 1.41-1.46
+            add_indicator_rows(mb, f"obs{o}-face{f}", pos, np.broadcast_to(-face.normal, pos.shape),
+                               -face.offset, big_m, on=(b[:, f],), eq="1.41-1.46")
+        mb.rows(f"obs{o}-any", b, 1.0, 1.0, INF, eq="1.47")                      # eq. (1.47)
 
 
 def build_baseline(p: SingleGoal, obstacles: list[list[Face]], s: Settings = Settings()) -> Formulation:

@@ -67,9 +67,28 @@ class BigM:
         return np.where(m > 0.0, m + 1e-6, 0.0)
 
 
+def add_indicator_rows(mb: ModelBuilder, name: str, cols: NDArray, coefs: NDArray,
+                       rhs: NDArray | float, big_m: BigM, on: tuple[NDArray, ...] = (),
+                       off: tuple[NDArray, ...] = (), m: NDArray | float | None = None,
+                       eq: str | None = None) -> None:
+    """Rows ``coefs . x <= rhs + M sum_on (1 - b) + M sum_off b``: the thesis's big-M rows.
+
+    Each row holds when its ``on`` binaries are 1 and its ``off`` binaries 0 and
+    is relaxed otherwise (``on``, ``off``: one binary column per row each). M is
+    ``m`` when given (a constant or one per row), else the big-M policy's least
+    value for the row over the variable bounds (:meth:`BigM.upper`).
+    """
+    r = cols.shape[0]
+    mm = big_m.upper(cols, coefs, rhs) if m is None else np.broadcast_to(np.asarray(m, float), (r,))
+    bins = [np.broadcast_to(b, (r,))[:, None] for b in (*on, *off)]
+    ks = [mm[:, None]] * len(on) + [-mm[:, None]] * len(off)
+    mb.rows(name, np.hstack([cols, *bins]), np.hstack([coefs, *ks]), -INF,
+            rhs + mm * len(on), eq=eq)
+
+
 def add_initial_state(mb: ModelBuilder, state: NDArray, state0: NDArray) -> None:
     """Eq. (2.1): state[0, s] = state0[s]."""
-    mb.rows("init", state[0][:, None], 1.0, state0, state0)                      # eq. (2.1)
+    mb.rows("init", state[0][:, None], 1.0, state0, state0, eq="2.1")           # eq. (2.1)
 
 
 def _residual(state: NDArray, inp: NDArray, mode: Mode) -> tuple[NDArray, NDArray]:
@@ -84,6 +103,10 @@ def _residual(state: NDArray, inp: NDArray, mode: Mode) -> tuple[NDArray, NDArra
     return cols.reshape(h * n, -1), coefs.reshape(h * n, -1)
 
 
+DYNAMICS_EQS = {("hover", "upper"): "2.2", ("hover", "lower"): "2.3",
+                ("cruise", "upper"): "2.4", ("cruise", "lower"): "2.5"}
+
+
 def add_moded_dynamics(mb: ModelBuilder, state: NDArray, inp: NDArray, hov: NDArray | None,
                        hover: Mode, cruise: Mode, big_m: BigM) -> None:
     """Eqs. (2.2)-(2.5): hover dynamics where HovBin[t] = 1, cruise dynamics otherwise.
@@ -92,19 +115,17 @@ def add_moded_dynamics(mb: ModelBuilder, state: NDArray, inp: NDArray, hov: NDAr
     """
     if hov is None:
         cols, coefs = _residual(state, inp, hover)
-        mb.rows("dyn", cols, coefs, 0.0, 0.0)
+        mb.rows("dyn", cols, coefs, 0.0, 0.0, eq="2.2")   # eq. (2.2) with eq. (2.3): one mode
         return
     n = state.shape[1]
-    hb = np.repeat(hov[:-1], n)[:, None]
-    for name, mode, on in (("hover", hover, 1.0), ("cruise", cruise, 0.0)):
+    hb = np.repeat(hov[:-1], n)
+    for name, mode, on in (("hover", hover, True), ("cruise", cruise, False)):
         cols, coefs = _residual(state, inp, mode)
         for side, sign in (("upper", 1.0), ("lower", -1.0)):
-            m = big_m.upper(cols, sign * coefs, 0.0)
-            # hover: r <= K (1 - HovBin)  -> r + K HovBin <= K          eqs. (2.2), (2.3)
-            # cruise: r <= K HovBin       -> r - K HovBin <= 0          eqs. (2.4), (2.5)
-            kcoef = m if on else -m
-            mb.rows(f"dyn-{name}-{side}", np.hstack([cols, hb]),
-                    np.hstack([sign * coefs, kcoef[:, None]]), -INF, m * on)
+            # hover: r <= K (1 - HovBin), eq. (2.2), eq. (2.3); cruise: r <= K HovBin, eq. (2.4), eq. (2.5)
+            add_indicator_rows(mb, f"dyn-{name}-{side}", cols, sign * coefs, 0.0, big_m,
+                               on=(hb,) if on else (), off=() if on else (hb,),
+                               eq=DYNAMICS_EQS[name, side])
 
 
 def _projections(north: NDArray, east: NDArray, c: int) -> tuple[NDArray, NDArray]:
@@ -120,17 +141,14 @@ def add_mode_switching(mb: ModelBuilder, vn: NDArray, ve: NDArray, hov: NDArray,
                        vlim: float, c: int, big_m: BigM) -> None:
     """Eqs. (2.7)-(2.9): HovBin[t] = 1 exactly when the horizontal speed is below vlim."""
     cols, coefs = _projections(vn, ve, c)
-    hb = np.repeat(hov, c)[:, None]
-    cb = cir.reshape(-1, 1)
-    m = big_m.upper(cols, coefs, vlim)
-    mb.rows("mode-hover", np.hstack([cols, hb]), np.hstack([coefs, m[:, None]]),
-            -INF, vlim + m)                                                      # eq. (2.7)
-    m2 = big_m.upper(cols, coefs, -vlim)
-    mb.rows("mode-cruise", np.hstack([cols, cb, hb]),
-            np.hstack([coefs, -m2[:, None], -m2[:, None]]), -INF, -vlim)         # eq. (2.8)
+    hb = np.repeat(hov, c)
+    add_indicator_rows(mb, "mode-hover", cols, coefs, vlim, big_m, on=(hb,), eq="2.7")  # eq. (2.7)
+    # -v.dir_k <= -vlim + M CirBin[t, k] + M HovBin[t]: in cruise one direction exceeds vlim
+    add_indicator_rows(mb, "mode-cruise", cols, coefs, -vlim, big_m, off=(cir.ravel(), hb),
+                       eq="2.8")                                                 # eq. (2.8)
     kk = 1.0 if big_m.k is None else big_m.k      # sum CirBin <= C: M = 1 relaxes it
-    mb.rows("mode-cir", np.hstack([cir, hov[:, None]]),
-            np.hstack([np.ones(cir.shape), -np.full((len(hov), 1), kk)]), -INF, c - 1)  # eq. (2.9)
+    add_indicator_rows(mb, "mode-cir", cir, np.ones(cir.shape), c - 1, big_m, off=(hov,), m=kk,
+                       eq="2.9")                                                 # eq. (2.9)
     if big_m.k is None:
         # symmetry breaking that keeps the optimum: CirBin is irrelevant in hover, so fix
         # it to 1 there; in cruise exactly one direction carries the speed
@@ -141,8 +159,10 @@ def add_mode_switching(mb: ModelBuilder, vn: NDArray, ve: NDArray, hov: NDArray,
 
 
 def add_soft_polygon_limit(mb: ModelBuilder, name: str, north: NDArray, east: NDArray,
-                           limit: NDArray | float, slack: NDArray, c: int) -> None:
-    """Eqs. (2.10)-(2.11) and (2.15)-(2.16): polygon norm <= limit + slack, slack >= 0.
+                           limit: NDArray | float, slack: NDArray, c: int,
+                           eq: str | None = None) -> None:
+    """Eq. (2.10) (speed) and eq. (2.15) (acceleration): polygon norm <= limit + slack;
+    the slack's bound >= 0 (eq. (2.11), eq. (2.16)) is the caller's.
 
     ``limit`` is a constant or an array of variable indices (maxah[t]).
     """
@@ -151,17 +171,20 @@ def add_soft_polygon_limit(mb: ModelBuilder, name: str, north: NDArray, east: ND
     if isinstance(limit, np.ndarray) and limit.dtype.kind in "iu":
         lim = np.repeat(limit, c)[:, None]
         mb.rows(name, np.hstack([cols, sl, lim]),
-                np.hstack([coefs, -np.ones((len(cols), 1)), -np.ones((len(cols), 1))]), -INF, 0.0)
+                np.hstack([coefs, -np.ones((len(cols), 1)), -np.ones((len(cols), 1))]), -INF, 0.0,
+                eq=eq)
     else:
         mb.rows(name, np.hstack([cols, sl]), np.hstack([coefs, -np.ones((len(cols), 1))]),
-                -INF, np.repeat(np.broadcast_to(limit, north.shape), c))
+                -INF, np.repeat(np.broadcast_to(limit, north.shape), c), eq=eq)
 
 
 def add_soft_range(mb: ModelBuilder, name: str, value: NDArray, lo: float | NDArray,
-                   hi: float | NDArray, slack: NDArray) -> None:
-    """Eqs. (2.12)-(2.14) and (2.17)-(2.19): value - hi <= slack, lo - value <= slack."""
-    mb.rows(f"{name}-upper", np.stack([value, slack], 1), [1.0, -1.0], -INF, hi)
-    mb.rows(f"{name}-lower", np.stack([value, slack], 1), [-1.0, -1.0], -INF, -lo)
+                   hi: float | NDArray, slack: NDArray,
+                   eqs: tuple[str, str] | tuple[None, None] = (None, None)) -> None:
+    """value - hi <= slack, lo - value <= slack: eq. (2.12) and eq. (2.13) for the vertical
+    speed, eq. (2.17) and eq. (2.18) for the vertical acceleration (``eqs``: upper, lower)."""
+    mb.rows(f"{name}-upper", np.stack([value, slack], 1), [1.0, -1.0], -INF, hi, eq=eqs[0])
+    mb.rows(f"{name}-lower", np.stack([value, slack], 1), [-1.0, -1.0], -INF, -lo, eq=eqs[1])
 
 
 def add_moded_value(mb: ModelBuilder, name: str, value: NDArray, hov: NDArray,
@@ -169,48 +192,73 @@ def add_moded_value(mb: ModelBuilder, name: str, value: NDArray, hov: NDArray,
     """Eqs. (2.20)-(2.23): value[t] = v_hover where HovBin[t] = 1, v_cruise otherwise."""
     m = abs(v_hover - v_cruise) + 1e-6 if big_m.k is None else big_m.k
     cols = np.stack([value, hov], 1)
-    mb.rows(f"{name}-hover-upper", cols, [1.0, m], -INF, v_hover + m)            # eq. (2.20)
-    mb.rows(f"{name}-hover-lower", cols, [-1.0, m], -INF, -v_hover + m)          # eq. (2.21)
-    mb.rows(f"{name}-cruise-upper", cols, [1.0, -m], -INF, v_cruise)             # eq. (2.22)
-    mb.rows(f"{name}-cruise-lower", cols, [-1.0, -m], -INF, -v_cruise)           # eq. (2.23)
+    mb.rows(f"{name}-hover-upper", cols, [1.0, m], -INF, v_hover + m, eq="2.20")     # eq. (2.20)
+    mb.rows(f"{name}-hover-lower", cols, [-1.0, m], -INF, -v_hover + m, eq="2.21")   # eq. (2.21)
+    mb.rows(f"{name}-cruise-upper", cols, [1.0, -m], -INF, v_cruise, eq="2.22")      # eq. (2.22)
+    mb.rows(f"{name}-cruise-lower", cols, [-1.0, -m], -INF, -v_cruise, eq="2.23")    # eq. (2.23)
 
 
 def add_distance(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, pu: NDArray,
                  goal: NDArray, err_h: NDArray, err_z: NDArray, c: int) -> None:
-    """Eqs. (2.24)-(2.28): polygon distance to ``goal`` <= err_h, |dz| <= err_z."""
+    """Polygon distance to ``goal`` <= err_h (eq. (2.24)), |dz| <= err_z (eq. (2.26),
+    eq. (2.27)); the errors' bounds >= 0 (eq. (2.25), eq. (2.28)) are the caller's."""
     cols, coefs = _projections(pn, pe, c)
     s, co = polygon(c)
     g = np.tile(goal[0] * s + goal[1] * co, len(pn))
     # (g - p) . dir <= err  ->  -p . dir - err <= -g . dir
     mb.rows(f"{name}-h", np.hstack([cols, np.repeat(err_h, c)[:, None]]),
-            np.hstack([-coefs, -np.ones((len(cols), 1))]), -INF, -g)            # eq. (2.24)
-    mb.rows(f"{name}-z-upper", np.stack([pu, err_z], 1), [-1.0, -1.0], -INF, -goal[2])   # (2.26)
-    mb.rows(f"{name}-z-lower", np.stack([pu, err_z], 1), [1.0, -1.0], -INF, goal[2])     # (2.27)
+            np.hstack([-coefs, -np.ones((len(cols), 1))]), -INF, -g, eq="2.24")  # eq. (2.24)
+    mb.rows(f"{name}-z-upper", np.stack([pu, err_z], 1), [-1.0, -1.0], -INF, -goal[2],
+            eq="2.26")                                                           # eq. (2.26)
+    mb.rows(f"{name}-z-lower", np.stack([pu, err_z], 1), [1.0, -1.0], -INF, goal[2],
+            eq="2.27")                                                           # eq. (2.27)
 
 
-def add_arrival(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, pu: NDArray,
+# The thesis numbers the same arrival rows three times (horizontal, vertical upper and
+# lower, at most once):
+ARRIVAL_EQS = {
+    "single": ("2.29", "2.30", "2.31", "2.32"),     # eq. (2.29), eq. (2.30), eq. (2.31), eq. (2.32)
+    "first": ("3.1", "3.2", "3.3", None),           # eq. (3.1), eq. (3.2), eq. (3.3)
+    "second": ("3.4", "3.5", "3.6", None),          # eq. (3.4), eq. (3.5), eq. (3.6)
+    "contour": ("3.30", "3.32", "3.33", None),      # eq. (3.30), eq. (3.31), eq. (3.32), eq. (3.33)
+}
+
+
+def add_arrival(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray | None, pu: NDArray,
                 goal: NDArray, timebin: NDArray, c: int, big_m: BigM,
-                margin_h_ft: float = 0.0, margin_z_ft: float = 0.0, once: bool = True) -> None:
-    """Eqs. (2.29)-(2.32): TimeBin[t] = 1 only where the vehicle is at ``goal``.
+                margin_h_ft: float = 0.0, margin_z_ft: float = 0.0, once: bool = True,
+                eqs: str = "single") -> None:
+    """TimeBin[t] = 1 only where the vehicle is at ``goal``: eqs. (2.29)-(2.32).
 
-    Margins as eqs. (1.20)-(1.25). With ``once`` the binaries sum to at most
-    one (eq. 2.32); without, the caller adds its own logic (the stay variant).
+    eq. (2.29) horizontally (the polygon distance, or |w - goal_w| on the contour
+    plane's one horizontal axis, ``pe`` None: eq. (3.30), eq. (3.31)), eq. (2.30)
+    and eq. (2.31) vertically. Margins as eqs. (1.20)-(1.25). With ``once`` the
+    binaries sum to at most one (eq. (2.32)); without, the caller adds its own
+    logic (the stay variant). ``eqs`` names the thesis's numbering of the same
+    rows: ``single`` (§2.4.2), ``first`` and ``second`` (eq. (3.1)-(3.6), §3.1),
+    ``contour`` (eq. (3.30)-(3.33), §3.2.2).
     """
-    cols, coefs = _projections(pn, pe, c)
-    s, co = polygon(c)
-    g = np.tile(goal[0] * s + goal[1] * co, len(pn))
-    tb = np.repeat(timebin, c)[:, None]
-    m = big_m.upper(cols, -coefs, margin_h_ft - g)
-    mb.rows(f"{name}-h", np.hstack([cols, tb]), np.hstack([-coefs, m[:, None]]),
-            -INF, margin_h_ft - g + m)                                           # eq. (2.29)
-    pz = pu[:, None]
-    mz_up = big_m.upper(pz, -np.ones_like(pz, float), margin_z_ft - goal[2])
-    mz_lo = big_m.upper(pz, np.ones_like(pz, float), margin_z_ft + goal[2])
-    mb.rows(f"{name}-z-upper", np.stack([pu, timebin], 1),
-            np.stack([-np.ones(len(pu)), mz_up], 1), -INF, margin_z_ft - goal[2] + mz_up)  # (2.30)
-    mb.rows(f"{name}-z-lower", np.stack([pu, timebin], 1),
-            np.stack([np.ones(len(pu)), mz_lo], 1), -INF, margin_z_ft + goal[2] + mz_lo)   # (2.31)
-    if big_m.k is None:     # fast: no arrival where the goal is out of reach of the box
+    e_h, e_up, e_lo, e_once = ARRIVAL_EQS[eqs]
+    if pe is None:          # one horizontal axis: |w - goal_w| <= margin, two rows
+        n = len(pn)
+        for side, sign, eq in (("upper", 1.0, e_h), ("lower", -1.0, "3.31" if eqs == "contour" else e_h)):
+            add_indicator_rows(mb, f"{name}-w-{side}", pn[:, None], np.full((n, 1), sign),
+                               sign * goal[0] + margin_h_ft, big_m, on=(timebin,), eq=eq)
+        for side, sign, eq in (("upper", 1.0, e_up), ("lower", -1.0, e_lo)):
+            add_indicator_rows(mb, f"{name}-z-{side}", pu[:, None], np.full((n, 1), sign),
+                               sign * goal[2] + margin_z_ft, big_m, on=(timebin,), eq=eq)
+    else:
+        cols, coefs = _projections(pn, pe, c)
+        s, co = polygon(c)
+        g = np.tile(goal[0] * s + goal[1] * co, len(pn))
+        add_indicator_rows(mb, f"{name}-h", cols, -coefs, margin_h_ft - g, big_m,
+                           on=(np.repeat(timebin, c),), eq=e_h)                  # eq. (2.29)
+        pz, ones = pu[:, None], np.ones((len(pu), 1))
+        add_indicator_rows(mb, f"{name}-z-upper", pz, -ones, margin_z_ft - goal[2], big_m,
+                           on=(timebin,), eq=e_up)                               # eq. (2.30)
+        add_indicator_rows(mb, f"{name}-z-lower", pz, ones, margin_z_ft + goal[2], big_m,
+                           on=(timebin,), eq=e_lo)                               # eq. (2.31)
+    if big_m.k is None and pe is not None:   # fast: no arrival where the box cannot reach
         lb, ub = mb.bounds()
         mh, mz = margin_h_ft + 1e-6, margin_z_ft + 1e-6
         out = ((goal[0] < lb[pn] - mh) | (goal[0] > ub[pn] + mh)
@@ -218,7 +266,7 @@ def add_arrival(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, pu: NDArr
                | (goal[2] < lb[pu] - mz) | (goal[2] > ub[pu] + mz))
         mb.tighten_upper(timebin, np.where(out, 0.0, 1.0))
     if once:
-        mb.rows(f"{name}-once", timebin[None, :], 1.0, -INF, 1.0)               # eq. (2.32)
+        mb.rows(f"{name}-once", timebin[None, :], 1.0, -INF, 1.0, eq=e_once)    # eq. (2.32)
 
 
 def add_stay(mb: ModelBuilder, name: str, timebin: NDArray) -> None:

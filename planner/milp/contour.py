@@ -21,15 +21,14 @@ the pull is soft and the band itself keeps the exact segment logic).
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import BigM, add_stay
-from .formulation import Formulation, Settings, add_vehicle, arrival_weights, scaled
+from .blocks import BigM, add_arrival, add_indicator_rows, add_stay
+from .formulation import Formulation, Settings, add_vehicle, finish_build, start_build
 from .lp import INF, ModelBuilder
 
 
@@ -53,43 +52,32 @@ class Contour:
 
 
 def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
-    t0 = time.perf_counter()
     if p.vehicle.axes != 2:
         raise ValueError("contour flight needs the two-axis (w, z) vehicle model")
     h, k = s.horizon, s.big_m
-    mb = ModelBuilder()
-    big_m = BigM(mb, None if s.derived_big_m else k)
+    b = start_build(s)
+    mb, big_m = b.mb, b.big_m
     vmax = p.vehicle.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m)
     w, z = v.state[:, 0], v.state[:, 1]
     gw, gz = float(p.goal_wz[0]), float(p.goal_wz[1])
     timebin = mb.binary("TimeBin", h + 1)
-    for name, var, g, margin in (("arrive-w", w, gw, p.margin_w_ft), ("arrive-z", z, gz, p.margin_z_ft)):
-        for side, sign in (("upper", 1.0), ("lower", -1.0)):
-            m = big_m.upper(var[:, None], np.full((h + 1, 1), sign), sign * g + margin)
-            mb.rows(f"{name}-{side}", np.stack([var, timebin], 1),
-                    np.stack([np.full(h + 1, sign), m], 1), -INF, sign * g + margin + m)  # (3.30)-(3.33)
+    add_arrival(mb, "arrive", w, None, z, np.array([gw, 0.0, gz]), timebin, s.polygon_sides,
+                big_m, p.margin_w_ft, p.margin_z_ft, once=not p.stay, eqs="contour")  # eqs. 3.30-3.33
     if p.stay:
         add_stay(mb, "stay", timebin)                                            # eq. (1.19)
-    else:
-        mb.rows("arrive-once", timebin[None, :], 1.0, -INF, 1.0)
     werr = mb.var("werr", h + 1, 0.0)
-    mb.rows("werr-upper", np.stack([w, werr], 1), [1.0, -1.0], -INF, gw)         # eq. (3.34)
-    mb.rows("werr-lower", np.stack([w, werr], 1), [-1.0, -1.0], -INF, -gw)       # eq. (3.35)
+    mb.rows("werr-upper", np.stack([w, werr], 1), [1.0, -1.0], -INF, gw, eq="3.34")    # eq. (3.34)
+    mb.rows("werr-lower", np.stack([w, werr], 1), [-1.0, -1.0], -INF, -gw, eq="3.35")  # eq. (3.35)
     zplus = mb.var("zplus", h + 1, 0.0)
     zminus = mb.var("zminus", h + 1, 0.0)
-    _add_segments(mb, p, w, z, zplus, zminus, big_m, h)                          # (3.36)-(3.46)
-    wts = arrival_weights(h, k)
-    mb.offset += float(wts.sum())
-    mb.minimize(timebin, -wts)                                                   # eq. (3.47)
-    mb.minimize(werr, 1.0)
+    _add_segments(mb, p, w, z, zplus, zminus, big_m, h)                          # eqs. 3.36-3.46
+    mb.minimize(werr, 1.0)                                                       # eq. (3.47)
     mb.minimize(zminus, k * h if p.c1 is None else p.c1)
     mb.minimize(zplus, k * h if p.c2 is None else p.c2)
     if p.center_weight > 0:
         _add_center(mb, p, z, h)
-    scale = 1.0 / k if s.fast else 1.0
-    return Formulation("contour", scaled(mb, scale), scale, h, s.fast, time.perf_counter() - t0,
-                       p.vehicle, np.asarray(p.state0, float))
+    return finish_build(b, "contour", timebin, p.vehicle, p.state0)
 
 
 def _add_center(mb: ModelBuilder, p: Contour, z: NDArray, h: int) -> None:
@@ -111,7 +99,7 @@ def _add_segments(mb: ModelBuilder, p: Contour, w: NDArray, z: NDArray, zplus: N
     npt = len(wi)
     alpha = np.diff(zi) / np.diff(wi)
     wbin = mb.binary("wBin", (h + 1, npt + 1))
-    mb.rows("wbin-one", wbin, 1.0, 1.0, 1.0)                                     # eq. (3.40)
+    mb.rows("wbin-one", wbin, 1.0, 1.0, 1.0, eq="3.40")                          # eq. (3.40)
     if big_m.k is None:     # fast: a piece the vehicle cannot be over at step t is excluded
         lb, ub = mb.bounds()
         w_lo, w_hi = lb[w][:, None], ub[w][:, None]
@@ -120,26 +108,29 @@ def _add_segments(mb: ModelBuilder, p: Contour, w: NDArray, z: NDArray, zplus: N
         mb.tighten_upper(wbin, np.where((w_hi < left) | (w_lo > right), 0.0, 1.0))
     ones = np.ones(h + 1)
 
-    def located(name: str, i: int, sign: float, bound: float) -> None:
+    def located(name: str, i: int, sign: float, bound: float, eq: str) -> None:
         # sign * w <= sign * bound + M (1 - wBin[t, i])
-        m = big_m.upper(w[:, None], np.full((h + 1, 1), sign), sign * bound)
-        mb.rows(name, np.stack([w, wbin[:, i]], 1), np.stack([sign * ones, m], 1),
-                -INF, sign * bound + m)
+        add_indicator_rows(mb, name, w[:, None], np.full((h + 1, 1), sign), sign * bound, big_m,
+                           on=(wbin[:, i],), eq=eq)
 
-    located("w-before", 0, 1.0, wi[0])                                           # eq. (3.36)
+    located("w-before", 0, 1.0, wi[0], "3.36")                                   # eq. (3.36)
     for i in range(npt - 1):
-        located(f"w-seg{i + 1}-after", i + 1, -1.0, wi[i])                      # eq. (3.37)
-        located(f"w-seg{i + 1}-before", i + 1, 1.0, wi[i + 1])                  # eq. (3.38)
-    located("w-after", npt, -1.0, wi[-1])                                        # eq. (3.39)
+        located(f"w-seg{i + 1}-after", i + 1, -1.0, wi[i], "3.37")              # eq. (3.37)
+        located(f"w-seg{i + 1}-before", i + 1, 1.0, wi[i + 1], "3.38")          # eq. (3.38)
+    located("w-after", npt, -1.0, wi[-1], "3.39")                                # eq. (3.39)
     # reference on piece i: r(w) = a_i w + b_i (flat before the first and after the last point)
     slopes = np.concatenate([[0.0], alpha, [0.0]])
     offsets = np.concatenate([[zi[0]], zi[:-1] - alpha * wi[:-1], [zi[-1]]])
+    last = len(slopes) - 1
     for i, (a, b) in enumerate(zip(slopes, offsets)):
-        for name, sign, err, margin in (("excess", 1.0, zplus, p.margin_plus_ft),
-                                        ("shortage", -1.0, zminus, p.margin_minus_ft)):
-            # sign (z - a w - b) - err <= margin + M (1 - wBin[t, i])     eqs. (3.41)-(3.46)
+        # eq. (3.41), eq. (3.42) before the first point; eq. (3.43), eq. (3.44) over a
+        # segment; eq. (3.45), eq. (3.46) after the last point
+        eqs = ("3.41", "3.42") if i == 0 else ("3.45", "3.46") if i == last else ("3.43", "3.44")
+        for name, sign, err, margin, eq in (("excess", 1.0, zplus, p.margin_plus_ft, eqs[0]),
+                                            ("shortage", -1.0, zminus, p.margin_minus_ft, eqs[1])):
+            # sign (z - a w - b) - err <= margin + M (1 - wBin[t, i])
             cols = np.stack([z, w, err], 1)
             coefs = np.stack([sign * ones, -sign * a * ones, -ones], 1)
             m = big_m.upper(cols[:, :2], coefs[:, :2], margin + sign * b)
-            mb.rows(f"{name}-seg{i}", np.hstack([cols, wbin[:, i][:, None]]),
-                    np.hstack([coefs, m[:, None]]), -INF, margin + sign * b + m)
+            add_indicator_rows(mb, f"{name}-seg{i}", cols, coefs, margin + sign * b, big_m,
+                               on=(wbin[:, i],), m=m, eq=eq)

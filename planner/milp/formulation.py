@@ -9,6 +9,7 @@ of axes (3 in space, 2 in the contour plane). The goal-specific parts
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -265,36 +266,38 @@ def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_
     hov_all = mb.binary("HovBin", h + 1) if moded_dynamics else None
     hov = hov_all if hov_all is not None else (mb.binary("HovBin", len(idx)) if len(idx) else None)
     add_initial_state(mb, state, x0)                                             # eq. (2.1)
-    add_moded_dynamics(mb, state, inp, hov_all, vehicle.hover, vehicle.cruise, big_m)  # (2.2)-(2.5)
+    add_moded_dynamics(mb, state, inp, hov_all, vehicle.hover, vehicle.cruise, big_m)
     vel_h = [state[:, ax + i] for i in range(ax - 1)]
     acc_h = [state[:, 2 * ax + i] for i in range(ax - 1)]
     vz, az = state[:, 2 * ax - 1], state[:, 3 * ax - 1]
     k = s.big_m
-    vherr = mb.var("vherr", h + 1, 0.0)
-    vzerr = mb.var("vzerr", h + 1, 0.0)
+    vherr = mb.var("vherr", h + 1, 0.0)                                           # eq. (2.11)
+    vzerr = mb.var("vzerr", h + 1, 0.0)                                           # eq. (2.14)
     # physical limits: no acceleration slack after the start state (hard limits)
     a_slack_ub = np.r_[np.inf, np.zeros(h)] if s.physical else np.inf
-    aherr = mb.var("aherr", h + 1, 0.0, a_slack_ub)
-    azerr = mb.var("azerr", h + 1, 0.0, a_slack_ub)
+    aherr = mb.var("aherr", h + 1, 0.0, a_slack_ub)                              # eq. (2.16)
+    azerr = mb.var("azerr", h + 1, 0.0, a_slack_ub)                              # eq. (2.19)
     scale = polygon_scale(vehicle, s)
     v_h, vz_lo, vz_hi = speed_bounds(vehicle, x0, max_speed_h_fps, s)
     free = np.setdiff1d(np.arange(h + 1), idx)
     if len(idx) and hov is not None:
         cir = mb.binary("CirBin", (len(idx), s.polygon_sides))
         _add_mode_switch(mb, [v[idx] for v in vel_h], hov, cir, vehicle.vlim_fps,
-                         s.polygon_sides, big_m)                                 # (2.7)-(2.9)
+                         s.polygon_sides, big_m)                                 # eqs. 2.7-2.9
         maxah = mb.var("maxah", len(idx), 0.0, scale * max(vehicle.hover.max_accel_h_fps2,
                                                            vehicle.cruise.max_accel_h_fps2))
         add_moded_value(mb, "maxah", maxah, hov, scale * vehicle.hover.max_accel_h_fps2,
-                        scale * vehicle.cruise.max_accel_h_fps2, big_m)          # (2.20)-(2.23)
+                        scale * vehicle.cruise.max_accel_h_fps2, big_m)          # eqs. 2.20-2.23
         _add_limit(mb, "amax-h-moded", [a[idx] for a in acc_h], maxah, aherr[idx],
-                   s.polygon_sides)                                              # (2.15)-(2.16)
+                   s.polygon_sides, "2.15")                                      # eq. (2.15)
     if len(free):
         _add_limit(mb, "amax-h", [a[free] for a in acc_h],
-                   scale * _free_accel_limit(vehicle, x0, free, s), aherr[free], s.polygon_sides)
-    _add_limit(mb, "vmax-h", vel_h, scale * v_h, vherr, s.polygon_sides)          # (2.10)-(2.11)
-    add_soft_range(mb, "vmax-z", vz, vz_lo, vz_hi, vzerr)                        # (2.12)-(2.14)
-    add_soft_range(mb, "amax-z", az, vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2, azerr)  # (2.17)-(2.19)
+                   scale * _free_accel_limit(vehicle, x0, free, s), aherr[free], s.polygon_sides,
+                   "2.15")
+    _add_limit(mb, "vmax-h", vel_h, scale * v_h, vherr, s.polygon_sides, "2.10")  # eq. (2.10)
+    add_soft_range(mb, "vmax-z", vz, vz_lo, vz_hi, vzerr, ("2.12", "2.13"))      # eq. (2.12), eq. (2.13)
+    add_soft_range(mb, "amax-z", az, vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2, azerr,
+                   ("2.17", "2.18"))                                             # eq. (2.17), eq. (2.18)
     for name, var in (("vherr", vherr), ("vzerr", vzerr), ("aherr", aherr), ("azerr", azerr)):
         mb.minimize(var, WEIGHTS[name] * k)                                      # eq. (2.33)
     uabs = mb.var("uabs", (h, ax), 0.0)
@@ -326,8 +329,8 @@ def _add_mode_switch(mb, vel_h, hov, cir, vlim, c, big_m) -> None:
     add_mode_switching(mb, vel_h[0], _east(mb, vel_h), hov, cir, vlim, c, big_m)  # (2.7)-(2.9)
 
 
-def _add_limit(mb, name, comps, limit, slack, c) -> None:
-    add_soft_polygon_limit(mb, name, comps[0], _east(mb, comps), limit, slack, c)
+def _add_limit(mb, name, comps, limit, slack, c, eq) -> None:
+    add_soft_polygon_limit(mb, name, comps[0], _east(mb, comps), limit, slack, c, eq)
 
 
 def _zero_column(mb: ModelBuilder) -> int:
@@ -356,3 +359,36 @@ def scaled(mb: ModelBuilder, scale: float) -> MilpModel:
     if scale == 1.0:
         return model
     return replace(model, c=model.c * scale, offset=model.offset * scale)
+
+
+@dataclass
+class Build:
+    """A formulation being built: the model, its big-M policy and the build clock.
+
+    Every formulation is :func:`start_build` -> its blocks -> :func:`finish_build`.
+    """
+
+    mb: ModelBuilder
+    big_m: BigM
+    settings: Settings
+    t0: float
+
+
+def start_build(s: Settings) -> Build:
+    """A new model; big-M per row from the bounds (fast, physical limits) or the thesis's K."""
+    mb = ModelBuilder()
+    return Build(mb, BigM(mb, None if s.derived_big_m else s.big_m), s, time.perf_counter())
+
+
+def finish_build(b: Build, name: str, timebin: NDArray, vehicle: VehicleModel, state0: NDArray,
+                 moded_steps: tuple[int, ...] = ()) -> Formulation:
+    """Add the minimum-time term sum_t K (H + 1 - t) (1 - TimeBin[t]) of eq. (2.33)
+    (also the first term of eq. (3.21) and eq. (3.47)) and freeze the model; the fast
+    build divides the objective by K."""
+    s, mb = b.settings, b.mb
+    w = arrival_weights(s.horizon, s.big_m)
+    mb.offset += float(w.sum())
+    mb.minimize(timebin, -w)
+    scale = 1.0 / s.big_m if s.fast else 1.0
+    return Formulation(name, scaled(mb, scale), scale, s.horizon, s.fast,
+                       time.perf_counter() - b.t0, vehicle, np.asarray(state0, float), moded_steps)

@@ -4,8 +4,10 @@ Variables are declared in named blocks of any shape and come back as integer
 index arrays of that shape; constraints are added a block at a time as
 ``lo <= sum_k coefs[r, k] * x[cols[r, k]] <= hi`` with (R, K) arrays, so a
 whole family of thesis constraints (``dyn-hover-upper[t, s]`` for every t and
-s) is one numpy call. ``freeze`` returns the immutable :class:`MilpModel`
-(a CSR matrix and bounds) that every solver backend reads.
+s) is one numpy call. A row block names the thesis equation it implements
+(``eq="2.12"``), so a violated row reads ``vmax-z-upper[3] (eq. 2.12)``.
+``freeze`` returns the immutable :class:`MilpModel` (a CSR matrix and bounds)
+that every solver backend reads.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ class MilpModel:
     offset: float
     var_blocks: Mapping[str, tuple[int, tuple[int, ...]]]
     row_blocks: Mapping[str, tuple[int, int]]
+    row_eqs: Mapping[str, str] = field(default_factory=dict)   # row block -> thesis equation
 
     @property
     def n_vars(self) -> int:
@@ -65,9 +68,11 @@ class MilpModel:
         raise IndexError(j)
 
     def row_name(self, i: int) -> str:
+        """``block[k]``, with the thesis equation when the block names one: ``(eq. 2.12)``."""
         for name, (start, count) in self.row_blocks.items():
             if start <= i < start + count:
-                return f"{name}[{i - start}]"
+                eq = self.row_eqs.get(name)
+                return f"{name}[{i - start}]" + (f" (eq. {eq})" if eq else "")
         raise IndexError(i)
 
     def violations(self, x: NDArray, tol: float = 1e-6) -> list[str]:
@@ -95,6 +100,7 @@ class ModelBuilder:
     _n: int = 0
     _rows: list = field(default_factory=list)
     _row_blocks: dict = field(default_factory=dict)
+    _row_eqs: dict = field(default_factory=dict)
     _m: int = 0
     _obj_cols: list = field(default_factory=list)
     _obj_coefs: list = field(default_factory=list)
@@ -138,8 +144,13 @@ class ModelBuilder:
         return self.var(name, shape, 0.0, 1.0, integer=True)
 
     def rows(self, name: str, cols: ArrayLike, coefs: ArrayLike, lo: ArrayLike = -INF,
-             hi: ArrayLike = INF) -> None:
-        """Rows ``lo <= sum_k coefs[r, k] x[cols[r, k]] <= hi``; arrays broadcast to (R, K)."""
+             hi: ArrayLike = INF, eq: str | None = None) -> None:
+        """Rows ``lo <= sum_k coefs[r, k] x[cols[r, k]] <= hi``; arrays broadcast to (R, K).
+
+        ``eq``: the thesis equation the block implements (for messages and the docs).
+        """
+        if eq is not None:
+            self._row_eqs[name] = eq
         cols, coefs = np.broadcast_arrays(np.atleast_2d(cols), np.atleast_2d(coefs))
         r = cols.shape[0]
         lo = np.broadcast_to(np.asarray(lo, float), (r,))
@@ -187,4 +198,5 @@ class ModelBuilder:
         return MilpModel(a, row_lo, row_hi, np.concatenate(self._lb) if n else np.zeros(0),
                          np.concatenate(self._ub) if n else np.zeros(0),
                          np.concatenate(self._int) if n else np.zeros(0, bool), c,
-                         float(self.offset), dict(self._vars), dict(self._row_blocks))
+                         float(self.offset), dict(self._vars), dict(self._row_blocks),
+                         dict(self._row_eqs))

@@ -17,15 +17,14 @@ and a tighter relaxation.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import BigM, _projections, add_arrival, polygon
-from .formulation import Formulation, Settings, add_vehicle, arrival_weights, scaled
+from .blocks import BigM, _projections, add_arrival, add_indicator_rows, polygon
+from .formulation import Formulation, Settings, add_vehicle, finish_build, start_build
 from .lp import INF, ModelBuilder
 
 
@@ -44,40 +43,36 @@ def timebin_name(i: int) -> str:
 
 
 def build_multi_waypoint(p: MultiWaypoint, s: Settings = Settings()) -> Formulation:
-    t0 = time.perf_counter()
     goals = np.atleast_2d(np.asarray(p.goals_ft, float))
     n_goals, h, c, k = len(goals), s.horizon, s.polygon_sides, s.big_m
-    mb = ModelBuilder()
-    big_m = BigM(mb, None if s.derived_big_m else k)
+    b = start_build(s)
+    mb, big_m = b.mb, b.big_m
     vmax = p.vehicle.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m)
     pn, pe, pu = v.state[:, 0], v.state[:, 1], v.state[:, 2]
     tbs = [mb.binary(timebin_name(i), h + 1) for i in range(n_goals)]
     nonarr = mb.binary("nonarr", n_goals)
-    xyerr = mb.var("XYerr", (), 0.0)
-    zerr = mb.var("Zerr", (), 0.0)
+    xyerr = mb.var("XYerr", (), 0.0)                                            # eq. (3.14)
+    zerr = mb.var("Zerr", (), 0.0)                                              # eq. (3.17)
     for i, (g, tb) in enumerate(zip(goals, tbs)):
-        add_arrival(mb, f"arrive{i + 1}", pn, pe, pu, g, tb, c, big_m,
-                    p.margin_h_ft, p.margin_z_ft)                                # (3.1)-(3.6)
+        add_arrival(mb, f"arrive{i + 1}", pn, pe, pu, g, tb, c, big_m, p.margin_h_ft,
+                    p.margin_z_ft, eqs="first" if i == 0 else "second")          # eqs. 3.1-3.6
         m1 = 1.0 if s.fast else k
         mb.rows(f"nonarr{i + 1}-none", np.append(tb, nonarr[i])[None, :],
-                np.append(np.full(h + 1, m1), 1.0)[None, :], 1.0, INF)          # eq. (3.7)
-        mb.rows(f"nonarr{i + 1}-some", np.stack([np.full(h + 1, nonarr[i]), tb], 1),
-                [1.0, m1], -INF, m1)                                             # eq. (3.8)
+                np.append(np.full(h + 1, m1), 1.0)[None, :], 1.0, INF,
+                eq="3.7" if i == 0 else "3.9")                                  # eq. (3.7), eq. (3.9)
+        # nonarr_i <= M (1 - TimeBin_i[t]): reached at some step -> not "not reached"
+        add_indicator_rows(mb, f"nonarr{i + 1}-some", np.full((h + 1, 1), nonarr[i]),
+                           np.ones((h + 1, 1)), 0.0, big_m, on=(tb,), m=m1,
+                           eq="3.8" if i == 0 else "3.10")                      # eq. (3.8), eq. (3.10)
     for i in range(n_goals - 1):
         _add_order(mb, f"order{i + 1}", tbs[i], tbs[i + 1], h, s.fast)          # eq. (3.11)
-    _add_end_distance(mb, v.state[h], goals, nonarr, xyerr, zerr, c, big_m, k)   # (3.13)-(3.20)
-    w = arrival_weights(h, k)
-    mb.offset += float(w.sum())
-    mb.minimize(tbs[-1], -w)                                                     # eq. (3.21)
+    _add_end_distance(mb, v.state[h], goals, nonarr, xyerr, zerr, c, big_m)      # eqs. 3.13-3.20
     if n_goals > 1:
-        mb.minimize(nonarr[:-1], k)
-    mb.minimize(xyerr, 1.0)
+        mb.minimize(nonarr[:-1], k)                                              # eq. (3.21)
+    mb.minimize(xyerr, 1.0)                                                      # eq. (3.21)
     mb.minimize(zerr, 10.0)
-    scale = 1.0 / k if s.fast else 1.0
-    return Formulation("multi_waypoint", scaled(mb, scale), scale, h, s.fast,
-                       time.perf_counter() - t0,
-                       p.vehicle, np.asarray(p.state0, float))
+    return finish_build(b, "multi_waypoint", tbs[-1], p.vehicle, p.state0)
 
 
 def _add_order(mb: ModelBuilder, name: str, first: NDArray, second: NDArray, h: int,
@@ -86,29 +81,36 @@ def _add_order(mb: ModelBuilder, name: str, first: NDArray, second: NDArray, h: 
     if not fast:
         w = 2.0 ** (h + 1 - np.arange(h + 1))
         mb.rows(name, np.concatenate([second, first])[None, :],
-                np.concatenate([w, -w])[None, :], -INF, 0.0)                    # eq. (3.11)
+                np.concatenate([w, -w])[None, :], -INF, 0.0, eq="3.11")         # eq. (3.11)
         return
     tri = np.tril(np.ones((h + 1, h + 1)))
     cols = np.concatenate([np.broadcast_to(second, (h + 1, h + 1)),
                            np.broadcast_to(first, (h + 1, h + 1))], axis=1)
-    mb.rows(name, cols, np.concatenate([tri, -tri], axis=1), -INF, 0.0)
+    mb.rows(name, cols, np.concatenate([tri, -tri], axis=1), -INF, 0.0, eq="3.11")
 
 
 def _add_end_distance(mb: ModelBuilder, last: NDArray, goals: NDArray, nonarr: NDArray,
-                      xyerr: NDArray, zerr: NDArray, c: int, big_m: BigM, k: float) -> None:
-    """Eqs. (3.13)-(3.20): XYerr, Zerr = distance at H to the first waypoint not reached."""
+                      xyerr: NDArray, zerr: NDArray, c: int, big_m: BigM) -> None:
+    """XYerr, Zerr = distance at H to the first waypoint not reached.
+
+    Waypoint 1: eq. (3.13), eq. (3.15), eq. (3.16) (relaxed unless nonarr_1);
+    waypoint i > 1: eq. (3.18), eq. (3.19), eq. (3.20) (relaxed unless nonarr_i and
+    every earlier one reached).
+    """
     cols, coefs = _projections(np.array([last[0]]), np.array([last[1]]), c)
     s, co = polygon(c)
     for i, g in enumerate(goals):
         gd = g[0] * s + g[1] * co
-        relax = [nonarr[i]] + list(nonarr[:i])        # K (1 - nonarr_i) + K sum_{j<i} nonarr_j
-        # -p.dir - XYerr + M nonarr_i - M sum_{j<i} nonarr_j <= -g.dir + M
+        on, off = (np.full(c, nonarr[i]),), tuple(np.full(c, j) for j in nonarr[:i])
+        # -p.dir - XYerr <= -g.dir + M (1 - nonarr_i) + M sum_{j<i} nonarr_j
+        rc = np.hstack([cols, np.full((c, 1), xyerr)])
+        rk = np.hstack([-coefs, -np.ones((c, 1))])
         m = big_m.upper(cols, -coefs, -gd)
-        rc = np.hstack([cols, np.full((c, 1), xyerr), np.tile(relax, (c, 1))])
-        rk = np.hstack([-coefs, -np.ones((c, 1)), m[:, None], -np.repeat(m[:, None], i, 1)])
-        mb.rows(f"enddist{i + 1}-h", rc, rk, -INF, -gd + m)                     # (3.13), (3.18)
-        for side, sign in (("upper", -1.0), ("lower", 1.0)):
+        add_indicator_rows(mb, f"enddist{i + 1}-h", rc, rk, -gd, big_m, on=on, off=off, m=m,
+                           eq="3.13" if i == 0 else "3.18")                    # eq. (3.13), eq. (3.18)
+        for side, sign, eq in (("upper", -1.0, ("3.15", "3.19")), ("lower", 1.0, ("3.16", "3.20"))):
             mz = big_m.upper(np.array([[last[2]]]), np.array([[sign]]), sign * g[2])
-            rcz = np.array([[last[2], zerr] + relax])
-            rkz = np.array([[sign, -1.0, mz[0]] + [-mz[0]] * i])
-            mb.rows(f"enddist{i + 1}-z-{side}", rcz, rkz, -INF, sign * g[2] + mz[0])  # (3.15)-(3.20)
+            add_indicator_rows(mb, f"enddist{i + 1}-z-{side}", np.array([[last[2], zerr]]),
+                               np.array([[sign, -1.0]]), sign * g[2], big_m,
+                               on=(nonarr[i:i + 1],), off=tuple(nonarr[j:j + 1] for j in range(i)),
+                               m=mz, eq=eq[0] if i == 0 else eq[1])   # eq. (3.15), eq. (3.16), eq. (3.19), eq. (3.20)

@@ -71,7 +71,8 @@ def _hover(f: Formulation, m, x: NDArray, states: NDArray) -> NDArray | None:
 
 
 def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] | None = None) -> Plan:
-    """Read states, inputs, modes, arrivals and objective terms from a solve result.
+    """Read states, inputs, modes, arrivals and objective terms from a solve result
+    (every formulation's: a model without a vehicle has no states, inputs or modes).
 
     ``arrival_blocks`` default: every TimeBin block of the model, in order
     (``TimeBin`` for one goal, ``TimeBin1``, ``TimeBin2``, ... for several).
@@ -90,6 +91,10 @@ def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] | No
     for name in arrival_blocks:
         tb = m.block(x, name) > 0.5
         arrivals.append(int(np.argmax(tb)) if tb.any() else None)
+    terms = _terms(f, x)
+    if "state" not in m.var_blocks:       # a model without a vehicle (the terrain fit)
+        return Plan(states=None, inputs=None, hover=None, arrival_steps=tuple(arrivals),
+                    objective=m.objective(x) / f.scale, terms=terms, x=x, **common)
     inputs = m.block(x, "input")
     states = m.block(x, "state")
     hover = _hover(f, m, x, states)
@@ -98,13 +103,17 @@ def extract(f: Formulation, r: SolveResult, arrival_blocks: tuple[str, ...] | No
         # states are the model's own response to its inputs in the chosen (rounded) modes
         modes = hover if hover is not None else np.ones(len(states), bool)
         states = f.vehicle.simulate(f.state0, inputs, modes)
-    terms = {}
-    for name, (start, shape) in m.var_blocks.items():
-        size = int(np.prod(shape))
-        contrib = float(m.c[start:start + size] @ x[start:start + size]) / f.scale
-        if m.c[start:start + size].any():
-            terms[name] = contrib
-    terms["offset"] = m.offset / f.scale
     return Plan(states=states, inputs=inputs, hover=hover,
                 arrival_steps=tuple(arrivals), objective=m.objective(x) / f.scale, terms=terms,
                 x=x, **common)
+
+
+def _terms(f: Formulation, x: NDArray) -> dict[str, float]:
+    """The thesis's objective split by variable block (and the constant offset)."""
+    m, terms = f.model, {}
+    for name, (start, shape) in m.var_blocks.items():
+        size = int(np.prod(shape))
+        if m.c[start:start + size].any():
+            terms[name] = float(m.c[start:start + size] @ x[start:start + size]) / f.scale
+    terms["offset"] = m.offset / f.scale
+    return terms

@@ -12,26 +12,24 @@ ends the plan at rest.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import BigM, add_arrival, add_distance, add_input_rate, add_stay, polygon, polygon_norm
+from .blocks import add_arrival, add_distance, add_input_rate, add_stay, polygon, polygon_norm
 from .formulation import (
     Formulation,
     Settings,
     add_vehicle,
-    arrival_weights,
+    finish_build,
     hover_flags,
     input_bound,
     polygon_scale,
-    scaled,
     speed_bounds,
+    start_build,
 )
-from .lp import ModelBuilder
 from .plan import Plan, extract
 from .solve import SolveResult, SolveStatus, solve_model
 
@@ -59,19 +57,18 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
     ``lazy_steps``: the steps that carry mode binaries in the fast build when
     only the acceleration limits depend on the mode (see ``solve_single_goal``).
     """
-    t0 = time.perf_counter()
-    mb = ModelBuilder()
-    big_m = BigM(mb, None if s.derived_big_m else s.big_m)
+    b = start_build(s)
+    mb, big_m = b.mb, b.big_m
     vmax = p.vehicle.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     v = add_vehicle(mb, p.vehicle, np.asarray(p.state0, float), vmax, s, big_m, lazy_steps)
     h, c = s.horizon, s.polygon_sides
     pn, pe, pu = v.state[:, 0], v.state[:, 1], v.state[:, 2]
-    xyerr = mb.var("XYerr", h + 1, 0.0)
-    zerr = mb.var("Zerr", h + 1, 0.0)
-    add_distance(mb, "dist", pn, pe, pu, p.goal_ft, xyerr, zerr, c)              # (2.24)-(2.28)
+    xyerr = mb.var("XYerr", h + 1, 0.0)                                         # eq. (2.25)
+    zerr = mb.var("Zerr", h + 1, 0.0)                                           # eq. (2.28)
+    add_distance(mb, "dist", pn, pe, pu, p.goal_ft, xyerr, zerr, c)              # eqs. 2.24-2.28
     timebin = mb.binary("TimeBin", h + 1)
     add_arrival(mb, "arrive", pn, pe, pu, p.goal_ft, timebin, c, big_m,
-                p.margin_h_ft, p.margin_z_ft, once=not p.stay)                   # (2.29)-(2.32)
+                p.margin_h_ft, p.margin_z_ft, once=not p.stay)                   # eqs. 2.29-2.32
     if p.stay:
         add_stay(mb, "stay", timebin)                                            # eq. (1.19)
     if p.input_rate_weight > 0 and p.prev_input is not None:
@@ -80,15 +77,9 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
         mb.minimize(du, p.input_rate_weight)
     if extra is not None:
         extra(mb, v, big_m, s)
-    w = arrival_weights(h, s.big_m)
-    mb.offset += float(w.sum())
-    mb.minimize(timebin, -w)                                                     # eq. (2.33)
-    mb.minimize(xyerr, 1.0)
-    mb.minimize(zerr, 10.0)
-    scale = 1.0 / s.big_m if s.fast else 1.0
-    model = scaled(mb, scale)
-    return Formulation(name, model, scale, h, s.fast, time.perf_counter() - t0,
-                       p.vehicle, np.asarray(p.state0, float), v.moded_steps)
+    mb.minimize(xyerr, 1.0)                                                      # eq. (2.33)
+    mb.minimize(zerr, 10.0)                                                      # eq. (2.33)
+    return finish_build(b, name, timebin, p.vehicle, p.state0, v.moded_steps)
 
 
 def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDArray) -> NDArray:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ...missions.errors import ModelError
+from .blocks import BigM, add_indicator_rows
 from .formulation import Formulation, Settings
 from .lp import INF, ModelBuilder
 
@@ -81,17 +82,21 @@ def build_terrain_fit(p: TerrainFit, s: Settings = Settings()) -> Formulation:
     z = mb.var("z", n, zi, z_hi)                                                # eq. (3.28)
     alpha = mb.var("alpha", n - 1, a_lo, a_hi)
     abin = mb.binary("alphaBin", max(n - 2, 0))
-    mb.rows("ends", np.array([[z[0]], [z[-1]]]), 1.0, [zi[0], zi[-1]], [zi[0], zi[-1]])  # (3.22)-(3.23)
+    mb.rows("start", np.array([[z[0]]]), 1.0, zi[0], zi[0], eq="3.22")           # eq. (3.22)
+    mb.rows("end", np.array([[z[-1]]]), 1.0, zi[-1], zi[-1], eq="3.23")          # eq. (3.23)
     mb.rows("slope", np.stack([z[1:], alpha, z[:-1]], 1),
-            np.stack([np.ones(n - 1), -dw, -np.ones(n - 1)], 1), 0.0, 0.0)      # eq. (3.24)
+            np.stack([np.ones(n - 1), -dw, -np.ones(n - 1)], 1), 0.0, 0.0, eq="3.24")  # eq. (3.24)
     if n > 2:
         m_up = a_hi[1:] - a_lo[:-1] if s.fast else np.full(n - 2, s.big_m)
         m_down = a_hi[:-1] - a_lo[1:] if s.fast else np.full(n - 2, s.big_m)
         cols = np.stack([alpha[1:], alpha[:-1], abin], 1)
         one = np.ones(n - 2)
-        mb.rows("change-up", cols, np.stack([one, -one, -m_up], 1), -INF, 0.0)        # eq. (3.25)
-        mb.rows("change-down", cols, np.stack([-one, one, -m_down], 1), -INF, 0.0)    # eq. (3.26)
-        mb.rows("segments", abin[None, :], 1.0, -INF, p.max_segments - 1)       # eq. (3.27)
+        # a slope changes only where alphaBin[k] = 1
+        add_indicator_rows(mb, "change-up", cols[:, :2], np.stack([one, -one], 1), 0.0, BigM(mb, None),
+                           off=(abin,), m=m_up, eq="3.25")                         # eq. (3.25)
+        add_indicator_rows(mb, "change-down", cols[:, :2], np.stack([-one, one], 1), 0.0, BigM(mb, None),
+                           off=(abin,), m=m_down, eq="3.26")                       # eq. (3.26)
+        mb.rows("segments", abin[None, :], 1.0, -INF, p.max_segments - 1, eq="3.27")  # eq. (3.27)
     mb.minimize(z, 1.0)                                                          # eq. (3.29)
     mb.offset -= float(zi.sum())
     return Formulation("terrain_fit", mb.freeze(), 1.0, 0, s.fast, time.perf_counter() - t0)
