@@ -46,7 +46,9 @@ def _version(value: bool) -> None:
 @app.callback()
 def main_options(
     ctx: typer.Context,
-    verbose: int = typer.Option(0, "--verbose", "-v", count=True, help="More log output (-vv: debug)."),
+    verbose: int = typer.Option(
+        0, "--verbose", "-v", count=True,
+        help="Log the decisions: -v every step, event and map; -vv every solve; -vvv the libraries too."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="Only errors."),
     debug: bool = typer.Option(False, "--debug", help="Show tracebacks of errors."),
     show_version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,

@@ -10,8 +10,7 @@ import typer
 from ..missions.errors import InputError
 from ..reports.batch import gate_message, load_gates, plan_runs, run_and_gate
 from .context import guarded, run_context
-
-EXIT_GATE = 6
+from .exit_codes import ExitCode
 
 
 def batch(
@@ -73,4 +72,4 @@ def batch(
         completed = sum(r["summary"].get("outcome") == "completed" for r in rows)
         run.echo(f"batch: {len(rows)} runs, {completed} completed, {len(fails)} gate failures; "
                  f"wrote {out / 'summary.json'}, {out / 'summary.csv'}, {out / 'junit.xml'}")
-    raise typer.Exit(EXIT_GATE if fails else 0)
+    raise typer.Exit(ExitCode.GATE if fails else ExitCode.OK)

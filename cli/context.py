@@ -15,11 +15,7 @@ import click
 import typer
 
 from ..missions.errors import CtgplanError, MissionError
-
-EXIT_OK = 0
-EXIT_INTERNAL = 1
-EXIT_INTERRUPTED = 130          # 128 + SIGINT; a signal N exits 128 + N (SIGTERM: 143)
-EXIT_INPUT = 2
+from .exit_codes import ExitCode, for_error, for_signal
 
 # errors of the environment, not of ctgplan: a full disk, a folder one may not write
 _ENV_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EACCES, errno.EPERM, errno.EROFS, errno.ENOTDIR,
@@ -50,13 +46,14 @@ def run_context(ctx: typer.Context) -> RunContext:
 
 
 def configure_logging(verbosity: int) -> None:
-    """ctgplan's own messages at INFO (DEBUG with -v); the libraries' only from -vv.
+    """ctgplan's warnings by default; -v its decisions (INFO: one line per step, event,
+    transition and map), -vv every solve (DEBUG); the libraries' own logs only from -vvv.
 
     Libraries log their own diagnostics at INFO (rasterio: "GDAL signalled an
     error" next to the one-line message ctgplan already gives for the same file).
     """
-    own = logging.WARNING if verbosity < 0 else logging.INFO if verbosity == 0 else logging.DEBUG
-    logging.basicConfig(level=logging.DEBUG if verbosity >= 2 else logging.WARNING,
+    own = logging.WARNING if verbosity <= 0 else logging.INFO if verbosity == 1 else logging.DEBUG
+    logging.basicConfig(level=logging.DEBUG if verbosity >= 3 else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr, force=True)
     logging.getLogger("ctgplan").setLevel(own)
 
@@ -67,18 +64,18 @@ def guarded(run: RunContext) -> Iterator[None]:
     try:
         yield
     except MissionError as exc:
-        _fail(run, exc.report(), exc.exit_code)
+        _fail(run, exc.report(), for_error(exc))
     except CtgplanError as exc:
-        _fail(run, f"error: {exc}", exc.exit_code)
+        _fail(run, f"error: {exc}", for_error(exc))
     except Terminated as exc:
-        _fail(run, f"terminated by {signal.Signals(exc.signum).name}", 128 + exc.signum)
+        _fail(run, f"terminated by {signal.Signals(exc.signum).name}", for_signal(exc.signum))
     except KeyboardInterrupt:
-        _fail(run, "interrupted", EXIT_INTERRUPTED)
+        _fail(run, "interrupted", ExitCode.INTERRUPTED)
     except OSError as exc:
         if exc.errno not in _ENV_ERRNOS:
             _internal(run, exc)
         where = f"{exc.filename}: " if exc.filename else ""
-        _fail(run, f"error: {where}{exc.strerror or exc}", EXIT_INPUT)
+        _fail(run, f"error: {where}{exc.strerror or exc}", ExitCode.INPUT)
     except (typer.Exit, typer.Abort, click.ClickException):
         raise
     except Exception as exc:  # noqa: BLE001 - the last line of defence of a CLI
@@ -87,7 +84,7 @@ def guarded(run: RunContext) -> Iterator[None]:
 
 def _internal(run: RunContext, exc: BaseException) -> None:
     _fail(run, f"internal error: {type(exc).__name__}: {exc} (run with --debug for the "
-               "traceback and report it)", EXIT_INTERNAL)
+               "traceback and report it)", ExitCode.INTERNAL)
 
 
 def _fail(run: RunContext, message: str, code: int) -> None:

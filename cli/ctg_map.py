@@ -10,15 +10,12 @@ from typing import Optional
 import typer
 
 from ..missions.loader import load_mission
+from ..missions.model import CTG_ENVIRONMENTS
 from ..reports.ctg_products import default_out, default_waypoint, make_ctg_products
 from .context import guarded, run_context
 
-
-class EnvironmentChoice(str, Enum):
-    """The CTG decomposition profiles of ``planner.ctg`` (urban and terrain waypoints)."""
-
-    urban = "urban"
-    terrain = "terrain"
+# The CTG decomposition profiles of ``planner.ctg``: the environments flown on a CTG map.
+EnvironmentChoice = Enum("EnvironmentChoice", {e: e for e in CTG_ENVIRONMENTS}, type=str)  # type: ignore[misc]
 
 
 def ctg_map(

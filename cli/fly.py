@@ -8,23 +8,16 @@ import signal
 import sys
 import time
 from contextlib import contextmanager
-from enum import Enum
 from pathlib import Path
 from typing import Optional
 
 import typer
 
+from ..missions.params import Solver
 from ..reports.outputs import slug
 from ..reports.run import FlyOptions, Progress, fly_mission
-from ..reports.summary import exit_status
 from .context import RunContext, Terminated, guarded, run_context
-
-
-class SolverChoice(str, Enum):
-    scip = "scip"
-    highs = "highs"
-    cbc = "cbc"
-    cp_sat = "cp-sat"
+from .exit_codes import for_flight
 
 
 class _Progress:
@@ -35,7 +28,7 @@ class _Progress:
         self.last = -1e9
 
     def __call__(self, p: Progress) -> None:
-        if self.run.verbosity < 0:
+        if self.run.verbosity != 0:      # quiet; or verbose, where each step has its own line
             return
         now = time.monotonic()
         if now - self.last < (0.5 if self.tty else 10.0):
@@ -80,7 +73,7 @@ def fly(
                                        help="Output folder (default: out/fly-<mission file name>)."),
     seed: int = typer.Option(0, "--seed", min=0, max=2**32 - 1,
                              help="Seed of the disturbances (gusts), 0 to 2^32 - 1."),
-    solver: Optional[SolverChoice] = typer.Option(None, "--solver",
+    solver: Optional[Solver] = typer.Option(None, "--solver",
                                                   help="MILP solver (default: the mission's, scip)."),
     horizon: Optional[int] = typer.Option(None, "--horizon", min=2, max=60,
                                           help="Planning horizon H, steps."),
@@ -129,7 +122,7 @@ def fly(
         typer.echo(json.dumps(summary, indent=2))
     else:
         run.echo(_one_line(summary, folder))
-    raise typer.Exit(exit_status(summary))
+    raise typer.Exit(for_flight(summary))
 
 
 def _one_line(s: dict, folder: Path) -> str:

@@ -8,6 +8,7 @@ import typer
 
 from ..reports.report_html import write_report
 from .context import guarded, run_context
+from .exit_codes import ExitCode
 
 
 def report(
@@ -36,4 +37,4 @@ def report(
         if rep.runs:
             run.echo(f"reported {len(rep.runs)} run(s): wrote {rep.index} and {len(rep.pngs)} PNG files")
         if rep.errors:
-            raise typer.Exit(2)
+            raise typer.Exit(ExitCode.INPUT)

@@ -12,8 +12,7 @@ from ..missions.loader import load_mission
 from ..planner.validate import validate as run_checks
 from ..terrain.world import World
 from .context import guarded, run_context
-
-EXIT_INVALID = 4
+from .exit_codes import ExitCode
 
 
 def format_findings(path: Path, findings) -> list[str]:
@@ -61,4 +60,4 @@ def validate(
         for line in format_findings(mission_file, findings):
             typer.echo(line, err=True)
         run.echo(f"{mission_file}: {len(errors)} errors, {len(warnings)} warnings")
-    raise typer.Exit(EXIT_INVALID if errors or (strict and warnings) else 0)
+    raise typer.Exit(ExitCode.REFUSED if errors or (strict and warnings) else ExitCode.OK)

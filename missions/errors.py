@@ -1,8 +1,8 @@
 """The one exception tree of ctgplan.
 
 Every error a user can cause derives from :class:`CtgplanError`; the CLI maps
-each family to an exit code and prints its one-line message (tracebacks only
-with ``--debug``). Errors also inherit the matching builtin where one fits, as
+each family to an exit code (``cli/exit_codes.py``) and prints its one-line
+message (tracebacks only with ``--debug``). Errors also inherit the matching builtin where one fits, as
 rasterio does (``TerrainFileError`` is an ``OSError``), so library callers can
 catch what they already know.
 
@@ -18,8 +18,6 @@ from pathlib import Path
 
 class CtgplanError(Exception):
     """Base of every error ctgplan raises on purpose."""
-
-    exit_code = 1
 
 
 @dataclass(frozen=True)
@@ -43,8 +41,6 @@ class Problem:
 
 class InputError(CtgplanError, ValueError):
     """A file or value given by the user is wrong (exit code 2)."""
-
-    exit_code = 2
 
 
 class MissionError(InputError):
@@ -74,8 +70,6 @@ class OutputLockedError(OutputError):
 class TerrainError(CtgplanError):
     """Terrain data is missing, unreadable or does not cover a query (exit 3)."""
 
-    exit_code = 3
-
 
 class TerrainFileError(TerrainError, OSError):
     """A terrain file cannot be opened or has an unusable layout."""
@@ -95,8 +89,6 @@ class TerrainCoverageError(TerrainError, ValueError):
 
 class PlanningError(CtgplanError):
     """The planner cannot do what was asked with the given inputs (exit 3)."""
-
-    exit_code = 3
 
 
 class WindowTooLargeError(PlanningError, ValueError):
@@ -118,5 +110,3 @@ class ModelError(PlanningError, ValueError):
 
 class InvalidMissionError(CtgplanError):
     """The mission parses but fails the checks before flight (``ctgplan validate``)."""
-
-    exit_code = 4

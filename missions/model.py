@@ -51,7 +51,15 @@ class WaypointType(IntEnum):
     @property
     def uses_ctg(self) -> bool:
         """Urban and terrain waypoints are reached through a cost-to-go map."""
-        return self.environment in ("urban", "terrain")
+        return self.environment in CTG_ENVIRONMENTS
+
+    @property
+    def label(self) -> str:
+        """``urban/hover``: the environment and whether the vehicle stops there."""
+        return f"{self.environment}/{'hover' if self.hover else 'transition'}"
+
+
+CTG_ENVIRONMENTS = ("urban", "terrain")     # the environments flown on a CTG map
 
 
 class TakeoffMode(StrEnum):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
+from enum import StrEnum
 from types import MappingProxyType
 from typing import Annotated, Any, Literal
 
@@ -18,6 +19,16 @@ from pydantic import ConfigDict, Field, TypeAdapter, ValidationError
 from pydantic.dataclasses import dataclass
 
 from .geodesy import FT_PER_M
+
+
+class Solver(StrEnum):
+    """The MILP backends of OR-Tools ctgplan can use (the one list: params, core and CLI)."""
+
+    SCIP = "scip"
+    HIGHS = "highs"
+    CBC = "cbc"
+    CP_SAT = "cp-sat"
+
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, strict=False)
 
@@ -163,7 +174,7 @@ class MilpParams:
     step_s: Annotated[float, Field(ge=0.05, le=10.0)] = 1.0
     polygon_sides: Annotated[int, Field(ge=4, le=64)] = 16
     big_m: Annotated[float, Field(gt=0, le=1e9)] = 10_000.0
-    solver: Literal["scip", "highs", "cbc", "cp-sat"] = "scip"
+    solver: Solver = Solver.SCIP
     time_limit_s: Annotated[float, Field(gt=0, le=3_600.0)] = 10.0
     node_limit: Annotated[int, Field(gt=0, le=1_000_000_000)] = 100_000
     relative_gap: Annotated[float, Field(ge=0, le=1.0)] = 0.0

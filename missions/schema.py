@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from .model import AltRef, LandingMode, TakeoffMode
+from .model import AltRef, LandingMode, TakeoffMode, WaypointType
 
 Lat = Annotated[float, Field(ge=-90.0, le=90.0, description="latitude, degrees")]
 Lon = Annotated[float, Field(ge=-180.0, le=180.0, description="longitude, degrees")]
@@ -28,9 +28,8 @@ Alt = Annotated[float, Field(ge=-2_000.0, le=100_000.0)]
 Heading = Annotated[float, Field(ge=-360.0, le=720.0)]
 Name = Annotated[str, Field(min_length=1, max_length=200)]
 
-WAYPOINT_TYPES_HELP = ("expected a waypoint type 0-7 (0 simple/hover, 1 urban/hover, "
-                       "2 terrain/hover, 3 simple/transition, 4 contour/hover, "
-                       "5 contour/transition, 6 urban/transition, 7 terrain/transition)")
+WAYPOINT_TYPES_HELP = (f"expected a waypoint type {min(WaypointType)}-{max(WaypointType)} ("
+                       + ", ".join(f"{int(t)} {t.label}" for t in WaypointType) + ")")
 
 
 class _Model(BaseModel):
@@ -100,7 +99,7 @@ class RawWaypoint(_Positioned):
     @field_validator("type", mode="before")
     @classmethod
     def _type(cls, value: Any) -> int:
-        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value <= 7:
+        if isinstance(value, bool) or not isinstance(value, int) or value not in set(WaypointType):
             raise ValueError(WAYPOINT_TYPES_HELP)
         return value
 

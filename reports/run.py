@@ -37,6 +37,7 @@ from ..planner.records import Outcome, StepRecord
 from ..planner.validate import validate
 from ..terrain.world import World
 from . import log_topics as lt
+from .decisions import log_record
 from .log_writer import RunLog
 from .outputs import locked_folder, write_bytes
 from .summary import summarize
@@ -145,6 +146,7 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
     try:
         for r in flight.records():
             log.write(r, flight.world)
+            log_record(r)
             if isinstance(r, StepRecord):
                 counts["solves"] += len(r.solves)
                 counts["fallbacks"] += bool(r.fallback)

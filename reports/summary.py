@@ -224,12 +224,3 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "truncated": truncated,
     }
     return summary
-
-
-def exit_status(summary: dict[str, Any]) -> int:
-    """0 completed cleanly, 3 completed with fallbacks or incursions, 5 aborted or timed out."""
-    if summary["outcome"] == "completed":
-        return 3 if summary["fallbacks"] or summary["incursions"] else 0
-    if summary["outcome"] == "interrupted":
-        return 130
-    return 5

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..missions.errors import InputError
-from ..missions.model import AltRef, Mission, Start, Waypoint
+from ..missions.model import CTG_ENVIRONMENTS, AltRef, Mission, Start, Waypoint
 from .ctg import CtgMap, build_ctg_map
 from .dem import DemTerrain, FlatTerrain, load_terrain
 from .obstacles import Environment
@@ -59,7 +59,7 @@ class World:
         """
         wp = self.mission.waypoint(name)
         kind = environment or wp.type.environment
-        if kind not in ("urban", "terrain"):
+        if kind not in CTG_ENVIRONMENTS:
             raise InputError(
                 f"waypoint {name} is type {int(wp.type)} ({wp.type.environment}): it is flown "
                 "without a cost-to-go map; choose an environment (urban or terrain) to map it anyway")

@@ -25,9 +25,10 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from ...missions.params import Solver
 from .lp import MilpModel
 
-SOLVERS = ("scip", "highs", "cbc", "cp-sat")
+SOLVERS = tuple(str(v) for v in Solver)
 
 
 class SolveStatus(StrEnum):

@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from ctgplan.cli.app import app
+from ctgplan.cli.exit_codes import ExitCode
 from ctgplan.reports import log_topics as lt
 from ctgplan.reports.log_reader import read_log
 
@@ -74,7 +75,7 @@ def test_forced_solver_failures_fall_back_and_the_run_goes_on(tmp_path):
     mission = _mission(tmp_path, "u_trap.yaml",
                        "\nplanner:\n  simulation: {fail_solves_at_s: [10, 11, 12]}\n")
     result, s, _ = _fly_file(tmp_path / "out", mission)
-    assert result.exit_code == 3, result.output          # completed, with fallbacks
+    assert result.exit_code == ExitCode.DEGRADED == 7, result.output   # completed, with fallbacks
     assert s["outcome"] == "completed" and s["fallbacks"] == 3
     assert s["fallback_steps"] == [10.0, 11.0, 12.0]
     log = read_log(tmp_path / "out" / "run.mcap")
@@ -213,3 +214,20 @@ def test_a_faster_true_lag_settles_in_hover_with_move_suppression(tmp_path):
     last = read_log(tmp_path / "thesis" / "run.mcap").messages(lt.STATE)[-20:]
     speeds = [np.linalg.norm(m["states"][-1][3:6]) for m in last]
     assert min(speeds) > 1.5        # never at rest (guidance.rest_speed_fps)
+
+
+def test_verbose_logs_each_step_decision_and_very_verbose_each_solve(tmp_path):
+    mission = str(EXAMPLES / "u_trap.yaml")
+    args = ["fly", mission, "--out", str(tmp_path / "o"), "--overwrite", "--set", "simulation.max_sim_s=3"]
+    quiet = runner.invoke(app, args)
+    assert quiet.exit_code == 5 and "ctgplan.fly" not in quiet.stderr
+    v = runner.invoke(app, ["-v", *args])
+    steps = [line for line in v.stderr.splitlines() if line.startswith("INFO ctgplan.fly: t=")
+             and " go goal (" in line]
+    assert len(steps) == 3, v.stderr                     # t = 0, 1, 2 s; the loop ends at 3 s
+    assert all("optimal" in line and "bound" in line and "command (" in line for line in steps)
+    assert "CTG map of GOAL" in v.stderr and "timed_out: simulated-time limit of 3 s" in v.stderr
+    assert "DEBUG" not in v.stderr
+    vv = runner.invoke(app, ["-vv", *args])
+    solves = [line for line in vv.stderr.splitlines() if line.startswith("DEBUG ctgplan.fly:   single_goal")]
+    assert len(solves) == 3 and all("rows" in line and "binary" in line for line in solves)

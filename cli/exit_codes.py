@@ -1,0 +1,60 @@
+"""Every exit code of every command, in one table (the README's is checked against it).
+
+Errors map to codes by their family in the one exception tree
+(``missions/errors.py``); a flight's outcome maps to a code by its summary.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+from typing import Any
+
+from ..missions.errors import (
+    CtgplanError,
+    InputError,
+    InvalidMissionError,
+    PlanningError,
+    TerrainError,
+)
+
+
+class ExitCode(IntEnum):
+    OK = 0                  # success; a flight completed cleanly
+    INTERNAL = 1            # internal error (a bug: run with --debug and report it)
+    INPUT = 2               # invalid input or output: a file, option, name; --out locked or full
+    PLANNING = 3            # planning or terrain failure: window too large, goal blocked, no coverage
+    REFUSED = 4             # refused by the checks before flight (validate; fly without --force)
+    FLIGHT_FAILED = 5       # a flight aborted or timed out
+    GATE = 6                # batch: a gate failed
+    DEGRADED = 7            # a flight completed, with fallbacks or incursions
+    INTERRUPTED = 130       # Ctrl-C (128 + SIGINT)
+    TERMINATED = 143        # SIGTERM (128 + SIGTERM)
+
+
+# the families of the exception tree, most specific first
+_ERRORS: tuple[tuple[type[CtgplanError], ExitCode], ...] = (
+    (InputError, ExitCode.INPUT),
+    (TerrainError, ExitCode.PLANNING),
+    (PlanningError, ExitCode.PLANNING),
+    (InvalidMissionError, ExitCode.REFUSED),
+)
+
+
+def for_error(exc: CtgplanError) -> ExitCode:
+    """The exit code of an error of the tree."""
+    return next((code for family, code in _ERRORS if isinstance(exc, family)), ExitCode.INTERNAL)
+
+
+def for_signal(signum: int) -> int:
+    """128 + the signal's number, the shell's convention."""
+    return 128 + signum
+
+
+def for_flight(summary: dict[str, Any]) -> ExitCode:
+    """OK completed cleanly, DEGRADED with fallbacks or incursions, FLIGHT_FAILED aborted or
+    timed out, INTERRUPTED interrupted."""
+    if summary["outcome"] == "completed":
+        return ExitCode.DEGRADED if summary["fallbacks"] or summary["incursions"] else ExitCode.OK
+    if summary["outcome"] == "interrupted":
+        return ExitCode.INTERRUPTED
+    return ExitCode.FLIGHT_FAILED
