@@ -4,7 +4,7 @@ The thesis propagates costs from the goal with a label-correcting value
 iteration; the result is the single-source shortest path from the goal on the
 node graph with arcs stored head-first, which ``scipy.sparse.csgraph.dijkstra``
 computes exactly (the choice against scikit-image's MCP and scikit-fmm is
-measured in ``tests/bench`` and quoted in the README).
+measured in ``tests/bench`` and quoted in docs/benchmarks.md).
 
 Between nodes the map answers with one more arc: the cost at a point is the
 least (arc time to a visible node nearby + that node's cost), and the descent

@@ -23,7 +23,7 @@ self-loops of zero time, which no shortest path uses; the fixed number of
 slots per row lets the CSR arrays be written layer by layer in place, with no
 sort and no copy. The slot loop is a small numba kernel: in numpy it took
 about 3x the search time on a 3-million-node window, compiled it takes a
-sixth of it (figures in the README).
+sixth of it (figures in docs/benchmarks.md).
 """
 
 from __future__ import annotations

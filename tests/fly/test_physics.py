@@ -101,7 +101,7 @@ def test_stopping_speed_covers_the_lag_and_the_braking():
 @pytest.mark.xfail(strict=True, reason="issue 11: time_ratio <= 1.3 on every leg not reached "
                    "with the thesis's local waypoint (free disc + speed table, the default: "
                    "1.7x on urban legs); guidance.local_goal=sight reaches it in calm air but "
-                   "not safely in wind (README, 'Physical limits')")
+                   "not safely in wind (docs/experiments.md, 'The 1.3 time-ratio target')")
 @pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml"])
 def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert all(leg["time_ratio"] <= 1.3 for leg in flown(mission).summary["legs"])
