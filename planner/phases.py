@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from ..missions.model import LandingMode, TakeoffMode, Waypoint
 from ..terrain.world import World
 from .events import Change
-from .vehicle import VN, VU
+from .vehicle import NE, POS, VEL, VNE, VU, E, N, U
 
 
 @dataclass(frozen=True)
@@ -83,10 +83,10 @@ class Phases:
             return f"in {self.phase}"
         wp = wps[min(self.p.index, len(wps) - 1)]
         target = world.position_ft(wp)
-        dh, dz = float(np.linalg.norm(x[:2] - target[:2])), float(x[2] - target[2])
+        dh, dz = float(np.linalg.norm(x[NE] - target[NE])), float(x[U] - target[U])
         where = f"on the leg to {wp.name}" if self.p.phase == "leg" else f"in {self.phase}"
         return (f"{where}: {dh:.1f} ft off horizontally, {dz:+.1f} ft vertically, "
-                f"{float(np.linalg.norm(x[3:6])):.1f} ft/s (at rest below "
+                f"{float(np.linalg.norm(x[VEL])):.1f} ft/s (at rest below "
                 f"{world.mission.params.guidance.rest_speed_fps:g} ft/s)")
 
     def advance(self, world: World, x: NDArray, recent: NDArray | None = None) -> list[Transition]:
@@ -106,7 +106,7 @@ class Phases:
 
     def _advance_takeoff(self, world: World, x: NDArray) -> None:
         m, tp = world.mission, world.mission.params.takeoff
-        agl = x[2] - self.start_ground_ft
+        agl = x[U] - self.start_ground_ft
         if m.takeoff == TakeoffMode.FAST:
             if agl >= tp.fast_height_ft - 1.0:
                 self._next_leg(world, 0, "take-off (fast) complete")
@@ -136,18 +136,18 @@ class Phases:
             return
         g = world.mission.params.guidance
         target = world.position_ft(wp)
-        dh, dz = float(np.linalg.norm(x[:2] - target[:2])), abs(float(x[2] - target[2]))
+        dh, dz = float(np.linalg.norm(x[NE] - target[NE])), abs(float(x[U] - target[U]))
         if wp.type.hover:
             arrived = dh <= g.hover_margin_h_ft and dz <= g.hover_margin_z_ft and at_rest(
                 x, g.rest_speed_fps)
         else:
-            pts = x[None, :3] if recent is None else np.vstack([recent[:, :3], x[None, :3]])
-            inside = (np.linalg.norm(pts[:, :2] - target[:2], axis=1) <= g.transition_margin_h_ft) \
-                & (np.abs(pts[:, 2] - target[2]) <= g.transition_margin_z_ft)
+            pts = x[None, POS] if recent is None else np.vstack([recent[:, POS], x[None, POS]])
+            inside = (np.linalg.norm(pts[:, NE] - target[NE], axis=1) <= g.transition_margin_h_ft) \
+                & (np.abs(pts[:, U] - target[U]) <= g.transition_margin_z_ft)
             arrived = bool(inside.any())
         if arrived:
             self._note("arrival", wp.name, f"type {int(wp.type)}, {dh:.1f} ft off, "
-                       f"{float(np.linalg.norm(x[3:5])):.1f} ft/s")
+                       f"{float(np.linalg.norm(x[VNE])):.1f} ft/s")
             self.p.index += 1
             if self.p.index >= len(world.mission.waypoints):
                 self._finish(world)
@@ -156,7 +156,7 @@ class Phases:
         lp, st = world.mission.params.landing, self.p.stage
         wp = world.mission.waypoints[-1]
         ground = float(world.terrain.height_ft(wp.north_ft, wp.east_ft))
-        agl, radial = float(x[2] - ground), float(np.hypot(x[0] - wp.north_ft, x[1] - wp.east_ft))
+        agl, radial = float(x[U] - ground), float(np.hypot(x[N] - wp.north_ft, x[E] - wp.east_ft))
         g = world.mission.params.guidance
         approach = lp.fast_approach_height_ft if world.mission.landing == LandingMode.FAST \
             else lp.approach_height_ft
@@ -199,7 +199,7 @@ class Phases:
         """In ``hold``: the point held, fixed at the first predicted state at rest
         (until then None: the vehicle brakes where it is)."""
         if self.p.phase == "hold" and self.p.hold_ft is None and at_rest(xp, rest_speed_fps):
-            self.p.hold_ft = np.array(xp[:3], float)
+            self.p.hold_ft = np.array(xp[POS], float)
         return self.p.hold_ft
 
     def next_waypoint(self, world: World) -> Waypoint | None:
@@ -208,5 +208,5 @@ class Phases:
 
 
 def at_rest(x: NDArray, speed_fps: float) -> bool:
-    return float(np.linalg.norm(x[VN:VU])) <= speed_fps and abs(float(x[VU])) <= speed_fps
+    return float(np.linalg.norm(x[VNE])) <= speed_fps and abs(float(x[VU])) <= speed_fps
 

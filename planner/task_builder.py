@@ -37,7 +37,7 @@ from .local_goal import (
 )
 from .phases import Phases
 from .tasks import ContourTask, GoTask, NoTask, Task, ThroughTask
-from .vehicle import NE, VehicleModel, vehicle_lag_s
+from .vehicle import NE, POS, E, N, U, VehicleModel, vehicle_lag_s
 
 
 @dataclass(frozen=True)
@@ -92,7 +92,7 @@ def build_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
     if phase == "hold":
         # brake where it is (the goal moves with the vehicle until it is at rest), then
         # hold that point
-        goal = xp[:3] if phases.p.hold_ft is None else phases.p.hold_ft
+        goal = xp[POS] if phases.p.hold_ft is None else phases.p.hold_ft
         return GoTask(np.array(goal, float), vehicle.vlim_fps, g.hover_margin_h_ft,
                       g.hover_margin_z_ft, True)
     if phase == "takeoff":
@@ -101,7 +101,7 @@ def build_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
         return _landing_task(world, phases, xp, vehicle)
     wp = phases.current(world)
     if wp is None:       # done: stay where we are
-        return GoTask(np.array(xp[:3]), vehicle.vlim_fps, g.hover_margin_h_ft,
+        return GoTask(np.array(xp[POS]), vehicle.vlim_fps, g.hover_margin_h_ft,
                       g.hover_margin_z_ft, True)
     margins = (g.hover_margin_h_ft, g.hover_margin_z_ft) if wp.type.hover else \
         (g.transition_margin_h_ft, g.transition_margin_z_ft)
@@ -126,13 +126,13 @@ def _simple_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray,
     nxt = phases.next_waypoint(world)
     if wp.type == WaypointType.SIMPLE_TRANSITION and nxt is not None:
         goals = np.array([target, world.position_ft(nxt)])
-        route = float(np.linalg.norm(goals[0] - xp[:3]) + np.linalg.norm(goals[1] - goals[0]))
+        route = float(np.linalg.norm(goals[0] - xp[POS]) + np.linalg.norm(goals[1] - goals[0]))
         # eq. 3.21 rewards only the second arrival: with the second waypoint beyond the
         # horizon's reach every plan passes the first "later", and the closed loop
         # never gets there; then fly to the first alone (and pass it)
         if route <= _reach_ft(world, vehicle):
             return ThroughTask(goals, vehicle.speed_limit_fps(route), *margins)
-    lg = straight_local_goal(xp[:3], target, vehicle.speed_limit_fps)
+    lg = straight_local_goal(xp[POS], target, vehicle.speed_limit_fps)
     bound = approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
                                vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
     return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
@@ -143,11 +143,11 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     g, c = world.mission.params.guidance, world.mission.params.ctg
     reach = _reach_ft(world, vehicle)
     if sight:
-        lg = sight_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps, c.clearance_ft,
+        lg = sight_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps, c.clearance_ft,
                               c.terrain_clearance_ft, brake_accel_fps2=g.sight_brake_accel_fps2,
                               lag_s=vehicle_lag_s(vehicle, vertical=False))
     else:
-        lg = ctg_local_goal(ctg, ctg.env, xp[:3], reach, vehicle.speed_limit_fps,
+        lg = ctg_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps,
                             c.clearance_ft, c.terrain_clearance_ft)
     if lg is None:
         return OFF_WINDOW
@@ -164,8 +164,8 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
 
 
 def no_route(wp_name: str, xp: NDArray) -> NoTask:
-    return NoTask(f"no route on the CTG map of {wp_name} from north {xp[0]:.0f} ft, "
-                  f"east {xp[1]:.0f} ft, alt {xp[2]:.0f} ft")
+    return NoTask(f"no route on the CTG map of {wp_name} from north {xp[N]:.0f} ft, "
+                  f"east {xp[E]:.0f} ft, alt {xp[U]:.0f} ft")
 
 
 def _takeoff_task(world: World, phases: Phases, vehicle: VehicleModel) -> Task:
@@ -192,11 +192,11 @@ def _landing_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleMod
     if st == "approach":
         height = lp.fast_approach_height_ft if fast else lp.approach_height_ft
         goal = np.array([wp.north_ft, wp.east_ft, ground + height])
-        d = float(np.linalg.norm(goal - xp[:3]))
+        d = float(np.linalg.norm(goal - xp[POS]))
         return GoTask(goal, vehicle.speed_limit_fps(d), g.hover_margin_h_ft,
                       g.hover_margin_z_ft, True)
     height, rate = {"descend": (lp.recentre_top_ft, (-descent, vehicle.max_speed_z_fps)),
-                    "recentre": (max(xp[2] - ground, lp.final_height_ft), (-0.1, 0.1)),
+                    "recentre": (max(xp[U] - ground, lp.final_height_ft), (-0.1, 0.1)),
                     "low": (lp.final_height_ft, (-descent, vehicle.max_speed_z_fps)),
                     "climb_back": (lp.climb_back_height_ft, (-descent, climb)),
                     "final": (0.0, (-lp.final_descent_fps, vehicle.max_speed_z_fps))}[st]
@@ -248,7 +248,7 @@ def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
         return np.inf
     s = np.arange(g.contour_sample_ft, span + 1e-9, g.contour_sample_ft)
     pts = xp[NE] + np.outer(s, d / np.linalg.norm(d))
-    dz = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False) + height - xp[2]
+    dz = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False) + height - xp[U]
     use = g.contour_margin_use
     need = np.where(dz > 0, dz - use * g.contour_margin_plus_ft,
                     -dz - use * g.contour_margin_minus_ft)

@@ -22,7 +22,7 @@ from .milp.single_goal import SingleGoal, solve_single_goal
 from .milp.solve import SolverOptions, solve_model
 from .milp.terrain_fit import TerrainFit, build_terrain_fit, fitted_profile
 from .tasks import ContourTask, GoTask, StepPlan, Task, ThroughTask
-from .vehicle import VehicleModel
+from .vehicle import ANE, AU, NE, VNE, VU, U, VehicleModel
 
 
 def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0: NDArray,
@@ -54,8 +54,8 @@ def _settling(task: GoTask, state0: NDArray) -> bool:
     """A hover arrival already within twice its margins: where the dead-beat re-centring
     meets a model mismatch (the move-suppression term is needed there, and only there)."""
     goal = np.asarray(task.goal_ft, float)
-    return task.stay and bool(np.linalg.norm(state0[:2] - goal[:2]) <= 2 * task.margin_h_ft
-                              and abs(state0[2] - goal[2]) <= 2 * task.margin_z_ft)
+    return task.stay and bool(np.linalg.norm(state0[NE] - goal[NE]) <= 2 * task.margin_h_ft
+                              and abs(state0[U] - goal[U]) <= 2 * task.margin_z_ft)
 
 
 def _as_step(plans: tuple[Plan, ...]) -> StepPlan:
@@ -103,8 +103,8 @@ def breakpoints(w: NDArray, z: NDArray, slopes: NDArray, tol: float = 1e-6
 
 def _to_plane(x: NDArray, origin: NDArray, d: NDArray) -> NDArray:
     """(w, z, vw, vz, aw, az) of a 9-state in the plane through ``origin`` along ``d``."""
-    w = (x[0:2] - origin) @ d
-    return np.array([w, x[2], x[3:5] @ d, x[5], x[6:8] @ d, x[8]])
+    w = (x[NE] - origin) @ d
+    return np.array([w, x[U], x[VNE] @ d, x[VU], x[ANE] @ d, x[AU]])
 
 
 def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: ContourTask,
@@ -121,8 +121,8 @@ def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: Conto
     d = task.direction_ne
     c = np.array([-d[1], d[0]])
     h = len(inputs2)
-    x = np.array([(state0[0:2] - task.origin_ne_ft) @ c, 0.0, state0[3:5] @ c, 0.0,
-                  state0[6:8] @ c, 0.0])
+    x = np.array([(state0[NE] - task.origin_ne_ft) @ c, 0.0, state0[VNE] @ c, 0.0,
+                  state0[ANE] @ c, 0.0])
     cross = [x]
     u_cross = np.zeros(h)
     alpha, beta = vehicle2.hover.a[4, 4], vehicle2.hover.b[4, 0]
@@ -139,8 +139,8 @@ def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: Conto
     for k in range(3):          # position, velocity, acceleration
         states[:, 3 * k:3 * k + 2] = np.outer(states2[:, 2 * k], d) + np.outer(across[:, 2 * k], c)
         states[:, 3 * k + 2] = states2[:, 2 * k + 1]
-    states[:, 0:2] += task.origin_ne_ft
+    states[:, NE] += task.origin_ne_ft
     inputs = np.zeros((h, 3))
-    inputs[:, 0:2] = np.outer(inputs2[:, 0], d) + np.outer(u_cross, c)
-    inputs[:, 2] = inputs2[:, 1]
+    inputs[:, NE] = np.outer(inputs2[:, 0], d) + np.outer(u_cross, c)
+    inputs[:, U] = inputs2[:, 1]
     return states, inputs

@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..missions.params import Params
-from .vehicle import VNE, continuous, discretize
+from .vehicle import AE, AN, ANE, AU, VNE, VU, continuous, discretize
 
 SAT_ACCEL_H, SAT_ACCEL_Z, SAT_SPEED_Z = 1, 2, 4
 SAT_BITS = {"accel_h": SAT_ACCEL_H, "accel_z": SAT_ACCEL_Z, "speed_z": SAT_SPEED_Z}
@@ -58,19 +58,19 @@ class Envelope:
         flags = 0
         lim_h = self.accel_h_hover_fps2 if hover else self.accel_h_cruise_fps2
         tol = 1e-9
-        a_h = float(np.hypot(x[6], x[7]))
+        a_h = float(np.hypot(x[AN], x[AE]))
         if a_h > lim_h * (1 + tol):
-            x[6:8] *= lim_h / a_h
+            x[ANE] *= lim_h / a_h
             flags |= SAT_ACCEL_H
         lo, hi = self.accel_z_fps2
-        if not lo - tol <= x[8] <= hi + tol:
-            x[8] = min(max(x[8], lo), hi)
+        if not lo - tol <= x[AU] <= hi + tol:
+            x[AU] = min(max(x[AU], lo), hi)
             flags |= SAT_ACCEL_Z
         lo, hi = self.speed_z_fps
-        if not lo - tol <= x[5] <= hi + tol:
-            x[5] = min(max(x[5], lo), hi)
+        if not lo - tol <= x[VU] <= hi + tol:
+            x[VU] = min(max(x[VU], lo), hi)
             # the vertical acceleration that pushes beyond the range is cut
-            x[8] = min(x[8], 0.0) if x[5] >= hi else max(x[8], 0.0)
+            x[AU] = min(x[AU], 0.0) if x[VU] >= hi else max(x[AU], 0.0)
             flags |= SAT_SPEED_Z
         return x, flags
 

@@ -147,3 +147,14 @@ def test_no_formulation_builds_its_own_model_preamble():
         assert "start_build(" in src and "finish_build(" in src
         assert "ModelBuilder()" not in src and "arrival_weights(" not in src, mod.__name__
     assert INF == np.inf
+
+
+def test_the_loop_names_state_indices_instead_of_magic_slices():
+    import re
+
+    magic = re.compile(r"\[(?::, ?)?[3-8]:[3-9]\]|\b(?:x|xp|state0|nxt)\[[3-8]\]")
+    for path in sorted((ROOT / "planner").glob("*.py")):
+        if path.name == "vehicle.py":            # where the names are defined
+            continue
+        hits = [line for line in path.read_text().splitlines() if magic.search(line)]
+        assert not hits, (path.name, hits)
