@@ -2,4 +2,5 @@
 
 from .app import main
 
-main()
+if __name__ == "__main__":      # batch workers import the main module again: never re-run it
+    main()

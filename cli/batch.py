@@ -7,10 +7,22 @@ from typing import Optional
 
 import typer
 
-from ..missions.errors import InputError
+from ..missions.errors import CtgplanError, InputError
 from ..reports.batch import gate_message, load_gates, plan_runs, run_and_gate
+from ..reports.run import FlyOptions, fly_mission
 from .context import guarded, run_context
-from .exit_codes import ExitCode
+from .exit_codes import ExitCode, for_error, for_flight
+
+
+def fly_run(mission: str, folder: str, options: FlyOptions) -> tuple[int, str]:
+    """One batch run, in its worker process: the flight, its exit code and a message."""
+    try:
+        summary = fly_mission(Path(mission), Path(folder), options)
+    except CtgplanError as exc:
+        return int(for_error(exc)), str(exc).splitlines()[0]
+    except Exception as exc:  # noqa: BLE001 - the worker reports every failure as its row
+        return int(ExitCode.INTERNAL), f"internal error: {type(exc).__name__}: {exc}"
+    return int(for_flight(summary)), ""
 
 
 def batch(
@@ -65,7 +77,7 @@ def batch(
                 typer.echo(f"batch: {done}/{total} runs done, {failed} not completed, "
                            f"about {left_s:.0f} s left", err=True)
 
-        rows, fails = run_and_gate(specs, out, gates, gate.parent if gate else None, jobs,
+        rows, fails = run_and_gate(specs, out, fly_run, gates, gate.parent if gate else None, jobs,
                                    timeout_s, scheduler, progress, report)
         for f in fails:
             typer.echo(gate_message(f), err=True)

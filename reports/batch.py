@@ -1,7 +1,8 @@
 """``ctgplan batch``: many missions x seeds (x parameter sets) in parallel, with CI gates.
 
-Each run is one ``ctgplan fly`` in its own process (so a run that crashes or
-hangs past ``timeout_s`` is killed and recorded, and the batch goes on),
+Each run is the flight function (``reports.run.fly_mission``, typed
+``FlyOptions``) in its own worker process (so a run that crashes or hangs past
+``timeout_s`` is killed and recorded, and the batch goes on),
 writing ``OUT/<run>/run.mcap`` and ``summary.json``. Runs whose folder already
 holds a finished summary are skipped (resumable). The runs go to a local pool
 of ``jobs`` worker slots, or to a Dask cluster (``scheduler``: an address, or
@@ -16,7 +17,8 @@ import csv
 import hashlib
 import io
 import json
-import subprocess
+import multiprocessing
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -29,6 +31,7 @@ from xml.sax.saxutils import escape, quoteattr
 from ..missions.errors import InputError
 from ..missions.yamlsafe import load_yaml
 from .outputs import locked_folder, slug, write_bytes
+from .run import FlyOptions
 
 FINISHED = ("completed", "aborted", "timed_out")
 
@@ -76,27 +79,79 @@ def plan_runs(missions: list[Path], seeds: int, sets: list[tuple[str, tuple[str,
             for m in missions for s in range(seeds) for name, ov in sets]
 
 
-def execute(spec: RunSpec, out_dir: str, timeout_s: float) -> dict[str, Any]:
-    """One run in a child process; always returns a row (never raises)."""
-    folder = Path(out_dir) / spec.name
-    cmd = [sys.executable, "-m", "ctgplan.cli", "-q", "fly", spec.mission, "--out", str(folder),
-           "--seed", str(spec.seed), "--overwrite"]
-    for ov in spec.overrides:
-        cmd += ["--set", ov]
-    t0 = time.perf_counter()
+FlyRun = Callable[[str, str, FlyOptions], tuple[int, str]]
+"""The flight of one run in its worker process: (mission, folder, options) -> (exit code, message).
+
+The command line passes its own (``cli.batch.fly_run``), which maps outcomes and
+errors to the CLI's exit codes; it must be a module-level function (it is
+pickled to the worker)."""
+
+# the worker processes fork from a server that has ctgplan imported already, so a run
+# does not pay the interpreter's and the libraries' start-up again
+_PRELOAD = ["ctgplan.reports.run"]
+
+
+def _context() -> Any:
+    """Forkserver with ctgplan preloaded; spawn where there is no forkserver."""
     try:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s)
-        code, err = proc.returncode, proc.stderr.strip().splitlines()
-    except subprocess.TimeoutExpired:
-        code, err = None, [f"killed after the per-run timeout of {timeout_s:g} s"]
+        ctx = multiprocessing.get_context("forkserver")
+    except ValueError:              # no forkserver on this platform
+        return multiprocessing.get_context("spawn")
+    ctx.set_forkserver_preload(_PRELOAD)
+    return ctx
+
+
+def _child(fly: FlyRun, mission: str, folder: str, options: FlyOptions, conn) -> None:
+    """The worker process: fly, send (code, message), exit with the code."""
+    code, message = fly(mission, folder, options)
+    conn.send((code, message))
+    conn.close()
+    sys.exit(code)
+
+
+def execute(spec: RunSpec, out_dir: str, timeout_s: float, fly: FlyRun) -> dict[str, Any]:
+    """One run in its own worker process; always returns a row (never raises).
+
+    A run that crashes (a signal, a segfault in a solver) or passes ``timeout_s``
+    (killed) is recorded, and the batch goes on.
+    """
+    folder = Path(out_dir) / spec.name
+    options = FlyOptions(seed=spec.seed, overwrite=True, overrides=spec.overrides)
+    t0 = time.perf_counter()
+    receive, send = multiprocessing.Pipe(duplex=False)
+    proc = _context().Process(target=_child, args=(fly, spec.mission, str(folder), options, send),
+                              daemon=True)
+    proc.start()
+    send.close()
+    proc.join(timeout_s)
+    code: int | None
+    if proc.is_alive():
+        proc.kill()
+        proc.join()
+        code, message = None, f"killed after the per-run timeout of {timeout_s:g} s"
+    else:
+        try:                        # the pipe is closed without a message when the child died
+            code, message = receive.recv() if receive.poll() else (None, "")
+        except EOFError:
+            code = None
+        if code is None:
+            code = proc.exitcode
+            message = f"the run's process died ({_died(code)})"
+    receive.close()
     summary = folder / "summary.json"
     s = json.loads(summary.read_text()) if summary.exists() and code is not None else {}
     if code is None:
-        s = {"outcome": "timeout", "reason": err[-1]}
+        s = {"outcome": "timeout", "reason": message}
     elif not s:
-        s = {"outcome": "error", "reason": err[-1] if err else f"exit code {code}"}
+        s = {"outcome": "error", "reason": message or f"exit code {code}"}
     return {"run": spec.name, "mission": spec.mission, "seed": spec.seed, "set": spec.set_name,
             "exit_code": code, "batch_wall_s": time.perf_counter() - t0, "summary": s}
+
+
+def _died(code: int | None) -> str:
+    if code is not None and code < 0:
+        return f"signal {signal.Signals(-code).name}"
+    return f"exit code {code}"
 
 
 def _done(out: Path, spec: RunSpec) -> dict[str, Any] | None:
@@ -110,7 +165,7 @@ def _done(out: Path, spec: RunSpec) -> dict[str, Any] | None:
             "exit_code": None, "batch_wall_s": 0.0, "summary": s, "resumed": True}
 
 
-def run_batch(specs: list[RunSpec], out: Path, jobs: int = 1, timeout_s: float = 1800.0,
+def run_batch(specs: list[RunSpec], out: Path, fly: FlyRun, jobs: int = 1, timeout_s: float = 1800.0,
               scheduler: str | None = None,
               progress: Callable[[int, int, int, float], None] | None = None) -> list[dict]:
     out.mkdir(parents=True, exist_ok=True)
@@ -140,26 +195,26 @@ def run_batch(specs: list[RunSpec], out: Path, jobs: int = 1, timeout_s: float =
         cluster = LocalCluster(n_workers=jobs, threads_per_worker=1, processes=False,
                                dashboard_address=None) if scheduler == "local" else None
         with Client(cluster if cluster is not None else scheduler) as client:
-            futures = [client.submit(execute, s, str(out), timeout_s, pure=False) for s in todo]
+            futures = [client.submit(execute, s, str(out), timeout_s, fly, pure=False) for s in todo]
             for fut in dask_completed(futures):
                 tick(fut.result())
         if cluster is not None:
             cluster.close()
     else:
         with ThreadPoolExecutor(max_workers=jobs) as pool:
-            for fut in as_completed([pool.submit(execute, s, str(out), timeout_s) for s in todo]):
+            for fut in as_completed([pool.submit(execute, s, str(out), timeout_s, fly) for s in todo]):
                 tick(fut.result())
     order = {s.name: i for i, s in enumerate(specs)}
     return sorted(rows, key=lambda r: order[r["run"]])
 
 
-def run_and_gate(specs: list[RunSpec], out: Path, gates: dict[str, Any], gate_base: Path | None,
-                 jobs: int = 1, timeout_s: float = 1800.0, scheduler: str | None = None,
+def run_and_gate(specs: list[RunSpec], out: Path, fly: FlyRun, gates: dict[str, Any],
+                 gate_base: Path | None, jobs: int = 1, timeout_s: float = 1800.0, scheduler: str | None = None,
                  progress: Callable[[int, int, int, float], None] | None = None,
                  report: bool = False) -> tuple[list[dict], list[dict]]:
     """The whole batch with OUT locked: the runs, the gates, the tables, the report."""
     with locked_folder(out, f"batch of {len(specs)} runs"):
-        rows = run_batch(specs, out, jobs, timeout_s, scheduler, progress)
+        rows = run_batch(specs, out, fly, jobs, timeout_s, scheduler, progress)
         fails = check_gates(rows, gates, gate_base)
         write_outputs(out, rows, fails, gates)
         if report:

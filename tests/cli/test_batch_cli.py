@@ -107,3 +107,32 @@ def test_limit_and_time_ratio_gates_read_the_summaries():
     fails = check_gates(rows, {"max_limit_ratio": 1.05, "max_time_ratio": 1.65}, None)
     assert [(f["run"], f["gate"], f["value"]) for f in fails] == [
         ("b", "max_limit_ratio", 2.41), ("b", "max_time_ratio", 1.7)]
+
+
+def _segfault(mission: str, folder: str, options) -> tuple[int, str]:
+    import faulthandler
+
+    faulthandler._sigsegv()          # a solver crashing in C, as OR-Tools' HiGHS hints once did
+    return 0, ""
+
+
+def _fly_with_typed_options(mission: str, folder: str, options) -> tuple[int, str]:
+    # the worker gets the options as a typed FlyOptions, not as command-line strings
+    from ctgplan.reports.run import FlyOptions
+
+    assert isinstance(options, FlyOptions) and options.overrides == ("simulation.max_sim_s=2",)
+    from ctgplan.cli.batch import fly_run
+
+    return fly_run(mission, folder, options)
+
+
+def test_a_crashing_run_is_recorded_and_the_batch_goes_on(tmp_path):
+    from ctgplan.reports.batch import RunSpec, execute
+
+    spec = RunSpec(SHORT[0], 0, ("simulation.max_sim_s=2",))
+    crashed = execute(spec, str(tmp_path), 60.0, _segfault)
+    assert crashed["exit_code"] == -11 and crashed["summary"]["outcome"] == "error"
+    assert "signal SIGSEGV" in crashed["summary"]["reason"]
+    flown = execute(spec, str(tmp_path), 60.0, _fly_with_typed_options)
+    assert flown["exit_code"] == 5 and flown["summary"]["outcome"] == "timed_out"
+    assert flown["summary"]["mission_time_s"] == 2.0
