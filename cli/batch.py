@@ -8,8 +8,8 @@ from typing import Optional
 import typer
 
 from ..missions.errors import CtgplanError, InputError
-from ..reports.batch import gate_message, load_gates, plan_runs, run_and_gate
-from ..reports.run import FlyOptions, fly_mission
+from ..reports.commands.batch import gate_message, load_gates, plan_runs, run_and_gate
+from ..reports.commands.fly import FlyOptions, fly_mission
 from .context import guarded, run_context
 from .exit_codes import ExitCode, for_error, for_flight
 

@@ -11,7 +11,7 @@ import typer
 
 from ..missions.loader import load_mission
 from ..missions.model import CTG_ENVIRONMENTS
-from ..reports.ctg_products import default_out, default_waypoint, make_ctg_products
+from ..reports.commands.ctg_map import default_out, default_waypoint, make_ctg_products
 from .context import guarded, run_context
 
 # The CTG decomposition profiles of ``planner.ctg``: the environments flown on a CTG map.

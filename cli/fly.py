@@ -14,8 +14,8 @@ from typing import Optional
 import typer
 
 from ..missions.params import Solver
-from ..reports.outputs import slug
-from ..reports.run import FlyOptions, Progress, fly_mission
+from ..reports.commands.fly import FlyOptions, Progress, fly_mission
+from ..reports.files.outputs import slug
 from .context import RunContext, Terminated, guarded, run_context
 from .exit_codes import for_flight
 

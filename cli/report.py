@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ..reports.report_html import write_report
+from ..reports.commands.report import write_report
 from .context import guarded, run_context
 from .exit_codes import ExitCode
 

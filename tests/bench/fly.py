@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ctgplan.reports.run import FlyOptions, fly_mission
+from ctgplan.reports.commands.fly import FlyOptions, fly_mission
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
 MISSIONS = {"city_block": "city_block.yaml", "jacksboro (real DEM)": "jacksboro.yaml"}

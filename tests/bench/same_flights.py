@@ -7,7 +7,7 @@ Usage:
 ``fly`` flies each example mission of ``missions/examples`` (seed 0) and keeps its
 ``run.mcap``; ``compare`` reads two such folders and compares, topic by topic,
 every message of the topics that do not hold wall-clock times
-(``log_topics.DETERMINISTIC_TOPICS``). It prints the first differing message of
+(``reports/log/topics.py`` ``DETERMINISTIC_TOPICS``). It prints the first differing message of
 each topic and its differing keys, so a change of behaviour is found at once.
 Run ``fly`` on the commit before a refactor and on the one after it.
 """
@@ -19,9 +19,9 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ctgplan.reports import log_topics as lt
-from ctgplan.reports.log_reader import read_log
-from ctgplan.reports.run import FlyOptions, fly_mission
+from ctgplan.reports.commands.fly import FlyOptions, fly_mission
+from ctgplan.reports.log import topics as lt
+from ctgplan.reports.log.reader import read_log
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
 # Variants that reach the paths the examples do not: gusts, forced solver failures (fallbacks).

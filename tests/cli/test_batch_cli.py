@@ -93,14 +93,14 @@ def test_parameter_sets_multiply_the_runs(tmp_path):
                   "--set", "h15:milp.horizon_steps=15")
     assert r.exit_code == 0, r.output
     assert [x["run"] for x in s["runs"]] == ["u_trap-s0-h10", "u_trap-s0-h15"]
-    from ctgplan.reports.log_reader import read_log
+    from ctgplan.reports.log.reader import read_log
     for name, h in (("u_trap-s0-h10", 10), ("u_trap-s0-h15", 15)):
         log = read_log(tmp_path / "sets" / name / "run.mcap")
         assert json.loads(log.attachments["params.json"])["milp"]["horizon_steps"] == h
 
 
 def test_limit_and_time_ratio_gates_read_the_summaries():
-    from ctgplan.reports.batch import check_gates
+    from ctgplan.reports.commands.batch import check_gates
     ok = {"outcome": "completed", "max_limit_ratio": 1.0, "max_time_ratio": 1.6}
     over = {"outcome": "completed", "max_limit_ratio": 2.41, "max_time_ratio": 1.7}
     rows = [{"run": "a", "summary": ok}, {"run": "b", "summary": over}]
@@ -118,7 +118,7 @@ def _segfault(mission: str, folder: str, options) -> tuple[int, str]:
 
 def _fly_with_typed_options(mission: str, folder: str, options) -> tuple[int, str]:
     # the worker gets the options as a typed FlyOptions, not as command-line strings
-    from ctgplan.reports.run import FlyOptions
+    from ctgplan.reports.commands.fly import FlyOptions
 
     assert isinstance(options, FlyOptions) and options.overrides == ("simulation.max_sim_s=2",)
     from ctgplan.cli.batch import fly_run
@@ -127,7 +127,7 @@ def _fly_with_typed_options(mission: str, folder: str, options) -> tuple[int, st
 
 
 def test_a_crashing_run_is_recorded_and_the_batch_goes_on(tmp_path):
-    from ctgplan.reports.batch import RunSpec, execute
+    from ctgplan.reports.commands.batch import RunSpec, execute
 
     spec = RunSpec(SHORT[0], 0, ("simulation.max_sim_s=2",))
     crashed = execute(spec, str(tmp_path), 60.0, _segfault)

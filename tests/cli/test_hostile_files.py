@@ -16,9 +16,9 @@ import pytest
 from typer.testing import CliRunner
 
 from ctgplan.cli.app import app
-from ctgplan.reports.batch import plan_runs
-from ctgplan.reports.log_reader import read_log
-from ctgplan.reports.outputs import LOCK_NAME, locked_folder, slug
+from ctgplan.reports.commands.batch import plan_runs
+from ctgplan.reports.files.outputs import LOCK_NAME, locked_folder, slug
+from ctgplan.reports.log.reader import read_log
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
 DTED = EXAMPLES / "terrain" / "jacksboro_n36_w085.dt1"
@@ -173,7 +173,7 @@ def test_a_report_that_fails_half_way_leaves_nothing_and_the_next_one_is_not_ref
     out = tmp_path / "run"
     assert runner.invoke(app, ["fly", str(EXAMPLES / "city_block_over.yaml"), "--out",
                                str(out)]).exit_code == 0
-    import ctgplan.reports.report_html as rh
+    import ctgplan.reports.drawing.report_html as rh
 
     def broken(v):
         raise RuntimeError("figure failed")

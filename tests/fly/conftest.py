@@ -13,7 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from ctgplan.cli.app import app
-from ctgplan.reports.log_reader import RunData, read_log
+from ctgplan.reports.log.reader import RunData, read_log
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
 runner = CliRunner()

@@ -15,8 +15,8 @@ import pytest
 
 from ctgplan.cli.app import app
 from ctgplan.cli.exit_codes import ExitCode
-from ctgplan.reports import log_topics as lt
-from ctgplan.reports.log_reader import read_log
+from ctgplan.reports.log import topics as lt
+from ctgplan.reports.log.reader import read_log
 
 from .conftest import EXAMPLES, runner
 

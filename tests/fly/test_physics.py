@@ -9,8 +9,8 @@ import json
 import numpy as np
 import pytest
 
-from ctgplan.reports.limits import QUANTITIES, Limits, ratios
-from ctgplan.reports.summary import track
+from ctgplan.reports.analysis.limits import QUANTITIES, Limits, ratios
+from ctgplan.reports.analysis.summary import track
 
 from .conftest import fly
 

@@ -13,7 +13,7 @@ import pytest
 from matplotlib import image
 
 from ctgplan.cli.app import app
-from ctgplan.reports.report_html import FIGURES, LEG_COLUMNS, _fmt
+from ctgplan.reports.drawing.report_html import FIGURES, LEG_COLUMNS, _fmt
 
 from .conftest import EXAMPLES, runner
 
@@ -151,7 +151,7 @@ def test_a_log_cut_anywhere_reports_without_warnings_and_says_what_was_recovered
         reports, tmp_path, share, recovered):
     import warnings
 
-    from ctgplan.reports.report_html import write_report
+    from ctgplan.reports.commands.report import write_report
 
     f, _, _ = reports["city_tour.yaml"]
     data = (f.out / "run.mcap").read_bytes()

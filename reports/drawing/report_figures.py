@@ -15,10 +15,10 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle
 from matplotlib.patches import Polygon as PolygonPatch
 
-from ..missions.model import AddBuilding, AddNoFlyZone
-from ..terrain.dem import FlatTerrain
-from ..terrain.obstacles import building_footprint
-from .report_data import RunView
+from ...missions.model import AddBuilding, AddNoFlyZone
+from ...terrain.dem import FlatTerrain
+from ...terrain.obstacles import building_footprint
+from ..analysis.run_data import RunView
 
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
 

@@ -25,8 +25,8 @@ from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
 
-from ..missions.geodesy import FT_PER_M
-from ..missions.model import Mission
+from ...missions.geodesy import FT_PER_M
+from ...missions.model import Mission
 
 FRAME, VEHICLE_FRAME = "enu", "vehicle"
 LEVELS = {"info": Log.Level.INFO, "warning": Log.Level.WARNING, "error": Log.Level.ERROR}

@@ -28,10 +28,10 @@ from pathlib import Path
 from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
-from ..missions.errors import InputError
-from ..missions.yamlsafe import load_yaml
-from .outputs import locked_folder, slug, write_bytes
-from .run import FlyOptions
+from ...missions.errors import InputError
+from ...missions.yamlsafe import load_yaml
+from ..files.outputs import locked_folder, slug, write_bytes
+from .fly import FlyOptions
 
 FINISHED = ("completed", "aborted", "timed_out")
 
@@ -218,7 +218,7 @@ def run_and_gate(specs: list[RunSpec], out: Path, fly: FlyRun, gates: dict[str, 
         fails = check_gates(rows, gates, gate_base)
         write_outputs(out, rows, fails, gates)
         if report:
-            from .report_html import write_report
+            from .report import write_report
             write_report([out / r["run"] for r in rows if (out / r["run"] / "run.mcap").exists()],
                          out / "report", overwrite=True)
     return rows, fails

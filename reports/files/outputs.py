@@ -24,7 +24,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-from ..missions.errors import OutputError, OutputLockedError
+from ...missions.errors import OutputError, OutputLockedError
 
 LOCK_NAME = ".ctgplan.lock"
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")

@@ -5,12 +5,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..missions.errors import InputError
-from ..missions.model import Mission
-from ..terrain.world import World
-from .ctg_export import write_geotiff, write_npz
-from .ctg_figures import horizontal_figure, save, vertical_figure
-from .outputs import locked_folder, slug, staged
+from ...missions.errors import InputError
+from ...missions.model import Mission
+from ...terrain.world import World
+from ..drawing.ctg_figures import horizontal_figure, save, vertical_figure
+from ..files.ctg_export import write_geotiff, write_npz
+from ..files.outputs import locked_folder, slug, staged
 
 
 @dataclass(frozen=True)

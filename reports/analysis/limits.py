@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ..planner.truth import SAT_BITS
+from ...planner.truth import SAT_BITS
 
 QUANTITIES = ("speed_h", "speed_z", "accel_h", "accel_z")
 

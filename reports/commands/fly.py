@@ -27,20 +27,20 @@ from pathlib import Path
 
 import yaml
 
-from ..missions.errors import InputError, InvalidMissionError, OutputError
-from ..missions.loader import load_mission
-from ..missions.model import Mission
-from ..missions.params import apply_overrides, params_to_dict
-from ..planner.closed_loop import Flight
-from ..planner.ctg_cache import CtgCache
-from ..planner.records import Outcome, StepRecord
-from ..planner.validate import validate
-from ..terrain.world import World
-from . import log_topics as lt
-from .decisions import log_record
-from .log_writer import RunLog
-from .outputs import locked_folder, write_bytes
-from .summary import summarize
+from ...missions.errors import InputError, InvalidMissionError, OutputError
+from ...missions.loader import load_mission
+from ...missions.model import Mission
+from ...missions.params import apply_overrides, params_to_dict
+from ...planner.closed_loop import Flight
+from ...planner.ctg_cache import CtgCache
+from ...planner.records import Outcome, StepRecord
+from ...planner.validate import validate
+from ...terrain.world import World
+from ..analysis.decisions import log_record
+from ..analysis.summary import summarize
+from ..files.outputs import locked_folder, write_bytes
+from ..log import topics as lt
+from ..log.writer import RunLog
 
 LOG_NAME, SUMMARY_NAME = "run.mcap", "summary.json"
 

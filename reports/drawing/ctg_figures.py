@@ -20,7 +20,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.patches import Rectangle
 
-from ..terrain.ctg import CtgMap
+from ...terrain.ctg import CtgMap
 
 _CMAP = "viridis"
 _UNREACHABLE = ListedColormap(["#7f0000"])

@@ -20,9 +20,9 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
-from ..missions.model import Mission
-from ..missions.params import params_to_dict
-from ..planner.records import (
+from ...missions.model import Mission
+from ...missions.params import params_to_dict
+from ...planner.records import (
     EventRecord,
     IncursionRecord,
     LegRecord,
@@ -33,9 +33,9 @@ from ..planner.records import (
     StepRecord,
     TransitionRecord,
 )
-from ..terrain.world import World
-from . import log_foxglove as fg
-from . import log_topics as lt
+from ...terrain.world import World
+from . import foxglove as fg
+from . import topics as lt
 
 MAX_TERRAIN_ATTACHMENT_BYTES = 32 * 1024 * 1024
 

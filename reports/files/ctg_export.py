@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..missions.model import Mission
-from ..terrain.ctg import CtgMap
+from ...missions.model import Mission
+from ...terrain.ctg import CtgMap
 
 UNREACHABLE_TIF = -1.0
 

@@ -17,8 +17,8 @@ from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
 
-from ..missions.errors import InputError
-from . import log_topics as lt
+from ...missions.errors import InputError
+from . import topics as lt
 
 
 class LogError(InputError):

@@ -1,9 +1,9 @@
-"""``ctgplan report``: HTML and PNG reports from run logs alone.
+"""The report page: figures (one PNG each), CTG slices and tables of runs read from logs.
 
-``write_report(logs, out)`` reads each log, draws its figures (one PNG each),
-the CTG slices of its mapped waypoints, and writes ``out/index.html``: one
+``render_report(views, errors, out)`` draws each run's figures, the CTG
+slices of its mapped waypoints, and writes ``out/index.html``: one
 self-contained page (figures embedded as data URIs, no network access), every
-string that came from a mission file escaped. Several logs add a comparison
+string that came from a mission file escaped. Several runs add a comparison
 section. A truncated log is reported as far as it goes, under a banner.
 """
 
@@ -15,12 +15,11 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..missions.errors import CtgplanError, InputError
+from ...missions.errors import CtgplanError
+from ..analysis.run_data import RunView
+from ..files.outputs import slug
 from . import report_figures as rf
 from .ctg_figures import horizontal_figure, save, vertical_figure
-from .log_reader import LogError, read_log
-from .outputs import locked_folder, slug, staged
-from .report_data import RunView, run_view
 
 FIGURES = (("plan", rf.plan_view), ("profile", rf.profile), ("3d", rf.view_3d),
            ("speeds", rf.speeds), ("solve_times", rf.solve_times))
@@ -32,16 +31,6 @@ class Report:
     pngs: list[Path] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
     runs: list[RunView] = field(default_factory=list)
-
-
-def log_path(p: Path) -> Path:
-    """A run folder means its run.mcap (or the .part of a run that was killed)."""
-    if p.is_dir():
-        for name in ("run.mcap", "run.mcap.part"):
-            if (p / name).exists():
-                return p / name
-        raise LogError(f"{p}: no run.mcap in this folder")
-    return p
 
 
 def _e(v) -> str:
@@ -187,28 +176,9 @@ img{max-width:100%}.banner{background:#fdd;border:2px solid #d7191c;padding:1em;
 .warn{color:#b2182b}figure{margin:1em 0}"""
 
 
-def write_report(logs: list[Path], out: Path, overwrite: bool = False) -> Report:
-    """The report of ``logs`` in ``out``: locked while written, staged, replaced whole.
-
-    A report that fails half-way leaves ``out`` as it was (no empty index.html).
-    """
-    with locked_folder(out, "report"):
-        if (out / "index.html").exists() and not overwrite:
-            raise InputError(f"{out}: already holds a report; use --overwrite to replace it")
-        with staged(out) as tmp:
-            report = _write_report(logs, tmp)
-    report.index = out / report.index.name
-    report.pngs = [out / p.name for p in report.pngs]
-    return report
-
-
-def _write_report(logs: list[Path], out: Path) -> Report:
-    report = Report(out / "index.html")
-    for p in logs:
-        try:
-            report.runs.append(run_view(read_log(log_path(Path(p)))))
-        except LogError as exc:
-            report.errors.append(str(exc))
+def render_report(views: list[RunView], errors: list[str], out: Path) -> Report:
+    """The page and its figures for ``views`` (and the logs that could not be read) in ``out``."""
+    report = Report(out / "index.html", errors=list(errors), runs=list(views))
     sections = []
     for i, v in enumerate(report.runs):
         prefix = f"run{i + 1}_" if len(report.runs) > 1 else ""
@@ -224,10 +194,10 @@ def _write_report(logs: list[Path], out: Path) -> Report:
         sections.insert(0, "<h2>Comparison</h2><table><tr><th>log</th><th>outcome</th><th>mission"
                         " time</th><th>solve p95</th><th>fallbacks</th><th>incursions</th></tr>"
                         f"{rows}</table>" + _img(png, "comparison of the runs"))
-    errors = "".join(f"<p class='warn'>{_e(e)}</p>" for e in report.errors)
+    warnings = "".join(f"<p class='warn'>{_e(e)}</p>" for e in report.errors)
     title = "ctgplan report: " + ", ".join(v.name for v in report.runs)
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(title)}</title>"
-            f"<style>{CSS}</style></head><body><h1>{_e(title)}</h1>{errors}{''.join(sections)}"
+            f"<style>{CSS}</style></head><body><h1>{_e(title)}</h1>{warnings}{''.join(sections)}"
             "</body></html>")
     report.index.write_text(page, encoding="utf-8")
     (out / "summaries.json").write_text(json.dumps([v.summary for v in report.runs], indent=1))

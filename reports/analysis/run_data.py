@@ -23,14 +23,14 @@ import numpy as np
 import yaml
 from pydantic import TypeAdapter
 
-from ..missions.errors import CtgplanError
-from ..missions.loader import parse_mission
-from ..missions.model import Mission
-from ..missions.params import PARAMETER_SETS, Params
-from ..missions.yamlsafe import load_yaml
-from ..terrain.world import World
-from . import log_topics as lt
-from .log_reader import RunData
+from ...missions.errors import CtgplanError
+from ...missions.loader import parse_mission
+from ...missions.model import Mission
+from ...missions.params import PARAMETER_SETS, Params
+from ...missions.yamlsafe import load_yaml
+from ...terrain.world import World
+from ..log import topics as lt
+from ..log.reader import RunData
 from .summary import summarize, track
 
 

@@ -49,7 +49,7 @@ TERRAIN_ATTACHMENT_PREFIX = "terrain/"
 def schema_of(topic: str) -> dict[str, Any]:
     """A permissive JSON schema naming the topic's record (documentation for viewers)."""
     return {"title": topic.rsplit("/", 1)[-1], "type": "object",
-            "description": f"ctgplan {topic} record (feet, seconds; see reports/log_topics.py)"}
+            "description": f"ctgplan {topic} record (feet, seconds; see reports/log/topics.py)"}
 
 
 def jsonable(obj: Any) -> Any:

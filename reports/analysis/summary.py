@@ -13,8 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from ..log import topics as lt
 from . import limits as lm
-from . import log_topics as lt
 
 GROUND_PHASES = ("takeoff", "landing")     # near the ground by design: not en-route terrain clearance
 

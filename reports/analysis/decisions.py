@@ -12,7 +12,7 @@ import logging
 
 import numpy as np
 
-from ..planner.records import (
+from ...planner.records import (
     EventRecord,
     IncursionRecord,
     LegRecord,

@@ -1,0 +1,1 @@
+"""The functions the commands run: fly, batch, ctg-map, report."""

@@ -1,0 +1,51 @@
+"""``ctgplan report``: HTML and PNG reports from run logs alone (``write_report``).
+
+Reads each log (``log.reader``), rebuilds what the report needs from it alone
+(``analysis.run_data``) and renders the page (``drawing.report_html``) into a
+staged folder that replaces ``out`` whole, under its lock.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ...missions.errors import InputError
+from ..analysis.run_data import run_view
+from ..drawing.report_html import Report, render_report
+from ..files.outputs import locked_folder, staged
+from ..log.reader import LogError, read_log
+
+
+def log_path(p: Path) -> Path:
+    """A run folder means its run.mcap (or the .part of a run that was killed)."""
+    if p.is_dir():
+        for name in ("run.mcap", "run.mcap.part"):
+            if (p / name).exists():
+                return p / name
+        raise LogError(f"{p}: no run.mcap in this folder")
+    return p
+
+
+def write_report(logs: list[Path], out: Path, overwrite: bool = False) -> Report:
+    """The report of ``logs`` in ``out``: locked while written, staged, replaced whole.
+
+    A report that fails half-way leaves ``out`` as it was (no empty index.html).
+    """
+    with locked_folder(out, "report"):
+        if (out / "index.html").exists() and not overwrite:
+            raise InputError(f"{out}: already holds a report; use --overwrite to replace it")
+        with staged(out) as tmp:
+            report = _render(logs, tmp)
+    report.index = out / report.index.name
+    report.pngs = [out / p.name for p in report.pngs]
+    return report
+
+
+def _render(logs: list[Path], out: Path) -> Report:
+    views, errors = [], []
+    for p in logs:
+        try:
+            views.append(run_view(read_log(log_path(Path(p)))))
+        except LogError as exc:
+            errors.append(str(exc))
+    return render_report(views, errors, out)

@@ -1,0 +1,1 @@
+"""Figures (matplotlib ``Figure()``) and the HTML page."""
