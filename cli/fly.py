@@ -45,8 +45,24 @@ class _Progress:
             typer.echo("", err=True)
 
 
-def _sigterm_as_interrupt(signum, frame):   # noqa: ARG001 - signal handler signature
-    raise Terminated(signum)
+class _Termination:
+    """SIGTERM as an interrupt: raised at once, and again at the next planning step.
+
+    A signal handler's exception can land inside code that swallows it (a
+    library finalizer prints "Exception ignored" and goes on); the check at each
+    step makes sure the run still stops and finishes its log.
+    """
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+
+    def handler(self, signum, frame) -> None:   # noqa: ARG002 - signal handler signature
+        self.signum = signum
+        raise Terminated(signum)
+
+    def check(self) -> None:
+        if self.signum is not None:
+            raise Terminated(self.signum)
 
 
 @contextmanager
@@ -92,10 +108,11 @@ def fly(
     Writes OUT/run.mcap (the log: states, plans, solves, events; Foxglove
     topics for a viewer) and OUT/summary.json. The checks of ``ctgplan
     validate`` run first: a mission with errors is refused (exit 4) unless
-    --force. Exit codes: 0 completed, 3 completed with fallbacks or incursions,
+    --force. Exit codes: 0 completed, 7 completed with fallbacks or incursions,
     4 refused by the checks, 5 aborted or timed out, 2 bad input (or an output
-    that cannot be written, or another run holding --out), 130 interrupted by
-    Ctrl-C (SIGINT), 143 by SIGTERM (the log and summary are still written).
+    that cannot be written, or another run holding --out), 3 a planning or
+    terrain failure, 130 interrupted by Ctrl-C (SIGINT), 143 by SIGTERM (the
+    log and summary are still written).
 
     Examples:
 
@@ -105,15 +122,20 @@ def fly(
     """
     run = run_context(ctx)
     folder = out or Path("out") / f"fly-{slug(mission_file.stem)}"
-    progress = _Progress(run)
-    old = signal.signal(signal.SIGTERM, _sigterm_as_interrupt)
+    progress, termination = _Progress(run), _Termination()
+
+    def on_step(p: Progress) -> None:
+        termination.check()
+        progress(p)
+
+    old = signal.signal(signal.SIGTERM, termination.handler)
     try:
         with guarded(run), _native_stdout_to_stderr(as_json):
             try:
                 summary = fly_mission(mission_file, folder, FlyOptions(
                     seed, solver.value if solver else None, horizon, max_sim_s, overwrite, force,
                     tuple(overrides or ())),
-                    progress)
+                    on_step)
             finally:
                 progress.close()
     finally:

@@ -200,7 +200,7 @@ def test_bad_outputs_and_options_are_one_line_exit_2_and_leave_nothing(tmp_path,
     elif case == "negative_seed":
         args += ["--seed", "-1"]
     else:
-        from ctgplan.reports import log_writer
+        from ctgplan.reports.log import writer as log_writer
 
         def full(self, *a, **k):
             raise OSError(28, "No space left on device")
