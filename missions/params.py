@@ -257,6 +257,9 @@ class GuidanceParams:
         command lag). ``sight`` flies calm-air urban legs 20-30 % faster but
         ignores disturbances the MILP cannot see: with wind it hit a building.
     sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach).
+    sight_corridor: with ``sight``, keep the plan inside the free rectangle around
+        the sight line (its half-width the line's distance to the nearest obstacle
+        less the CTG clearance; soft, priced as a speed excess).
         ``auto``: ``sight`` while the one-step prediction error (the larger of
         ft and ft/s, a peak decaying by 0.8 per step) stays at most
         ``sight_max_error``, the free disc otherwise (wind, a lag mismatch).
@@ -290,6 +293,7 @@ class GuidanceParams:
     local_goal: Literal["disc", "sight", "auto"] = "disc"
     sight_brake_accel_fps2: Fps2 = 6.0
     sight_max_error: Annotated[float, Field(ge=0, le=1_000.0)] = 0.5
+    sight_corridor: bool = False
     max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
     hover_input_rate_weight: Weight = 1.0
 

@@ -36,7 +36,7 @@ from .local_goal import (
     straight_local_goal,
 )
 from .phases import Phases
-from .tasks import ContourTask, GoTask, NoTask, Task, ThroughTask
+from .tasks import ContourTask, Corridor, GoTask, NoTask, Task, ThroughTask
 from .vehicle import NE, POS, E, N, U, VehicleModel, vehicle_lag_s
 
 
@@ -158,9 +158,24 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     elif wp.type.hover:
         bound = min(bound, approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
                                               vehicle.speed_limit_fps))
+    corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft) if sight and g.sight_corridor else None
     if lg.final:
-        return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
-    return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False)
+        return GoTask(lg.goal_ft, bound, *margins, wp.type.hover, corridor=corridor)
+    return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False,
+                  corridor=corridor)
+
+
+def sight_corridor(ctg: CtgMap, xp: NDArray, goal_ft: NDArray, clearance_ft: float) -> Corridor | None:
+    """The free rectangle around the sight line from the predicted position to the goal:
+    its half-width the line's distance to the nearest obstacle less the clearance."""
+    ab = np.asarray(goal_ft, float)[NE] - xp[NE]
+    length = float(np.linalg.norm(ab))
+    if length < 1e-6:
+        return None
+    free = ctg.env.segment_distance_ft(xp[POS], goal_ft, clearance_ft)
+    if not np.isfinite(free):
+        return None
+    return Corridor(xp[NE].copy(), ab / length, length, max(free - clearance_ft, 0.0))
 
 
 def no_route(wp_name: str, xp: NDArray) -> NoTask:

@@ -23,6 +23,17 @@ from .milp.plan import Plan
 
 
 @dataclass(frozen=True)
+class Corridor:
+    """A horizontal rectangle the plan must stay in (soft): from ``origin_ne_ft`` along
+    the unit ``direction`` for ``length_ft``, ``half_width_ft`` either side."""
+
+    origin_ne_ft: NDArray
+    direction: NDArray
+    length_ft: float
+    half_width_ft: float
+
+
+@dataclass(frozen=True)
 class GoTask:
     goal_ft: NDArray
     max_speed_fps: float
@@ -30,6 +41,7 @@ class GoTask:
     margin_z_ft: float
     stay: bool
     vz_range_fps: tuple[float, float] | None = None
+    corridor: Corridor | None = None
 
 
 @dataclass(frozen=True)

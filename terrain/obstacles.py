@@ -151,6 +151,15 @@ class Environment:
             out = np.where(p[:, 2] <= top, np.minimum(out, d), out)
         return out
 
+    def segment_distance_ft(self, a: ArrayLike, b: ArrayLike, clearance_ft: float = 0.0) -> float:
+        """Horizontal distance from the straight segment a -> b to the nearest obstacle
+        reaching within ``clearance_ft`` of its lower end's altitude (inf: none does)."""
+        pa, pb = as_points(a)[0], as_points(b)[0]
+        low = min(float(pa[2]), float(pb[2])) - clearance_ft
+        line = shapely.LineString([pa[:2], pb[:2]]) if np.any(pa[:2] != pb[:2]) else shapely.Point(pa[:2])
+        near = [fp for fp, top in zip(self.footprints, self.tops_ft) if low <= top]
+        return float(min(shapely.distance(line, near))) if near else np.inf
+
     def free_disc_radius_ft(self, points: ArrayLike, max_radius_ft: float,
                             clearance_ft: float = 0.0, terrain_clearance_ft: float = 0.0,
                             ring_step_ft: float = 25.0, n_bearings: int = 36) -> NDArray:

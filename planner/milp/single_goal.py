@@ -18,7 +18,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import add_arrival, add_distance, add_input_rate, add_stay, polygon, polygon_norm
+from .blocks import (
+    add_arrival,
+    add_corridor,
+    add_distance,
+    add_input_rate,
+    add_stay,
+    polygon,
+    polygon_norm,
+)
 from .formulation import (
     Formulation,
     Settings,
@@ -47,6 +55,18 @@ class SingleGoal:
     stay: bool = False
     input_rate_weight: float = 0.0
     prev_input: NDArray | None = None
+    corridor: tuple[NDArray, NDArray, float, float] | None = None   # origin, direction, L, w
+
+
+CORRIDOR_WEIGHT = 100.0         # x K per ft outside the corridor, as a speed excess (eq. 2.33)
+
+
+def corridor_excess(corridor: tuple[NDArray, NDArray, float, float], states: NDArray) -> NDArray:
+    """Per step, how far the positions lie outside the corridor (0 inside), ft."""
+    origin, d, _, width = corridor
+    d = np.asarray(d, float)
+    rel = states[:, :2] - np.asarray(origin, float)
+    return np.maximum(np.abs(rel @ np.array([-d[1], d[0]])) - width, 0.0)
 
 
 def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
@@ -75,6 +95,10 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
         du = mb.var("durate", v.input.shape, 0.0)
         add_input_rate(mb, "durate", v.input, np.asarray(p.prev_input, float), du)
         mb.minimize(du, p.input_rate_weight)
+    if p.corridor is not None:
+        crerr = mb.var("crerr", h + 1, 0.0)
+        add_corridor(mb, "corridor", pn, pe, *p.corridor, crerr)
+        mb.minimize(crerr[1:], CORRIDOR_WEIGHT * s.big_m)
     if extra is not None:
         extra(mb, v, big_m, s)
     mb.minimize(xyerr, 1.0)                                                      # eq. (2.33)
@@ -106,6 +130,8 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     d_z = np.abs(p.goal_ft[2] - states[:, 2])
     _put(m, x, "XYerr", d_h)
     _put(m, x, "Zerr", d_z)
+    if "crerr" in m.var_blocks and p.corridor is not None:
+        _put(m, x, "crerr", corridor_excess(p.corridor, states) + 1e-9)
     # within the solvers' feasibility tolerance: the re-simulated states of a plan that
     # arrives may sit 1e-7 ft off the goal
     at = (d_h <= p.margin_h_ft + 1e-6) & (d_z <= p.margin_z_ft + 1e-6)

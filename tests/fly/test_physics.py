@@ -88,6 +88,22 @@ def test_auto_local_goals_are_fast_in_calm_air_and_safe_in_wind(tmp_path):
     _check_limits(windy, max_held_share=0.4)
 
 
+def test_sight_with_its_corridor_is_safe_in_wind(tmp_path):
+    # sight alone flew into T1 here (31 incursions): its plans swung wide of the sight line
+    # to turn at speed, and the wind pushed them further; kept within the line's free
+    # width (guidance.sight_corridor) the same flight completes without an incursion
+    # (measured 105 s; the free disc 104 s)
+    f = fly(tmp_path / "w", "city_block.yaml", "--seed", "2", "--set", "guidance.local_goal=sight",
+            "--set", "guidance.sight_corridor=true",
+            "--set", "simulation.wind_speed_fps=20", "--set", "simulation.wind_from_deg=60",
+            "--set", "simulation.gust_fps=5", "--set", "simulation.truth_tau_h_s=0.8",
+            "--set", "simulation.truth_tau_z_s=0.8")
+    assert f.exit_code == 0, f.output
+    assert f.summary["incursions"] == 0 and f.summary["outcome"] == "completed"
+    assert f.summary["min_clearance"]["buildings_ft"] > 0
+    _check_limits(f, max_held_share=0.4)
+
+
 def test_stopping_speed_covers_the_lag_and_the_braking():
     from ctgplan.planner.local_goal import stopping_speed_fps
 

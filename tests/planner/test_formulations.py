@@ -352,3 +352,34 @@ def test_out_of_time_keeps_a_better_hint_than_the_relaxed_plan():
     assert hinted.objective == pytest.approx(best.objective, abs=1e-3)
     # the relaxed plan, cut to the hover limit where it is slow, arrives later
     assert cold.objective > best.objective + 1.0
+
+
+def test_a_corridor_keeps_the_plan_near_the_sight_line_and_its_hint_is_feasible():
+    # a goal 600 ft north of a vehicle flying east at 20 ft/s: free, the plan swings 97 ft
+    # east while it turns; in a corridor 60 ft either side of the line to the goal every
+    # planned position stays within 60 ft of it, at no cost in arrival; 45 ft costs the
+    # arrival inside the horizon but is still flown without slack; 35 ft cannot be met
+    # (braking 20 ft/s after the lag takes more): the slack says by how much
+    s = Settings(horizon=15)
+    x0 = start(100.0, (0.0, 20.0))
+    goal = np.array([600.0, 0.0, 100.0])
+
+    def plan(width=None):
+        corridor = None if width is None else (np.zeros(2), np.array([1.0, 0.0]), 600.0, width)
+        p = SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=corridor)
+        return p, solve_single_goal(p, s, SolverOptions())
+
+    _, free = plan()
+    assert free.ok and np.abs(free.states[1:, 1]).max() > 90.0 and free.arrival_step == 15
+    for width, arrival in ((60.0, 15), (45.0, None)):
+        p, kept = plan(width)
+        assert np.abs(kept.states[1:, 1]).max() <= width + 1e-4, width
+        assert kept.terms["crerr"] < 1e-3 and kept.arrival_step == arrival
+    p, tight = plan(35.0)
+    excess = np.abs(tight.states[1:, 1]).max() - 35.0
+    assert excess > 1.0 and tight.terms["crerr"] > 0
+    # the warm-start completion of a corridor plan is feasible and as good
+    f = build_single_goal(p, s)
+    hint = complete_single_goal(p, s, f, tight.inputs)
+    assert f.model.violations(hint, 1e-5) == []
+    assert f.model.objective(hint) / f.scale <= tight.objective * (1 + 1e-6) + 1e-3
