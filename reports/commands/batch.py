@@ -88,7 +88,7 @@ pickled to the worker)."""
 
 # the worker processes fork from a server that has ctgplan imported already, so a run
 # does not pay the interpreter's and the libraries' start-up again
-_PRELOAD = ["ctgplan.reports.run"]
+_PRELOAD = ["ctgplan.reports.commands.fly"]
 
 
 def _context() -> Any:

@@ -136,3 +136,13 @@ def test_a_crashing_run_is_recorded_and_the_batch_goes_on(tmp_path):
     flown = execute(spec, str(tmp_path), 60.0, _fly_with_typed_options)
     assert flown["exit_code"] == 5 and flown["summary"]["outcome"] == "timed_out"
     assert flown["summary"]["mission_time_s"] == 2.0
+
+
+def test_the_workers_preload_modules_that_exist():
+    # the forkserver ignores a preload it cannot import: the start-up saving would vanish
+    import importlib
+
+    from ctgplan.reports.commands import batch
+
+    for name in batch._PRELOAD:
+        importlib.import_module(name)
