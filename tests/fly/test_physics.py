@@ -92,7 +92,6 @@ def test_sight_with_its_corridor_is_safe_in_wind(tmp_path):
     # sight alone flew into T1 here (31 incursions): its plans swung wide of the sight line
     # to turn at speed, and the wind pushed them further; kept within the line's free
     # width (guidance.sight_corridor) the same flight completes without an incursion
-    # (measured 105 s; the free disc 104 s)
     f = fly(tmp_path / "w", "city_block.yaml", "--seed", "2", "--set", "guidance.local_goal=sight",
             "--set", "guidance.sight_corridor=true",
             "--set", "simulation.wind_speed_fps=20", "--set", "simulation.wind_from_deg=60",
