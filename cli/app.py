@@ -1,15 +1,11 @@
 """The ``ctgplan`` command line: thin commands over the package's entry points.
 
-Exit codes: 0 success, 1 internal error, 2 invalid input (mission file,
-option, missing file), 3 planning or terrain failure (window too large, goal
-blocked or unreachable, terrain not covering a point) or, for ``fly``, a
-mission completed with fallbacks or incursions, 5 mission aborted or timed
-out, 130 interrupted.
+Exit codes: one table for every command, ``cli/exit_codes.py``. The command
+modules import the heavy layers (terrain, planner, reports) inside their
+functions, so ``ctgplan --help`` loads only typer and the shared names.
 """
 
 from __future__ import annotations
-
-from importlib.metadata import PackageNotFoundError, version
 
 import typer
 
@@ -31,6 +27,7 @@ app = typer.Typer(
 
 
 def package_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version  # only for --version
     try:
         return version("ctgplan")
     except PackageNotFoundError:

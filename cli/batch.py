@@ -3,19 +3,22 @@
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 
 from ..missions.errors import CtgplanError, InputError
-from ..reports.commands.batch import gate_message, load_gates, plan_runs, run_and_gate
-from ..reports.commands.fly import FlyOptions, fly_mission
 from .context import guarded, run_context
 from .exit_codes import ExitCode, for_error, for_flight
+
+if TYPE_CHECKING:
+    from ..reports.commands.fly import FlyOptions
 
 
 def fly_run(mission: str, folder: str, options: FlyOptions) -> tuple[int, str]:
     """One batch run, in its worker process: the flight, its exit code and a message."""
+    from ..reports.commands.fly import fly_mission
+
     try:
         summary = fly_mission(Path(mission), Path(folder), options)
     except CtgplanError as exc:
@@ -58,6 +61,8 @@ def batch(
 
         ctgplan batch missions/examples/city_block.yaml --gate gates.yaml --out out/ci
     """
+    from ..reports.commands.batch import gate_message, load_gates, plan_runs, run_and_gate
+
     run = run_context(ctx)
     with guarded(run):
         parsed = []

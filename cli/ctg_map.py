@@ -9,9 +9,7 @@ from typing import Optional
 
 import typer
 
-from ..missions.loader import load_mission
-from ..missions.model import CTG_ENVIRONMENTS
-from ..reports.commands.ctg_map import default_out, default_waypoint, make_ctg_products
+from ..missions.names import CTG_ENVIRONMENTS
 from .context import guarded, run_context
 
 # The CTG decomposition profiles of ``planner.ctg``: the environments flown on a CTG map.
@@ -45,6 +43,9 @@ def ctg_map(
 
         ctgplan ctg-map missions/examples/jacksboro.yaml -w W2 --z 1400 --z 1500 -o out/w2
     """
+    from ..missions.loader import load_mission  # heavy: not for --help
+    from ..reports.commands.ctg_map import default_out, default_waypoint, make_ctg_products
+
     run = run_context(ctx)
     with guarded(run):
         t0 = time.perf_counter()

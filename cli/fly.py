@@ -9,15 +9,16 @@ import sys
 import time
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 import typer
 
-from ..missions.params import Solver
-from ..reports.commands.fly import FlyOptions, Progress, fly_mission
-from ..reports.files.outputs import slug
+from ..missions.names import Solver
 from .context import RunContext, Terminated, guarded, run_context
 from .exit_codes import for_flight
+
+if TYPE_CHECKING:
+    from ..reports.commands.fly import Progress
 
 
 class _Progress:
@@ -120,6 +121,9 @@ def fly(
 
         ctgplan fly missions/examples/jacksboro.yaml --seed 3 --solver highs -o out/j3 --overwrite
     """
+    from ..reports.commands.fly import FlyOptions, fly_mission  # heavy: not for --help
+    from ..reports.files.outputs import slug
+
     run = run_context(ctx)
     folder = out or Path("out") / f"fly-{slug(mission_file.stem)}"
     progress, termination = _Progress(run), _Termination()

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import typer
 
-from ..reports.commands.report import write_report
 from .context import guarded, run_context
 from .exit_codes import ExitCode
 
@@ -29,6 +28,8 @@ def report(
 
         ctgplan report out/scip out/highs --out out/compare
     """
+    from ..reports.commands.report import write_report  # heavy: not for --help
+
     run = run_context(ctx)
     with guarded(run):
         rep = write_report(list(logs), out, overwrite)

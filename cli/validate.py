@@ -8,9 +8,6 @@ from pathlib import Path
 
 import typer
 
-from ..missions.loader import load_mission
-from ..planner.validate import validate as run_checks
-from ..terrain.world import World
 from .context import guarded, run_context
 from .exit_codes import ExitCode
 
@@ -21,6 +18,10 @@ def format_findings(path: Path, findings) -> list[str]:
 
 def check(mission_file: Path):
     """(mission, world, findings) of a mission file (raises on an unreadable file)."""
+    from ..missions.loader import load_mission  # heavy: not for --help
+    from ..planner.validate import validate as run_checks
+    from ..terrain.world import World
+
     mission = load_mission(mission_file)
     world = World.from_mission(mission)
     return mission, world, run_checks(world)
@@ -47,6 +48,7 @@ def validate(
 
         ctgplan validate my_mission.yaml --json --strict
     """
+
     run = run_context(ctx)
     with guarded(run):
         _, _, findings = check(mission_file)

@@ -11,12 +11,13 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from enum import IntEnum, StrEnum
+from enum import StrEnum
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 from .geodesy import LocalFrame
+from .names import WaypointType
 from .params import Params
 
 
@@ -25,41 +26,6 @@ class AltRef(StrEnum):
     AGL = "agl"
 
 
-class WaypointType(IntEnum):
-    """Waypoint types 0-7 of thesis §4.3.1."""
-
-    SIMPLE_HOVER = 0
-    URBAN_HOVER = 1
-    TERRAIN_HOVER = 2
-    SIMPLE_TRANSITION = 3
-    CONTOUR_HOVER = 4
-    CONTOUR_TRANSITION = 5
-    URBAN_TRANSITION = 6
-    TERRAIN_TRANSITION = 7
-
-    @property
-    def hover(self) -> bool:
-        """True when the vehicle plans to stop at the waypoint."""
-        return self in (0, 1, 2, 4)
-
-    @property
-    def environment(self) -> str:
-        """'simple' (obstacles ignored), 'urban', 'terrain' or 'contour'."""
-        return {0: "simple", 3: "simple", 1: "urban", 6: "urban",
-                2: "terrain", 7: "terrain", 4: "contour", 5: "contour"}[int(self)]
-
-    @property
-    def uses_ctg(self) -> bool:
-        """Urban and terrain waypoints are reached through a cost-to-go map."""
-        return self.environment in CTG_ENVIRONMENTS
-
-    @property
-    def label(self) -> str:
-        """``urban/hover``: the environment and whether the vehicle stops there."""
-        return f"{self.environment}/{'hover' if self.hover else 'transition'}"
-
-
-CTG_ENVIRONMENTS = ("urban", "terrain")     # the environments flown on a CTG map
 
 
 class TakeoffMode(StrEnum):

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Mapping
-from enum import StrEnum
 from types import MappingProxyType
 from typing import Annotated, Any, Literal
 
@@ -19,16 +18,7 @@ from pydantic import ConfigDict, Field, TypeAdapter, ValidationError
 from pydantic.dataclasses import dataclass
 
 from .geodesy import FT_PER_M
-
-
-class Solver(StrEnum):
-    """The MILP backends of OR-Tools ctgplan can use (the one list: params, core and CLI)."""
-
-    SCIP = "scip"
-    HIGHS = "highs"
-    CBC = "cbc"
-    CP_SAT = "cp-sat"
-
+from .names import Solver
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, strict=False)
 

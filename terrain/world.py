@@ -12,7 +12,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..missions.errors import InputError
-from ..missions.model import CTG_ENVIRONMENTS, AltRef, Mission, Start, Waypoint
+from ..missions.model import AltRef, Mission, Start, Waypoint
+from ..missions.names import CTG_ENVIRONMENTS
 from .ctg import CtgMap, build_ctg_map
 from .dem import DemTerrain, FlatTerrain, load_terrain
 from .obstacles import Environment

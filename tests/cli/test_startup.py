@@ -1,0 +1,22 @@
+"""``ctgplan --help`` loads only the command line: no numeric, geodesy or solver library."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+HEAVY = ("numpy", "scipy", "pyproj", "pydantic", "matplotlib", "ortools", "rasterio", "shapely",
+         "mcap", "numba", "yaml")
+
+
+def test_the_command_line_imports_no_heavy_library_until_a_command_runs():
+    code = ("import sys, json; from ctgplan.cli.app import app; "
+            "print(json.dumps(sorted({m.split('.')[0] for m in sys.modules})))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    loaded = set(json.loads(out.stdout))
+    assert not loaded & set(HEAVY), sorted(loaded & set(HEAVY))
+    # and the help still lists every command with its choices
+    help_ = subprocess.run([sys.executable, "-m", "ctgplan.cli", "fly", "--help"],
+                           capture_output=True, text=True, check=True).stdout
+    assert "scip|highs|cbc|cp-sat" in help_
