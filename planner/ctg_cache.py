@@ -61,7 +61,7 @@ class CtgCache:
         k = self.key(world, name)
         if k not in self._maps:
             t0 = time.perf_counter()
-            m = world.ctg_map(name, from_ft=from_ft)
+            m = world.ctg_map(name, from_ft=from_ft).without_graph()
             self._maps[k] = (m, window_box(m))
             self.notes.append(MapComputed(name, reason, m.n_nodes, m.n_arcs,
                                           time.perf_counter() - t0))

@@ -41,6 +41,8 @@ class CtgMap:
     ``next_node`` (M,) the next node on the way (M means the goal itself, -1
     unreachable), ``graph`` the (M+1, M+1) transposed arc-time matrix whose last
     row and column are the goal (empty arc slots are zero-time self-loops), ``n_arcs`` its number of real arcs.
+    ``graph`` is None in a map kept for flight (:meth:`without_graph`): the queries
+    read the search's results only.
     """
 
     decomposition: Decomposition
@@ -52,9 +54,14 @@ class CtgMap:
     speed_fps: NDArray
     cost_s: NDArray
     next_node: NDArray
-    graph: sp.csr_array
+    graph: sp.csr_array | None
     n_arcs: int
     query_radius_ft: float
+
+    def without_graph(self) -> CtgMap:
+        """The same map without its arc matrix (the largest part of it, which no query
+        reads once the search is done): what a flight keeps in its cache."""
+        return replace(self, graph=None)
 
     @cached_property
     def _tree(self) -> cKDTree:
