@@ -139,8 +139,3 @@ class Flight:
             return Outcome("timed_out", t, f"simulated-time limit of {limit:g} s reached "
                            f"{phases.describe(world, x)}")
         return None
-
-
-def fly(world: World, seed: int = 0, cache: CtgCache | None = None) -> Iterator[Record]:
-    """Fly ``world.mission`` in closed loop (see :class:`Flight`)."""
-    return Flight(world, seed, cache).records()

@@ -175,7 +175,7 @@ def sight_corridor(ctg: CtgMap, xp: NDArray, goal_ft: NDArray, clearance_ft: flo
     free = ctg.env.segment_distance_ft(xp[POS], goal_ft, clearance_ft)
     if not np.isfinite(free):
         return None
-    return Corridor(xp[NE].copy(), ab / length, length, max(free - clearance_ft, 0.0))
+    return Corridor(xp[NE].copy(), ab / length, max(free - clearance_ft, 0.0))
 
 
 def no_route(wp_name: str, xp: NDArray) -> NoTask:

@@ -42,8 +42,7 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
         p = SingleGoal(veh, state0, np.asarray(task.goal_ft, float), task.max_speed_fps,
                        task.margin_h_ft, task.margin_z_ft, task.stay,
                        hover_input_rate_weight if _settling(task, state0) else 0.0, command,
-                       None if c is None else (c.origin_ne_ft, c.direction, c.length_ft,
-                                               c.half_width_ft))
+                       None if c is None else (c.origin_ne_ft, c.direction, c.half_width_ft))
         return _as_step((solve_single_goal(p, settings, options, hint),))
     if isinstance(task, ThroughTask):
         mw = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,

@@ -24,12 +24,11 @@ from .milp.plan import Plan
 
 @dataclass(frozen=True)
 class Corridor:
-    """A horizontal rectangle the plan must stay in (soft): from ``origin_ne_ft`` along
-    the unit ``direction`` for ``length_ft``, ``half_width_ft`` either side."""
+    """A horizontal band the plan must stay in (soft): ``half_width_ft`` either side of
+    the line through ``origin_ne_ft`` along the unit ``direction``."""
 
     origin_ne_ft: NDArray
     direction: NDArray
-    length_ft: float
     half_width_ft: float
 
 

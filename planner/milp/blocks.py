@@ -295,14 +295,14 @@ def add_input_rate(mb: ModelBuilder, name: str, inp: NDArray, prev: NDArray, abs
 
 
 def add_corridor(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, origin: NDArray,
-                 direction: NDArray, length_ft: float, half_width_ft: float, slack: NDArray) -> None:
+                 direction: NDArray, half_width_ft: float, slack: NDArray) -> None:
     """Steps 1..H within ``half_width_ft`` of the line from ``origin`` along ``direction``
     (soft: |n . (p - o)| <= w + slack, n the normal, ``slack`` >= 0).
 
     Beyond the thesis, for a local waypoint chosen in sight: the straight way to it
     is free for ``w`` either side, and a plan that swings wider to turn at speed
-    may not be. ``length_ft`` is not a row: a bound along the line as well made
-    every plan stop at the sight goal (u_trap 47 s against 43 s).
+    may not be. No bound along the line: one at the sight goal made every plan
+    stop there (u_trap 47 s against 43 s).
     """
     d = np.asarray(direction, float)
     nrm = np.array([-d[1], d[0]])

@@ -55,15 +55,15 @@ class SingleGoal:
     stay: bool = False
     input_rate_weight: float = 0.0
     prev_input: NDArray | None = None
-    corridor: tuple[NDArray, NDArray, float, float] | None = None   # origin, direction, L, w
+    corridor: tuple[NDArray, NDArray, float] | None = None   # origin, direction, half-width
 
 
 CORRIDOR_WEIGHT = 100.0         # x K per ft outside the corridor, as a speed excess (eq. 2.33)
 
 
-def corridor_excess(corridor: tuple[NDArray, NDArray, float, float], states: NDArray) -> NDArray:
+def corridor_excess(corridor: tuple[NDArray, NDArray, float], states: NDArray) -> NDArray:
     """Per step, how far the positions lie outside the corridor (0 inside), ft."""
-    origin, d, _, width = corridor
+    origin, d, width = corridor
     d = np.asarray(d, float)
     rel = states[:, :2] - np.asarray(origin, float)
     return np.maximum(np.abs(rel @ np.array([-d[1], d[0]])) - width, 0.0)
