@@ -10,8 +10,11 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import MissionError, Problem
 from .geodesy import LocalFrame
+from .geojson import HeightRules, read_obstacles
 from .model import (
     AddBuilding,
     AddNoFlyZone,
@@ -23,6 +26,7 @@ from .model import (
     Mission,
     MoveWaypoint,
     NoFlyZone,
+    Outline,
     RemoveObstacle,
     SetParameters,
     Start,
@@ -32,8 +36,18 @@ from .model import (
     WaypointType,
     frozen_mapping,
 )
+from .outlines import OutlineError, building_from_outline, make_outline, zone_from_outline
 from .params import PARAMETER_SETS, Params, apply_overrides
-from .schema import RawBuilding, RawEvent, RawMission, RawNoFlyZone, RawWaypoint, _Positioned, expected
+from .schema import (
+    RawBuilding,
+    RawEvent,
+    RawMission,
+    RawNoFlyZone,
+    RawWaypoint,
+    _Positioned,
+    _Shaped,
+    expected,
+)
 from .yamlsafe import load_yaml
 
 Locate = Callable[[tuple], str]
@@ -63,15 +77,19 @@ def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Lo
     xy = lambda item: _local(item, frame)  # noqa: E731
     start = Start(*xy(raw.start), raw.start.alt_ft, raw.start.alt_ref)
     waypoints = tuple(_waypoint(w, frame) for w in raw.waypoints)
-    buildings = tuple(_building(b, frame) for b in raw.buildings)
-    zones = tuple(_zone(z, frame) for z in raw.no_fly_zones)
+    buildings = tuple(_building(b, frame, ("buildings", i), ctx) for i, b in enumerate(raw.buildings))
+    zones = tuple(_zone(z, frame, ("no_fly_zones", i), ctx) for i, z in enumerate(raw.no_fly_zones))
+    more_b, more_z, notes = _obstacle_files(raw, base_dir, frame, buildings + zones, ctx)
+    buildings, zones = buildings + more_b, zones + more_z
     events = _events(raw, frame, params, waypoints, buildings + zones, ctx)
     if ctx.problems or params is None:
         return None, ctx.problems
     return Mission(name=raw.name, description=raw.description, file=file, frame=frame,
                    terrain=terrain, vehicle=raw.vehicle, start=start, buildings=buildings,
                    no_fly_zones=zones, waypoints=waypoints, takeoff=raw.takeoff,
-                   landing=raw.landing, events=events, params=params), []
+                   landing=raw.landing, events=events, params=params, notes=notes,
+                   obstacle_files=tuple((base_dir / f.file).resolve()
+                                        for f in raw.obstacle_files)), []
 
 
 def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:
@@ -82,6 +100,7 @@ def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:
     geo_items = [("waypoints", i) for i, w in enumerate(raw.waypoints) if w.is_geographic]
     geo_items += [("buildings", i) for i, b in enumerate(raw.buildings) if b.is_geographic]
     geo_items += [("no_fly_zones", i) for i, z in enumerate(raw.no_fly_zones) if z.is_geographic]
+    geo_items += [("obstacle_files", i) for i in range(len(raw.obstacle_files))]
     if geo_items:
         ctx.add(geo_items[0], "positions in lat/lon need an origin: add origin: {lat: .., lon: ..} "
                 "or give the start in lat/lon")
@@ -210,12 +229,70 @@ def _waypoint(w: RawWaypoint, frame: LocalFrame) -> Waypoint:
     return Waypoint(w.name, WaypointType(w.type), *_local(w, frame), w.alt_ft, w.alt_ref)
 
 
-def _building(b: RawBuilding, frame: LocalFrame) -> Building:
+def _building(b: RawBuilding, frame: LocalFrame, loc: tuple, ctx: _Ctx) -> Building:
+    if b.has_outline:
+        outline = _outline(b, frame, loc, ctx)
+        if outline is not None:
+            return building_from_outline(b.name, outline, b.height_ft)
+        return Building(b.name, 0.0, 0.0, 1.0, 1.0, b.height_ft)     # reported: never flown
+    assert b.length_ft is not None and b.width_ft is not None       # the schema's rule
     return Building(b.name, *_local(b, frame), b.length_ft, b.width_ft, b.height_ft, b.heading_deg)
 
 
-def _zone(z: RawNoFlyZone, frame: LocalFrame) -> NoFlyZone:
+def _zone(z: RawNoFlyZone, frame: LocalFrame, loc: tuple, ctx: _Ctx) -> NoFlyZone:
+    if z.has_outline:
+        outline = _outline(z, frame, loc, ctx)
+        if outline is not None:
+            return zone_from_outline(z.name, outline)
+        return NoFlyZone(z.name, 0.0, 0.0, 1.0)                     # reported: never flown
+    assert z.radius_ft is not None                                  # the schema's rule
     return NoFlyZone(z.name, *_local(z, frame), z.radius_ft)
+
+
+def _outline(item: _Shaped, frame: LocalFrame, loc: tuple, ctx: _Ctx) -> Outline | None:
+    """The item's ``outline_ft``/``outline_latlon`` and ``holes`` as a checked local Outline."""
+    key = "outline_ft" if item.outline_ft is not None else "outline_latlon"
+    rings = [getattr(item, key), *item.holes]
+    if item.outline_latlon is not None:
+        bad = [k for k, r in enumerate(item.holes)
+               if any(not (-90 <= a <= 90 and -180 <= b <= 180) for a, b in r)]
+        if bad:
+            ctx.add((*loc, "holes", bad[0]), "expected [lat, lon] pairs within -90..90, -180..180",
+                    show_value=False)
+            return None
+        rings = [list(zip(*(v.tolist() for v in frame.to_local(*np.asarray(r, float).T))))
+                 for r in rings]
+    try:
+        return make_outline([rings])
+    except OutlineError as exc:
+        ctx.add((*loc, key), str(exc), show_value=False)
+        return None
+
+
+def _obstacle_files(raw: RawMission, base_dir: Path, frame: LocalFrame, known: tuple, ctx: _Ctx
+                    ) -> tuple[tuple[Building, ...], tuple[NoFlyZone, ...], tuple[str, ...]]:
+    """The buildings and zones of the mission's GeoJSON files, named apart from the file's."""
+    buildings: list[Building] = []
+    zones: list[NoFlyZone] = []
+    notes: list[str] = []
+    names = {o.name: "this file" for o in known}
+    for i, entry in enumerate(raw.obstacle_files):
+        loc = ("obstacle_files", i, "file")
+        path = (base_dir / entry.file).resolve()
+        got = read_obstacles(path, entry.kind, frame,
+                             HeightRules(entry.storey_height_ft, entry.default_height_ft),
+                             ctx.locate(loc))
+        for p in got.problems:
+            ctx.problems.append(Problem(p.where, p.message, ctx.line_of(loc)))
+        for name in [o.name for o in got.buildings] + [o.name for o in got.zones]:
+            if name in names:
+                ctx.add(loc, f"{path.name}: obstacle {name!r} is already named in "
+                        f"{names[name]}", show_value=False)
+            names.setdefault(name, path.name)
+        buildings += got.buildings
+        zones += got.zones
+        notes += got.notes
+    return tuple(buildings), tuple(zones), tuple(notes)
 
 
 def _events(raw: RawMission, frame: LocalFrame, params: Params | None,
@@ -245,8 +322,8 @@ def _action(ev: RawEvent, frame: LocalFrame, params: Params | None, loc: tuple,
             ctx.add((*loc, "name"), "an obstacle of this name already exists then", item.name)
         obstacle_names.add(item.name)
         if isinstance(item, RawBuilding):
-            return AddBuilding(_building(item, frame))
-        return AddNoFlyZone(_zone(item, frame))
+            return AddBuilding(_building(item, frame, loc, ctx))
+        return AddNoFlyZone(_zone(item, frame, loc, ctx))
     if ev.remove_obstacle is not None:
         if ev.remove_obstacle not in obstacle_names:
             ctx.add(loc, "no building or no-fly zone of this name exists then", ev.remove_obstacle)

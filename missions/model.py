@@ -26,6 +26,9 @@ class AltRef(StrEnum):
     AGL = "agl"
 
 
+Ring = tuple[tuple[float, float], ...]   # (north_ft, east_ft) vertices, not repeated at the end
+PolygonRings = tuple[Ring, ...]          # the exterior ring first, then its holes
+Outline = tuple[PolygonRings, ...]       # one or more polygons (a MultiPolygon)
 
 
 class TakeoffMode(StrEnum):
@@ -60,10 +63,17 @@ class Waypoint:
 
 @dataclass(frozen=True)
 class Building:
-    """A rotated rectangular prism standing on the ground.
+    """A prism standing on the ground: a rotated rectangle, or an extruded polygon.
 
-    ``length_ft`` runs along ``heading_deg`` (clockwise from north),
-    ``width_ft`` across it; ``height_ft`` is above the ground at its centre.
+    Rectangle (``outline`` None): ``length_ft`` runs along ``heading_deg``
+    (clockwise from north), ``width_ft`` across it; ``height_ft`` is above the
+    ground at its centre (``north_ft``, ``east_ft``).
+
+    Polygon (``outline`` given, possibly non-convex, with holes, several
+    parts): the footprint is the outline; ``height_ft`` is above the lowest
+    ground under it (OpenStreetMap's ``height``); ``north_ft``/``east_ft`` is a
+    point inside it and length/width/heading its minimum rotated rectangle,
+    for what needs a box (labels, the obstacle MILP's faces).
     """
 
     name: str
@@ -73,16 +83,22 @@ class Building:
     width_ft: float
     height_ft: float
     heading_deg: float = 0.0
+    outline: Outline | None = None
 
 
 @dataclass(frozen=True)
 class NoFlyZone:
-    """A circle the vehicle may not fly over: it bars the whole column of air."""
+    """A circle, or a polygon (``outline``), barring the whole column of air above it.
+
+    For a polygon, ``north_ft``/``east_ft`` is a point inside it and
+    ``radius_ft`` the radius around that point that holds the whole polygon.
+    """
 
     name: str
     north_ft: float
     east_ft: float
     radius_ft: float
+    outline: Outline | None = None
 
 
 @dataclass(frozen=True)
@@ -171,6 +187,8 @@ class Mission:
     events: tuple[Event, ...]
     params: Params
     description: str = ""
+    notes: tuple[str, ...] = ()          # load-time warnings (defaulted heights, ...)
+    obstacle_files: tuple[Path, ...] = ()   # the GeoJSON files read, in the file's order
 
     def waypoint(self, name: str) -> Waypoint:
         for wp in self.waypoints:

@@ -10,7 +10,7 @@ See ``missions/SCHEMA.md`` for the user-facing description of each field.
 
 from __future__ import annotations
 
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -104,17 +104,89 @@ class RawWaypoint(_Positioned):
         return value
 
 
-class RawBuilding(_Positioned):
+FtPair = tuple[Coord, Coord]                      # [north_ft, east_ft]
+LatLonPair = tuple[Lat, Lon]                      # [lat, lon]
+FtRing = Annotated[list[FtPair], Field(min_length=3, max_length=20_000)]
+LatLonRing = Annotated[list[LatLonPair], Field(min_length=3, max_length=20_000)]
+Holes = Annotated[list[Annotated[list[tuple[float, float]], Field(min_length=3, max_length=20_000)]],
+                  Field(max_length=1_000)]
+
+
+class _Shaped(_Positioned):
+    """A position-and-size shape (rectangle, circle) or a polygon ``outline_ft``/``outline_latlon``."""
+
+    outline_ft: FtRing | None = None
+    outline_latlon: LatLonRing | None = None
+    holes: Holes = []          # rings in the outline's units
+
+    SIZE_KEYS: ClassVar[tuple[str, ...]] = ()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _outline_or_shape(cls, data: Any) -> Any:
+        if not isinstance(data, dict) or not ({"outline_ft", "outline_latlon"} & set(data)):
+            return data
+        if "outline_ft" in data and "outline_latlon" in data:
+            raise ValueError("give either outline_ft or outline_latlon, not both")
+        extra = [k for k in ("lat", "lon", "north_ft", "east_ft", "heading_deg", *cls.SIZE_KEYS)
+                 if k in data]
+        if extra:
+            raise ValueError(f"an outline sets the shape and position: drop {', '.join(extra)}")
+        return {**data, "north_ft": 0.0, "east_ft": 0.0}   # placeholders: the outline decides
+
+    @model_validator(mode="after")
+    def _holes_need_outline(self) -> _Shaped:
+        if self.holes and not self.has_outline:
+            raise ValueError("holes go with outline_ft or outline_latlon")
+        return self
+
+    @property
+    def has_outline(self) -> bool:
+        return self.outline_ft is not None or self.outline_latlon is not None
+
+    @property
+    def is_geographic(self) -> bool:
+        return self.outline_latlon is not None or (not self.has_outline and self.lat is not None)
+
+
+class RawBuilding(_Shaped):
     name: Name
-    length_ft: PositiveFt
-    width_ft: PositiveFt
+    length_ft: PositiveFt | None = None
+    width_ft: PositiveFt | None = None
     height_ft: PositiveFt
     heading_deg: Heading = 0.0
 
+    SIZE_KEYS = ("length_ft", "width_ft")
 
-class RawNoFlyZone(_Positioned):
+    @model_validator(mode="after")
+    def _rectangle(self) -> RawBuilding:
+        if not self.has_outline and (self.length_ft is None or self.width_ft is None):
+            raise ValueError("a building is a rectangle (length_ft and width_ft) or a polygon "
+                             "(outline_ft or outline_latlon)")
+        return self
+
+
+class RawNoFlyZone(_Shaped):
     name: Name
-    radius_ft: PositiveFt
+    radius_ft: PositiveFt | None = None
+
+    SIZE_KEYS = ("radius_ft",)
+
+    @model_validator(mode="after")
+    def _circle(self) -> RawNoFlyZone:
+        if not self.has_outline and self.radius_ft is None:
+            raise ValueError("a no-fly zone is a circle (radius_ft) or a polygon "
+                             "(outline_ft or outline_latlon)")
+        return self
+
+
+class RawObstacleFile(_Model):
+    """A GeoJSON file of buildings or no-fly zones (``missions/geojson.py``)."""
+
+    file: Annotated[str, Field(min_length=1, max_length=4096)]
+    kind: Literal["buildings", "no_fly_zones"]
+    storey_height_ft: PositiveFt = 10.0
+    default_height_ft: PositiveFt = 30.0
 
 
 class RawMove(_Positioned):
@@ -167,6 +239,7 @@ class RawMission(_Model):
     start: RawStart
     buildings: list[RawBuilding] = []
     no_fly_zones: list[RawNoFlyZone] = []
+    obstacle_files: Annotated[list[RawObstacleFile], Field(max_length=100)] = []
     takeoff: TakeoffMode = TakeoffMode.NONE
     waypoints: Annotated[list[RawWaypoint], Field(min_length=1)]
     landing: LandingMode = LandingMode.NONE
@@ -181,6 +254,8 @@ def expected(msg: str) -> str:
     if msg.startswith("Input should be "):
         rest = msg[len("Input should be "):]
         return "expected " + ("a value " if rest.startswith(("greater", "less")) else "") + rest
+    if msg.startswith("List should have "):                 # "at least 3 items after validation, not 2"
+        return "expected " + msg[len("List should have "):].replace(" after validation, not", ", got")
     if msg.startswith("Value error, "):
         msg = msg[len("Value error, "):]
     return msg[0].lower() + msg[1:]
@@ -189,5 +264,5 @@ def expected(msg: str) -> str:
 def all_field_names() -> set[str]:
     """Every key the schema knows, for "did you mean" hints."""
     models = (RawMission, RawOrigin, RawTerrain, RawStart, RawWaypoint, RawBuilding,
-              RawNoFlyZone, RawMove, RawInsert, RawEvent)
+              RawNoFlyZone, RawObstacleFile, RawMove, RawInsert, RawEvent)
     return {name for m in models for name in m.model_fields}

@@ -39,25 +39,47 @@ class Incursion:
 
 
 def clearances(env: Environment, points: NDArray) -> Clearances:
+    """Per sample the nearest building (3-D to its prism) and zone (horizontal).
+
+    Exact, through the environment's STRtrees: the horizontally nearest
+    obstacle of each group bounds the answer, and only obstacles within that
+    bound are measured, so a city of hundreds of footprints costs what a
+    sample's neighbourhood costs.
+    """
     p = np.atleast_2d(np.asarray(points, float))[:, :3]
-    pts = shapely.points(p[:, :2])
     nb = len(env.buildings)
-    best_b, name_b = np.full(len(p), np.inf), [""] * len(p)
-    best_z, name_z = np.full(len(p), np.inf), [""] * len(p)
-    for k, (fp, top, name) in enumerate(zip(env.footprints, env.tops_ft, env.names)):
-        h = shapely.distance(fp, pts)
-        if k < nb:
-            d = np.where(p[:, 2] <= top, h, np.hypot(h, p[:, 2] - top))
-            better = d < best_b
-            best_b = np.where(better, d, best_b)
-            name_b = [name if b else o for b, o in zip(better, name_b)]
-        else:
-            better = h < best_z
-            best_z = np.where(better, h, best_z)
-            name_z = [name if b else o for b, o in zip(better, name_z)]
+    best_b, who_b = _nearest(env, p, np.arange(nb))
+    best_z, who_z = _nearest(env, p, np.arange(nb, len(env.footprints)))
+    names = lambda who: tuple(env.names[k] if k >= 0 else "" for k in who)  # noqa: E731
     ground = env.ground_ft(p)
     terrain = np.where(np.isnan(ground), -np.inf, p[:, 2] - ground)
-    return Clearances(best_b, tuple(name_b), best_z, tuple(name_z), terrain)
+    return Clearances(best_b, names(who_b), best_z, names(who_z), terrain)
+
+
+def _nearest(env: Environment, p: NDArray, group: NDArray) -> tuple[NDArray, NDArray]:
+    """(distance, obstacle index or -1) of the nearest obstacle of ``group`` to each sample;
+    ties go to the lower index. Buildings are measured to their prism, zones horizontally."""
+    best, who = np.full(len(p), np.inf), np.full(len(p), -1)
+    if not len(group) or not len(p):
+        return best, who
+    prints = np.asarray(env.footprints, dtype=object)[group]
+    tree = shapely.STRtree(prints)
+    pts = shapely.points(p[:, :2])
+    pi, k = tree.query_nearest(pts, all_matches=False)
+    bound = _distance(env, p, pi, group[k], shapely.distance(prints[k], pts[pi]))
+    pi, k = tree.query(pts, predicate="dwithin", distance=bound * (1 + 1e-9) + 1e-6)
+    d = _distance(env, p, pi, group[k], shapely.distance(prints[k], pts[pi]))
+    order = np.lexsort((k, d, pi))                  # per sample: nearest, then lowest index
+    ps = pi[order]
+    first = np.r_[True, ps[1:] != ps[:-1]]
+    best[ps[first]], who[ps[first]] = d[order][first], group[k[order][first]]
+    return best, who
+
+
+def _distance(env: Environment, p: NDArray, pi: NDArray, oi: NDArray, h: NDArray) -> NDArray:
+    """Sample pi to obstacle oi: 3-D to a building's prism, horizontal to a zone."""
+    top, z = env.tops_ft[oi], p[pi, 2]
+    return np.where(np.isfinite(top) & (z > top), np.hypot(h, z - top), h)
 
 
 def incursions(c: Clearances, times_s: NDArray, points: NDArray, ground_contact_ft: float

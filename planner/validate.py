@@ -152,6 +152,7 @@ def validate(world: World, o: ValidateOptions = ValidateOptions(),
     """
     m, cache = world.mission, CtgCache() if cache is None else cache
     found, start = _point_findings(world, "start", m.start)
+    found += [Finding("warning", "obstacle_files", "height", note) for note in m.notes]
     positions = [start]
     for k, w in enumerate(m.waypoints):
         f, p = _point_findings(world, _label(k, w), w)

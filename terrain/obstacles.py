@@ -1,14 +1,17 @@
 """Obstacles and the environment: buildings, no-fly zones and the ground.
 
-Buildings are rotated rectangular prisms standing on the ground (their top is
-the ground height at their centre plus ``height_ft``); no-fly zones are
-circles barring the whole column of air. Footprints are shapely polygons in
+Buildings are prisms standing on the ground: rotated rectangles (their top is
+the ground height at their centre plus ``height_ft``) or extruded polygons
+(the lowest ground under the outline plus ``height_ft``, as OpenStreetMap
+measures ``height``); no-fly zones are circles or polygons barring the whole
+column of air. Footprints are shapely polygons in
 the local frame with x = north, y = east. Every query takes ``(N, 3)`` arrays
 of points (north_ft, east_ft, alt_ft MSL) and returns ``(N,)`` arrays.
 
 Clearances inflate obstacles as shapely's mitred buffer does: a rectangle grows
-into a larger rectangle (corners stay square, which is conservative) and a
-circle into a larger circle.
+into a larger rectangle (corners stay square, which is conservative), a
+circle into a larger circle, a polygon into one holding the round buffer.
+Queries go through shapely's STRtree, so hundreds of footprints stay fast.
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from ..missions.model import Building, Mission, NoFlyZone
+from ..missions.outlines import outline_geometry
 
 
 class Terrain(Protocol):
@@ -28,8 +32,10 @@ class Terrain(Protocol):
                   strict: bool = True) -> NDArray: ...
 
 
-def building_footprint(b: Building) -> shapely.Polygon:
-    """The rectangle of ``b``: length along its heading (clockwise from north)."""
+def building_footprint(b: Building) -> shapely.Polygon | shapely.MultiPolygon:
+    """The footprint of ``b``: its outline, or its rectangle (length along the heading)."""
+    if b.outline is not None:
+        return outline_geometry(b.outline)
     h = np.radians(b.heading_deg)
     along = np.array([np.cos(h), np.sin(h)]) * b.length_ft / 2   # (north, east)
     across = np.array([-np.sin(h), np.cos(h)]) * b.width_ft / 2
@@ -38,7 +44,9 @@ def building_footprint(b: Building) -> shapely.Polygon:
                             c - along - across, c - along + across])
 
 
-def zone_footprint(z: NoFlyZone) -> shapely.Polygon:
+def zone_footprint(z: NoFlyZone) -> shapely.Polygon | shapely.MultiPolygon:
+    if z.outline is not None:
+        return outline_geometry(z.outline)
     return shapely.Point(z.north_ft, z.east_ft).buffer(z.radius_ft, quad_segs=32)
 
 
@@ -62,24 +70,30 @@ class Environment:
     terrain: Terrain
     buildings: tuple[Building, ...] = ()
     zones: tuple[NoFlyZone, ...] = ()
-    footprints: tuple[shapely.Polygon, ...] = field(init=False, repr=False)
+    footprints: tuple[shapely.Polygon | shapely.MultiPolygon, ...] = field(init=False, repr=False)
     tops_ft: NDArray = field(init=False, repr=False)
     names: tuple[str, ...] = field(init=False, repr=False)
+    _trees: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         prints = [building_footprint(b) for b in self.buildings]
         prints += [zone_footprint(z) for z in self.zones]
-        if self.buildings:
-            base = self.terrain.height_ft([b.north_ft for b in self.buildings],
-                                          [b.east_ft for b in self.buildings], strict=False)
-            tops = base + np.array([b.height_ft for b in self.buildings])
-        else:
-            tops = np.zeros(0)
+        tops = np.array([self._base_ft(b, fp) + b.height_ft
+                         for b, fp in zip(self.buildings, prints)], float)
         tops = np.concatenate([tops, np.full(len(self.zones), np.inf)])
         object.__setattr__(self, "footprints", tuple(prints))
         object.__setattr__(self, "tops_ft", tops)
         names = [b.name for b in self.buildings] + [z.name for z in self.zones]
         object.__setattr__(self, "names", tuple(names))
+
+    def _base_ft(self, b: Building, footprint) -> float:
+        """The ground a building stands on: at its centre (rectangles), or the lowest
+        ground under its outline (polygons, as OpenStreetMap's ``height``)."""
+        if b.outline is None:
+            return float(self.terrain.height_ft(b.north_ft, b.east_ft, strict=False))
+        xy = np.vstack([shapely.get_coordinates(footprint), [[b.north_ft, b.east_ft]]])
+        g = np.asarray(self.terrain.height_ft(xy[:, 0], xy[:, 1], strict=False), float)
+        return float(np.nanmin(g)) if np.isfinite(g).any() else float("nan")
 
     @classmethod
     def from_mission(cls, mission: Mission, terrain: Terrain) -> Environment:
@@ -87,9 +101,28 @@ class Environment:
 
     def inflated(self, clearance_ft: float) -> list[shapely.Polygon]:
         """Footprints grown by ``clearance_ft`` (mitred: rectangles stay rectangles)."""
-        if clearance_ft <= 0:
-            return list(self.footprints)
-        return [shapely.buffer(f, clearance_ft, join_style="mitre") for f in self.footprints]
+        return list(self._tree(clearance_ft).geometries)
+
+    def _tree(self, clearance_ft: float) -> shapely.STRtree:
+        """An STRtree of the footprints grown by ``clearance_ft`` (kept per clearance)."""
+        key = max(float(clearance_ft), 0.0)
+        tree = self._trees.get(key)
+        if tree is None:
+            grown = (np.asarray(self.footprints, dtype=object) if key == 0.0 else
+                     shapely.buffer(np.asarray(self.footprints, dtype=object), key,
+                                    join_style="mitre"))
+            tree = self._trees[key] = shapely.STRtree(grown)
+        return tree
+
+    def near_pairs(self, points: ArrayLike, within_ft: float) -> tuple[NDArray, NDArray, NDArray]:
+        """(point index, obstacle index, horizontal distance) of every footprint within
+        ``within_ft`` of a point (0 inside)."""
+        p = as_points(points)
+        if not self.footprints or not len(p):
+            return np.zeros(0, int), np.zeros(0, int), np.zeros(0)
+        pts = shapely.points(p[:, :2])
+        pi, oi = self._tree(0.0).query(pts, predicate="dwithin", distance=within_ft)
+        return pi, oi, shapely.distance(np.asarray(self.footprints, dtype=object)[oi], pts[pi])
 
     def ground_ft(self, points: ArrayLike) -> NDArray:
         """Ground height under each point (NaN outside coverage or on voids)."""
@@ -102,8 +135,7 @@ class Environment:
         out = np.zeros(len(p), bool)
         if not self.footprints or not len(p):
             return out
-        tree = shapely.STRtree(self.inflated(clearance_ft))
-        pi, oi = tree.query(shapely.points(p[:, :2]), predicate="intersects")
+        pi, oi = self._tree(clearance_ft).query(shapely.points(p[:, :2]), predicate="intersects")
         hit = p[pi, 2] <= self.tops_ft[oi] + clearance_ft
         out[pi[hit]] = True
         return out
@@ -138,13 +170,19 @@ class Environment:
         hit = self.blocked(pts.reshape(-1, 3), clearance_ft, terrain_clearance_ft)
         return np.asarray(hit.reshape(len(a), -1).any(axis=1))
 
-    def obstacle_distance_ft(self, points: ArrayLike) -> NDArray:
+    def obstacle_distance_ft(self, points: ArrayLike, within_ft: float = np.inf) -> NDArray:
         """Horizontal distance to the nearest obstacle reaching each point's altitude.
 
-        0 inside an obstacle, inf when no obstacle reaches that altitude.
+        0 inside an obstacle, inf when no obstacle reaches that altitude (or
+        none within ``within_ft``, when that is finite: the STRtree answers).
         """
         p = as_points(points)
         out = np.full(len(p), np.inf)
+        if np.isfinite(within_ft):
+            pi, oi, d = self.near_pairs(p, within_ft)
+            reach = p[pi, 2] <= self.tops_ft[oi]
+            np.minimum.at(out, pi[reach], d[reach])
+            return out
         pts = shapely.points(p[:, :2])
         for fp, top in zip(self.footprints, self.tops_ft):
             d = shapely.distance(fp, pts)
@@ -173,7 +211,8 @@ class Environment:
         p = as_points(points)
         lifted = p.copy()
         lifted[:, 2] -= clearance_ft
-        r = np.minimum(self.obstacle_distance_ft(lifted) - clearance_ft, max_radius_ft)
+        r = np.minimum(self.obstacle_distance_ft(lifted, max_radius_ft + clearance_ft + 1.0)
+                       - clearance_ft, max_radius_ft)
         r = np.maximum(r, 0.0)
         radii = np.arange(ring_step_ft, max_radius_ft + ring_step_ft / 2, ring_step_ft)
         if not len(radii):

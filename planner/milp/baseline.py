@@ -13,9 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
-from ...missions.model import Building, NoFlyZone
+from ...missions.model import Building, NoFlyZone, Outline
+from ...missions.outlines import outline_geometry
 from .blocks import BigM, add_indicator_rows
 from .formulation import Formulation, Settings, VehicleVars
 from .lp import INF, ModelBuilder
@@ -30,8 +32,24 @@ class Face:
     offset: float
 
 
+def hull_faces(outline: Outline) -> list[Face]:
+    """The vertical faces of the convex hull of a polygon outline (conservative: the
+    obstacle MILP of eqs. 1.41-1.45 needs convex obstacles; holes and notches are filled)."""
+    hull = shapely.convex_hull(outline_geometry(outline))
+    c = np.asarray(shapely.orient_polygons(hull).exterior.coords)      # counter-clockwise
+    faces = []
+    for (n0, e0), (n1, e1) in zip(c[:-1], c[1:]):
+        d = np.array([e1 - e0, -(n1 - n0), 0.0])        # outward normal of a ccw (n, e) ring
+        d /= np.linalg.norm(d)
+        faces.append(Face(d, float(d[0] * n0 + d[1] * e0)))
+    return faces
+
+
 def building_faces(b: Building, base_ft: float = 0.0) -> list[Face]:
-    """The faces of a rotated building (eqs. 1.41-1.45 in the building's frame)."""
+    """The faces of a rotated building (eqs. 1.41-1.45 in the building's frame); a polygon
+    building's are those of its convex hull."""
+    if b.outline is not None:
+        return [*hull_faces(b.outline), Face(np.array([0.0, 0.0, 1.0]), base_ft + b.height_ft)]
     hd = np.radians(b.heading_deg)
     along = np.array([np.cos(hd), np.sin(hd), 0.0])
     across = np.array([-np.sin(hd), np.cos(hd), 0.0])
@@ -46,7 +64,10 @@ def building_faces(b: Building, base_ft: float = 0.0) -> list[Face]:
 
 
 def zone_faces(z: NoFlyZone, sides: int = 8) -> list[Face]:
-    """A no-fly zone as the polygon circumscribing its circle (no top: the whole column)."""
+    """A no-fly zone as the polygon circumscribing its circle (no top: the whole column);
+    a polygon zone as its convex hull."""
+    if z.outline is not None:
+        return hull_faces(z.outline)
     th = 2 * np.pi * np.arange(sides) / sides
     r = z.radius_ft / np.cos(np.pi / sides)
     c = np.array([z.north_ft, z.east_ft, 0.0])

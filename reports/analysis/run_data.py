@@ -84,6 +84,16 @@ def _private_files(raw: dict, data: RunData, base: Path) -> str:
     """Point the mission's file references into ``base``, under names chosen here."""
     if isinstance(raw.get("vehicle"), str) and raw["vehicle"] not in PARAMETER_SETS:
         raw["vehicle"] = "renegade"          # the attached params.json replaces it
+    files = raw.get("obstacle_files")
+    for i, entry in enumerate(files if isinstance(files, list) else []):
+        blob = data.attachments.get(lt.OBSTACLES_ATTACHMENT.format(index=i))
+        if not isinstance(entry, dict):
+            continue
+        if blob is None:
+            return f"obstacle file {i} ({entry.get('file')!r}) is not attached to the log"
+        safe = base / f"obstacles-{i}.geojson"
+        safe.write_bytes(blob)
+        entry["file"] = safe.name
     terrain = raw.get("terrain")
     if not isinstance(terrain, dict) or not terrain.get("file"):
         return ""

@@ -17,10 +17,10 @@ import numpy as np
 import shapely
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
-from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.patches import Rectangle
 
 from ...terrain.ctg import CtgMap
+from .shapes import MAX_LABELS, footprint_patch, label_point
 
 _CMAP = "viridis"
 _UNREACHABLE = ListedColormap(["#7f0000"])
@@ -105,17 +105,16 @@ def _finish(fig: Figure, axes, used: int, im, title: str) -> Figure:
 
 def _draw_obstacles_plan(ax, ctg: CtgMap, z: float) -> None:
     env = ctg.env
+    label = len(env.footprints) <= MAX_LABELS
     for fp, top, name in zip(env.footprints, env.tops_ft, env.names):
-        xy = np.asarray(fp.exterior.coords)[:, ::-1]     # (east, north) for the axes
         zone = not np.isfinite(top)
         reaches = z <= top
-        patch = PolygonPatch(xy, closed=True, fill=reaches and not zone,
-                             facecolor="#404040", edgecolor="red" if zone else "black",
-                             linestyle="-" if reaches else "--", linewidth=1.2, alpha=0.9)
-        ax.add_patch(patch)
-        c = fp.centroid
-        ax.annotate(name, (c.y, c.x), color="white" if reaches and not zone else "black",
-                    fontsize=7, ha="center", va="center")
+        ax.add_patch(footprint_patch(fp, fill=reaches and not zone, facecolor="#404040",
+                                     edgecolor="red" if zone else "black",
+                                     linestyle="-" if reaches else "--", linewidth=1.2, alpha=0.9))
+        if label:
+            ax.annotate(name, label_point(fp), color="white" if reaches and not zone else "black",
+                        fontsize=7, ha="center", va="center")
 
 
 def vertical_figure(ctg: CtgMap, costs: np.ndarray, title: str,
@@ -150,14 +149,16 @@ def _draw_obstacles_section(ax, ctg: CtgMap, north: float, extent) -> None:
     line = shapely.LineString([(north, extent[0] - 1e6), (north, extent[1] + 1e6)])
     for fp, top, _name in zip(env.footprints, env.tops_ft, env.names):
         cut = fp.intersection(line)
-        if cut.is_empty:
-            continue
-        e = np.asarray(cut.bounds)[[1, 3]]
         t = top if np.isfinite(top) else extent[3] + 1e6
         base = extent[2] - 1e6
-        ax.add_patch(Rectangle((e[0], base), e[1] - e[0], t - base, fill=np.isfinite(top),
-                               facecolor="#404040", edgecolor="red" if not np.isfinite(top) else "black",
-                               hatch=None if np.isfinite(top) else "//", linewidth=1.0))
+        for piece in getattr(cut, "geoms", [cut]):     # a non-convex outline cuts in pieces
+            if piece.is_empty or piece.length <= 0:
+                continue
+            e = np.asarray(piece.bounds)[[1, 3]]
+            ax.add_patch(Rectangle((e[0], base), e[1] - e[0], t - base, fill=np.isfinite(top),
+                                   facecolor="#404040",
+                                   edgecolor="red" if not np.isfinite(top) else "black",
+                                   hatch=None if np.isfinite(top) else "//", linewidth=1.0))
 
 
 def save(fig: Figure, path: Path, dpi: int = 110) -> Path:

@@ -12,13 +12,12 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.colors import LightSource
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle
-from matplotlib.patches import Polygon as PolygonPatch
 
 from ...missions.model import AddBuilding, AddNoFlyZone
 from ...terrain.dem import FlatTerrain
-from ...terrain.obstacles import building_footprint
+from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.run_data import RunView
+from .shapes import MAX_LABELS, footprint_patch, label_point, rings
 
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
 
@@ -61,25 +60,27 @@ def _obstacles(ax, v: RunView) -> None:
     m = v.mission
     if m is None:
         return
+    popups = [(ev.at_s, ev.action) for ev in m.events
+              if isinstance(ev.action, (AddBuilding, AddNoFlyZone))]
+    label = len(m.buildings) + len(m.no_fly_zones) + len(popups) <= MAX_LABELS
     for bld in m.buildings:
-        ax.add_patch(PolygonPatch(np.asarray(building_footprint(bld).exterior.coords)[:, ::-1],
-                                  color="#636363", alpha=0.8))
-        ax.annotate(bld.name, (bld.east_ft, bld.north_ft), fontsize=7, ha="center")
+        fp = building_footprint(bld)
+        ax.add_patch(footprint_patch(fp, color="#636363", alpha=0.8, lw=0.5))
+        if label:
+            ax.annotate(bld.name, label_point(fp), fontsize=7, ha="center")
     for z in m.no_fly_zones:
-        ax.add_patch(Circle((z.east_ft, z.north_ft), z.radius_ft, color="#d7191c", alpha=0.25))
-        ax.annotate(z.name, (z.east_ft, z.north_ft), fontsize=7, ha="center")
-    for ev in m.events:          # pop-ups, with their time of appearance
-        a = ev.action
-        if isinstance(a, AddBuilding):
-            ax.add_patch(PolygonPatch(np.asarray(building_footprint(a.building).exterior.coords)[:, ::-1],
-                                      fill=False, ls="--", color="#636363", lw=1.5))
-            ax.annotate(f"{a.building.name} @ {ev.at_s:g} s", (a.building.east_ft, a.building.north_ft),
-                        fontsize=7, ha="center", color="#252525")
-        elif isinstance(a, AddNoFlyZone):
-            ax.add_patch(Circle((a.zone.east_ft, a.zone.north_ft), a.zone.radius_ft, fill=False,
-                                ls="--", color="#d7191c", lw=1.5))
-            ax.annotate(f"{a.zone.name} @ {ev.at_s:g} s", (a.zone.east_ft, a.zone.north_ft),
-                        fontsize=7, ha="center", color="#d7191c")
+        fp = zone_footprint(z)
+        ax.add_patch(footprint_patch(fp, color="#d7191c", alpha=0.25))
+        if label:
+            ax.annotate(z.name, label_point(fp), fontsize=7, ha="center")
+    for at_s, a in popups:       # pop-ups, with their time of appearance
+        is_b = isinstance(a, AddBuilding)
+        item = a.building if isinstance(a, AddBuilding) else a.zone
+        fp = building_footprint(a.building) if isinstance(a, AddBuilding) else zone_footprint(a.zone)
+        colour = "#636363" if is_b else "#d7191c"
+        ax.add_patch(footprint_patch(fp, fill=False, ls="--", edgecolor=colour, lw=1.5))
+        ax.annotate(f"{item.name} @ {at_s:g} s", label_point(fp), fontsize=7, ha="center",
+                    color="#252525" if is_b else colour)
 
 
 def plan_view(v: RunView) -> Figure:
@@ -160,19 +161,18 @@ def view_3d(v: RunView) -> Figure:
     if m is not None and v.world is not None:
         tops = v.world.env.tops_ft
         for bld, top in zip(m.buildings, tops):
-            c = np.asarray(building_footprint(bld).exterior.coords)
             base = top - bld.height_ft
-            for z in (base, top):
-                ax.plot(c[:, 1], c[:, 0], z, color="#636363", lw=1)
-            for p in c[:-1]:
-                ax.plot([p[1], p[1]], [p[0], p[0]], [base, top], color="#636363", lw=1)
+            for c in rings(building_footprint(bld)):
+                for z in (base, top):
+                    ax.plot(c[:, 1], c[:, 0], z, color="#636363", lw=1)
+                for p in c[:-1] if len(c) <= 12 else c[:-1:max(1, len(c) // 12)]:
+                    ax.plot([p[1], p[1]], [p[0], p[0]], [base, top], color="#636363", lw=1)
         zmax = float(v.x[:, 2].max()) + 100 if len(v.x) else 500.0
         popups = [e.action.zone for e in m.events if isinstance(e.action, AddNoFlyZone)]
-        for z in (*m.no_fly_zones, *popups):
-            a = np.linspace(0, 2 * np.pi, 40)
-            for h in (zmax - 500, zmax):
-                ax.plot(z.east_ft + z.radius_ft * np.sin(a), z.north_ft + z.radius_ft * np.cos(a), h,
-                        color="#d7191c", lw=0.8)
+        for zone in (*m.no_fly_zones, *popups):
+            for c in rings(zone_footprint(zone)):
+                for h in (zmax - 500, zmax):
+                    ax.plot(c[:, 1], c[:, 0], h, color="#d7191c", lw=0.8)
     if len(v.x):
         ax.plot(v.x[:, 1], v.x[:, 0], v.x[:, 2], color="#2c7bb6", lw=1.5)
     ax.set_xlabel("east (ft)")

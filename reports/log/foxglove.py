@@ -10,23 +10,27 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import shapely
 from foxglove_schemas_protobuf.Color_pb2 import Color
 from foxglove_schemas_protobuf.CubePrimitive_pb2 import CubePrimitive
 from foxglove_schemas_protobuf.CylinderPrimitive_pb2 import CylinderPrimitive
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
 from foxglove_schemas_protobuf.Log_pb2 import Log
+from foxglove_schemas_protobuf.Point3_pb2 import Point3
 from foxglove_schemas_protobuf.Pose_pb2 import Pose
 from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
+from foxglove_schemas_protobuf.TriangleListPrimitive_pb2 import TriangleListPrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
 
 from ...missions.geodesy import FT_PER_M
 from ...missions.model import Mission
+from ...missions.outlines import outline_geometry
 
 FRAME, VEHICLE_FRAME = "enu", "vehicle"
 LEVELS = {"info": Log.Level.INFO, "warning": Log.Level.WARNING, "error": Log.Level.ERROR}
@@ -68,27 +72,54 @@ def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
     """Buildings (cubes on their ground), no-fly zones (tall cylinders), waypoints (spheres)."""
     ts = stamp(t_s)
     entities = []
+    grey, red = Color(r=0.55, g=0.55, b=0.6, a=0.9), Color(r=0.9, g=0.2, b=0.2, a=0.3)
     for b, base in zip(mission.buildings, ground_ft["buildings"]):
-        yaw = math.radians(90.0 - b.heading_deg)        # heading from north -> ENU angle from east
-        cube = CubePrimitive(pose=enu_pose(b.north_ft, b.east_ft, base + b.height_ft / 2, yaw),
-                             size=Vector3(x=_m(b.length_ft), y=_m(b.width_ft), z=_m(b.height_ft)),
-                             color=Color(r=0.55, g=0.55, b=0.6, a=0.9))
-        entities.append(SceneEntity(timestamp=ts, frame_id=FRAME, id=f"building/{b.name}",
-                                    cubes=[cube]))
+        ent = SceneEntity(timestamp=ts, frame_id=FRAME, id=f"building/{b.name}")
+        if b.outline is not None:
+            ent.triangles.append(prism(outline_geometry(b.outline), base, base + b.height_ft, grey))
+        else:
+            yaw = math.radians(90.0 - b.heading_deg)    # heading from north -> ENU angle from east
+            ent.cubes.append(CubePrimitive(
+                pose=enu_pose(b.north_ft, b.east_ft, base + b.height_ft / 2, yaw),
+                size=Vector3(x=_m(b.length_ft), y=_m(b.width_ft), z=_m(b.height_ft)), color=grey))
+        entities.append(ent)
     for z, base in zip(mission.no_fly_zones, ground_ft["zones"]):
         height = 3000.0
-        cyl = CylinderPrimitive(pose=enu_pose(z.north_ft, z.east_ft, base + height / 2),
-                                size=Vector3(x=_m(2 * z.radius_ft), y=_m(2 * z.radius_ft),
-                                             z=_m(height)),
-                                bottom_scale=1.0, top_scale=1.0, color=Color(r=0.9, g=0.2, b=0.2, a=0.3))
-        entities.append(SceneEntity(timestamp=ts, frame_id=FRAME, id=f"zone/{z.name}",
-                                    cylinders=[cyl]))
+        ent = SceneEntity(timestamp=ts, frame_id=FRAME, id=f"zone/{z.name}")
+        if z.outline is not None:
+            ent.triangles.append(prism(outline_geometry(z.outline), base, base + height, red))
+        else:
+            ent.cylinders.append(CylinderPrimitive(
+                pose=enu_pose(z.north_ft, z.east_ft, base + height / 2),
+                size=Vector3(x=_m(2 * z.radius_ft), y=_m(2 * z.radius_ft), z=_m(height)),
+                bottom_scale=1.0, top_scale=1.0, color=red))
+        entities.append(ent)
     for w, pos in zip(mission.waypoints, ground_ft["waypoints"]):
         sph = SpherePrimitive(pose=enu_pose(*pos), size=Vector3(x=6.0, y=6.0, z=6.0),
                               color=Color(r=0.1, g=0.5, b=1.0, a=1.0))
         entities.append(SceneEntity(timestamp=ts, frame_id=FRAME, id=f"waypoint/{w.name}",
                                     spheres=[sph]))
     return SceneUpdate(entities=entities)
+
+
+def prism(geom, base_ft: float, top_ft: float, color: Color) -> TriangleListPrimitive:
+    """An extruded footprint (x = north, y = east) as triangles: the roof, triangulated
+    with its holes (constrained Delaunay), and two triangles per wall edge."""
+    pts: list[Point3] = []
+
+    def p(n: float, e: float, z: float) -> Point3:
+        return Point3(x=_m(e), y=_m(n), z=_m(z))
+
+    polys = list(geom.geoms) if hasattr(geom, "geoms") else [geom]
+    for poly in polys:
+        for tri in shapely.constrained_delaunay_triangles(poly).geoms:
+            pts += [p(n, e, top_ft) for n, e in list(tri.exterior.coords)[:3]]
+        for ring in (poly.exterior, *poly.interiors):
+            c = np.asarray(ring.coords)
+            for (n0, e0), (n1, e1) in zip(c[:-1], c[1:]):
+                pts += [p(n0, e0, base_ft), p(n1, e1, base_ft), p(n1, e1, top_ft),
+                        p(n0, e0, base_ft), p(n1, e1, top_ft), p(n0, e0, top_ft)]
+    return TriangleListPrimitive(pose=enu_pose(0.0, 0.0, 0.0), points=pts, color=color)
 
 
 def plan_poses(t_s: float, states: np.ndarray) -> PosesInFrame:

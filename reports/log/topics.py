@@ -43,6 +43,7 @@ FIX, TF, SCENE, PLAN, LOG = "/vehicle/fix", "/tf", "/scene", "/plan", "/log"
 PROFILE = "ctgplan"
 METADATA_NAME = "ctgplan"
 MISSION_ATTACHMENT, PARAMS_ATTACHMENT = "mission.yaml", "params.json"
+OBSTACLES_ATTACHMENT = "obstacles/{index}.geojson"     # the mission's obstacle_files[index]
 TERRAIN_ATTACHMENT_PREFIX = "terrain/"
 
 

@@ -66,6 +66,10 @@ class RunLog:
             self._attach(lt.MISSION_ATTACHMENT, Path(mission.file).read_bytes(), "application/yaml")
         self._attach(lt.PARAMS_ATTACHMENT, json.dumps(params_to_dict(mission.params), indent=1,
                                                        default=str).encode(), "application/json")
+        for i, path in enumerate(mission.obstacle_files):
+            if path.is_file() and path.stat().st_size <= MAX_TERRAIN_ATTACHMENT_BYTES:
+                self._attach(lt.OBSTACLES_ATTACHMENT.format(index=i), path.read_bytes(),
+                             "application/geo+json")
         src = mission.terrain.path
         if src is not None and Path(src).is_file():
             data = Path(src).read_bytes()
