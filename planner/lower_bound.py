@@ -70,29 +70,71 @@ def min_time_s(distance_ft: float, speed: float, accel: float, start_rest: bool,
     return 2 * np.sqrt(d / accel) if n == 2 else float(np.sqrt(2 * d / accel))
 
 
+MAX_GRAPH_CORNERS = 500     # visibility graph size cap (pairs grow as its square)
+
+
 def shortest_path_ft(a: NDArray, b: NDArray, obstacles: list[shapely.Polygon]) -> float:
-    """Exact shortest horizontal path from ``a`` to ``b`` around ``obstacles`` (a visibility
-    graph over their outlines' vertices). Points inside an obstacle see through it."""
+    """Shortest horizontal path from ``a`` to ``b`` around ``obstacles``: a visibility graph
+    over the obstacles' convex corners (a shortest path bends at no other). Points inside
+    an obstacle see through it; courtyards count as filled unless an end is in one.
+
+    Only obstacles that can touch a path of length L matter: those with
+    dist(a, g) + dist(b, g) <= L (the ellipse of foci a, b). Starting from L a
+    little above |ab|, the search adds them nearest first and grows L to the path
+    found until the path is no longer than L, which makes it exact. A city can
+    need more corners than :data:`MAX_GRAPH_CORNERS`; then the path with the
+    nearest obstacles is returned, which is shorter than or equal to the exact
+    one: still a lower bound.
+    """
     a, b = np.asarray(a, float)[:2], np.asarray(b, float)[:2]
+    straight = float(np.linalg.norm(b - a))
     if not obstacles:
-        return float(np.linalg.norm(b - a))
+        return straight
     union = shapely.union_all(obstacles)
-    parts = list(union.geoms) if hasattr(union, "geoms") else [union]
-    parts = [g for g in parts if not (g.contains(shapely.Point(a)) or g.contains(shapely.Point(b)))]
+    parts = [shapely.Polygon(g.exterior) for g in (union.geoms if hasattr(union, "geoms") else [union])
+             if isinstance(g, shapely.Polygon)]
+    pa, pb = shapely.Point(a), shapely.Point(b)
+    parts = [g for g in parts if not (g.contains(pa) or g.contains(pb))]
+    if not parts:
+        return straight
+    near = shapely.distance(parts, pa) + shapely.distance(parts, pb)
+    order = np.argsort(near, kind="stable")
+    corners = [_convex_corners(parts[k]) for k in order]
+    budget = np.cumsum([len(c) for c in corners]) <= MAX_GRAPH_CORNERS
+    limit = straight * 1.25 + 1.0
+    while True:
+        take = int(np.count_nonzero((near[order] <= limit) & budget))
+        path = _visibility_path(a, b, [parts[k] for k in order[:take]], corners[:take])
+        done = take == len(parts) or near[order[take]] > path or not budget[take]
+        if done:
+            return path
+        limit = max(path, limit * 1.5)
+
+
+def _convex_corners(poly: shapely.Polygon) -> NDArray:
+    """The vertices of the exterior ring where it turns outward (counter-clockwise ring)."""
+    ring = np.asarray(shapely.orient_polygons(poly).exterior.coords)[:-1]
+    prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
+    u, v = ring - prev, nxt - ring
+    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+    return ring[cross > 0]
+
+
+def _visibility_path(a: NDArray, b: NDArray, parts: list[shapely.Polygon],
+                     corners: list[NDArray]) -> float:
     if not parts:
         return float(np.linalg.norm(b - a))
-    core = shapely.union_all([g.buffer(-1e-3) for g in parts])
-    verts = [np.asarray(g.exterior.coords)[:-1] for g in parts]
-    pts = np.vstack([a[None], b[None], *verts])
+    cores = [g.buffer(-1e-3) for g in parts]
+    pts = np.vstack([a[None], b[None], *corners])
     n = len(pts)
     i, j = np.triu_indices(n, 1)
     segs = shapely.linestrings(np.stack([pts[i], pts[j]], axis=1))
-    free = ~shapely.intersects(segs, core)
-    length = np.linalg.norm(pts[i] - pts[j], axis=1)
-    w = np.where(free, np.maximum(length, 1e-9), 0.0)
-    keep = free
-    g = csr_array((np.r_[w[keep], w[keep]], (np.r_[i[keep], j[keep]], np.r_[j[keep], i[keep]])),
-                  shape=(n, n))
+    hit = np.zeros(len(segs), bool)
+    # the tree over the segments, queried by the few obstacles: each obstacle is prepared once
+    hit[shapely.STRtree(segs).query(cores, predicate="intersects")[1]] = True
+    free = ~hit
+    w = np.maximum(np.linalg.norm(pts[i] - pts[j], axis=1), 1e-9)[free]
+    g = csr_array((np.r_[w, w], (np.r_[i[free], j[free]], np.r_[j[free], i[free]])), shape=(n, n))
     d = dijkstra(g, indices=0)
     return float(d[1]) if np.isfinite(d[1]) else float(np.linalg.norm(b - a))
 

@@ -12,7 +12,7 @@ from ctgplan.terrain.obstacles import building_footprint
 from .conftest import EXAMPLES
 
 ALL = ["city_block.yaml", "city_block_over.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml",
-       "juan_de_fuca.yaml"]
+       "juan_de_fuca.yaml", "helsinki.yaml"]
 
 
 @pytest.mark.parametrize("mission", ALL)
@@ -85,3 +85,29 @@ def test_pop_up_building_drops_the_map_and_is_avoided(flown):
     after = t >= events[0]["t_s"]
     d = shapely.distance(building_footprint(pop), shapely.points(x[after, :2]))
     assert d.min() > m.params.ctg.clearance_ft
+
+
+def test_helsinki_threads_between_real_blocks_below_their_roofs(flown):
+    """446 OpenStreetMap polygons: the legs fly below the roofs of the blocks beside them,
+    outside every footprint (courtyards included), and the report draws the city."""
+    f = flown("helsinki.yaml")
+    m = load_mission(EXAMPLES / "helsinki.yaml")
+    assert len(m.buildings) == 446 and all(b.outline is not None for b in m.buildings)
+    from ctgplan.terrain.obstacles import Environment
+    from ctgplan.terrain.dem import FlatTerrain
+    env = Environment(FlatTerrain(30.0), m.buildings)
+    x, phase = f.states(), f.phases()
+    legs = x[phase == "leg"]
+    assert len(legs) > 100
+    # every sample outside every footprint it is not clearly above
+    assert not env.inside_obstacle(legs[:, :3]).any()
+    # threading: most leg samples fly beside (within 100 ft of) a building they are too low
+    # to clear, and what they do fly over they clear by more than 10 ft
+    clearance = m.params.ctg.clearance_ft
+    pi, oi, h = env.near_pairs(legs[:, :3], 100.0)
+    beside = np.zeros(len(legs), bool)
+    beside[pi[env.tops_ft[oi] + clearance > legs[pi, 2]]] = True
+    assert beside.mean() > 0.5, beside.mean()
+    over = h == 0.0
+    assert (legs[pi[over], 2] > env.tops_ft[oi[over]] + 10.0).all()
+    assert f.summary["min_clearance"]["buildings_ft"] > 5.0

@@ -15,7 +15,7 @@ from ctgplan.reports.analysis.summary import track
 from .conftest import fly
 
 ALL = ["city_block.yaml", "city_block_over.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml",
-       "juan_de_fuca.yaml"]
+       "juan_de_fuca.yaml", "helsinki.yaml"]
 TOL = 1.05          # the 16-sided polygon: the MILP's norms are drawn inside the circle
 
 
