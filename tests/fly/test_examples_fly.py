@@ -93,8 +93,8 @@ def test_helsinki_threads_between_real_blocks_below_their_roofs(flown):
     f = flown("helsinki.yaml")
     m = load_mission(EXAMPLES / "helsinki.yaml")
     assert len(m.buildings) == 446 and all(b.outline is not None for b in m.buildings)
-    from ctgplan.terrain.obstacles import Environment
     from ctgplan.terrain.dem import FlatTerrain
+    from ctgplan.terrain.obstacles import Environment
     env = Environment(FlatTerrain(30.0), m.buildings)
     x, phase = f.states(), f.phases()
     legs = x[phase == "leg"]
