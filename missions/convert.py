@@ -36,7 +36,14 @@ from .model import (
     WaypointType,
     frozen_mapping,
 )
-from .outlines import OutlineError, building_from_outline, make_outline, zone_from_outline
+from .outlines import (
+    OutlineError,
+    building_from_outline,
+    circle_outline,
+    make_outline,
+    union_outline,
+    zone_from_outline,
+)
 from .params import PARAMETER_SETS, Params, apply_overrides
 from .schema import (
     RawBuilding,
@@ -81,6 +88,7 @@ def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Lo
     zones = tuple(_zone(z, frame, ("no_fly_zones", i), ctx) for i, z in enumerate(raw.no_fly_zones))
     more_b, more_z, notes = _obstacle_files(raw, base_dir, frame, buildings + zones, ctx)
     buildings, zones = buildings + more_b, zones + more_z
+    area = _operating_area(raw, frame, ctx)
     events = _events(raw, frame, params, waypoints, buildings + zones, ctx)
     if ctx.problems or params is None:
         return None, ctx.problems
@@ -89,7 +97,8 @@ def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Lo
                    no_fly_zones=zones, waypoints=waypoints, takeoff=raw.takeoff,
                    landing=raw.landing, events=events, params=params, notes=notes,
                    obstacle_files=tuple((base_dir / f.file).resolve()
-                                        for f in raw.obstacle_files)), []
+                                        for f in raw.obstacle_files),
+                   operating_area=area), []
 
 
 def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:
@@ -101,6 +110,7 @@ def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:
     geo_items += [("buildings", i) for i, b in enumerate(raw.buildings) if b.is_geographic]
     geo_items += [("no_fly_zones", i) for i, z in enumerate(raw.no_fly_zones) if z.is_geographic]
     geo_items += [("obstacle_files", i) for i in range(len(raw.obstacle_files))]
+    geo_items += [("operating_area", i) for i, a in enumerate(raw.operating_area) if a.is_geographic]
     if geo_items:
         ctx.add(geo_items[0], "positions in lat/lon need an origin: add origin: {lat: .., lon: ..} "
                 "or give the start in lat/lon")
@@ -267,6 +277,21 @@ def _outline(item: _Shaped, frame: LocalFrame, loc: tuple, ctx: _Ctx) -> Outline
     except OutlineError as exc:
         ctx.add((*loc, key), str(exc), show_value=False)
         return None
+
+
+def _operating_area(raw: RawMission, frame: LocalFrame, ctx: _Ctx) -> Outline | None:
+    """The union of the ``operating_area`` shapes (circles as 64-gons), or None."""
+    parts = []
+    for i, a in enumerate(raw.operating_area):
+        loc = ("operating_area", i)
+        if a.has_outline:
+            outline = _outline(a, frame, loc, ctx)
+            if outline is not None:
+                parts.append(outline)
+        else:
+            assert a.radius_ft is not None                           # the schema's rule
+            parts.append(circle_outline(*_local(a, frame), a.radius_ft))
+    return union_outline(parts) if parts else None
 
 
 def _obstacle_files(raw: RawMission, base_dir: Path, frame: LocalFrame, known: tuple, ctx: _Ctx

@@ -101,6 +101,9 @@ class NoFlyZone:
     outline: Outline | None = None
 
 
+OUTSIDE_AREA = "outside the operating area"     # the name of the zone around it
+
+
 @dataclass(frozen=True)
 class TerrainSource:
     """Where the ground comes from: a DEM file, or flat ground at ``flat_alt_ft``."""
@@ -189,6 +192,7 @@ class Mission:
     description: str = ""
     notes: tuple[str, ...] = ()          # load-time warnings (defaulted heights, ...)
     obstacle_files: tuple[Path, ...] = ()   # the GeoJSON files read, in the file's order
+    operating_area: Outline | None = None   # outside it everything is blocked (a geofence)
 
     def waypoint(self, name: str) -> Waypoint:
         for wp in self.waypoints:

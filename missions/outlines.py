@@ -88,6 +88,41 @@ def _reason(geom) -> str:
     return f"{head.strip().lower()} at north {n:.1f} ft, east {e:.1f} ft"
 
 
+def circle_outline(north_ft: float, east_ft: float, radius_ft: float, sides: int = 64) -> Outline:
+    """A circle as the polygon inscribed in it (``sides`` corners)."""
+    a = np.linspace(0.0, 2 * np.pi, sides, endpoint=False)
+    ring = tuple((float(north_ft + radius_ft * np.cos(t)), float(east_ft + radius_ft * np.sin(t)))
+                 for t in a)
+    return (ring,),
+
+
+def union_outline(outlines: Sequence[Outline]) -> Outline:
+    """The union of several outlines, as one Outline."""
+    geom = shapely.union_all([outline_geometry(o) for o in outlines])
+    return geometry_outline(geom)
+
+
+def geometry_outline(geom) -> Outline:
+    """A shapely Polygon or MultiPolygon (x = north, y = east) as an Outline."""
+    polys = list(geom.geoms) if hasattr(geom, "geoms") else [geom]
+    return tuple(tuple(tuple((float(x), float(y)) for x, y in np.asarray(r.coords)[:-1])
+                       for r in (p.exterior, *p.interiors))
+                 for p in polys if isinstance(p, shapely.Polygon) and not p.is_empty)
+
+
+def outside_zone(area: Outline, margin_ft: float = 2_000_000.0) -> NoFlyZone:
+    """The no-fly zone that is everything outside ``area``: a wide square with the area as
+    its holes (each part of the area a hole), so every obstacle query sees it."""
+    from .model import OUTSIDE_AREA
+    geom = outline_geometry(area)
+    n0, e0, n1, e1 = geom.bounds
+    box = shapely.box(n0 - margin_ft, e0 - margin_ft, n1 + margin_ft, e1 + margin_ft)
+    outline = geometry_outline(shapely.difference(box, geom))
+    cn, ce = (n0 + n1) / 2, (e0 + e1) / 2
+    return NoFlyZone(OUTSIDE_AREA, float(n0 - margin_ft / 2), float(ce),
+                     float(np.hypot(n1 - cn, e1 - ce) + 2 * margin_ft), outline)
+
+
 def building_from_outline(name: str, outline: Outline, height_ft: float) -> Building:
     """A polygon building: its point inside, and the minimum rotated rectangle as its box."""
     geom = outline_geometry(outline)

@@ -56,6 +56,7 @@ COMMAND_NAMES = {16: "NAV_WAYPOINT", 17: "NAV_LOITER_UNLIM", 18: "NAV_LOITER_TUR
 TYPES = {"urban": (1, 6), "terrain": (2, 7), "simple": (0, 3)}     # (hover, transition)
 CONTOUR = (4, 5)
 MAX_ITEMS = 10_000
+RALLY_SEQ = 10**9          # rally points are listed after every mission item
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,7 @@ class Plan:
     home: tuple[float, float, float]     # lat, lon, alt m MSL
     items: list[Item]
     fences: list[dict] = field(default_factory=list)    # {inclusion, circle|polygon}
-    warnings: list[str] = field(default_factory=list)
+    warnings: list[tuple[int, str]] = field(default_factory=list)   # (sequence, line)
 
 
 def command_name(cmd: int) -> str:
@@ -113,8 +114,8 @@ def _read_plan_json(doc: Mapping[str, Any], file: str) -> Plan:
         seq = it.get("doJumpId", k + 1) if isinstance(it, Mapping) else k + 1
         if not isinstance(it, Mapping) or it.get("type") != "SimpleItem":
             kind = it.get("complexItemType", it.get("type", "?")) if isinstance(it, Mapping) else "?"
-            plan.warnings.append(f"item {seq}: a {kind} item (a pattern QGroundControl expands) "
-                                 "has no meaning here: skipped; expand it in QGroundControl first")
+            plan.warnings.append((int(seq), f"item {seq}: a {kind} item (a pattern QGroundControl expands) "
+                                 "has no meaning here: skipped; expand it in QGroundControl first"))
             continue
         params = it.get("params")
         if not isinstance(params, list) or len(params) != 7:
@@ -126,7 +127,8 @@ def _read_plan_json(doc: Mapping[str, Any], file: str) -> Plan:
     rally = doc.get("rallyPoints")
     points = rally.get("points") if isinstance(rally, Mapping) else None
     for k, _p in enumerate(points if isinstance(points, list) else []):
-        plan.warnings.append(f"rally point {k + 1}: rally points have no meaning here: skipped")
+        plan.warnings.append((RALLY_SEQ + k, f"rally point {k + 1}: rally points have no meaning "
+                                             "here: skipped"))
     return plan
 
 
@@ -199,47 +201,46 @@ def to_mission(plan: Plan, o: ImportOptions) -> tuple[dict[str, Any], list[str]]
     """The mission document of ``plan`` and the warnings, in sequence order."""
     if o.environment not in TYPES:
         raise InputError(f"environment {o.environment!r}: expected urban, terrain or simple")
-    warnings = list(plan.warnings)
+    keyed: list[tuple[int, str]] = list(plan.warnings)
     lat0, lon0, home_m = plan.home
     doc: dict[str, Any] = {"name": o.name, "description": "", "origin": {"lat": lat0, "lon": lon0}}
     doc["terrain"] = ({"file": o.terrain_file} if o.terrain_file
                       else {"flat_alt_ft": round(home_m * FT_PER_M, 2)})
     doc["start"] = {"lat": lat0, "lon": lon0, "alt_ft": 0.0, "alt_ref": "agl"}
     waypoints: list[dict[str, Any]] = []
-    takeoff, landing, takeoff_height = None, False, None
+    takeoff, landing, takeoff_height = False, False, None
     for it in plan.items:
-        cmd = it.command
-        if cmd == NAV_TAKEOFF:
-            if waypoints or takeoff:
-                warnings.append(f"item {it.seq}: command {command_name(cmd)} after the start: "
-                                "skipped (a take-off is the first item)")
-                continue
-            takeoff, takeoff_height = "normal", _height_ft(it, plan)
-            continue
-        if cmd in (NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_LAND, NAV_RTL):
+        cmd, why = it.command, ""
+        if cmd == NAV_TAKEOFF and (waypoints or takeoff):
+            why = "after the start: skipped (a take-off is the first item)"
+        elif cmd == NAV_TAKEOFF:
+            takeoff, takeoff_height = True, _height_ft(it, plan)
+        elif cmd in (NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_LAND, NAV_RTL):
             if landing:
-                warnings.append(f"item {it.seq}: command {command_name(cmd)} after the landing: skipped")
-                continue
-            wp = _waypoint(it, plan, o, waypoints, warnings)
-            if wp is not None:
-                waypoints.append(wp)
-            landing = cmd in (NAV_LAND, NAV_RTL)
-            continue
-        warnings.append(f"item {it.seq}: command {command_name(cmd)} has no meaning here: skipped")
+                why = "after the landing: skipped"
+            else:
+                wp, why = _waypoint(it, plan, o, waypoints)
+                if wp is not None:
+                    waypoints.append(wp)
+                landing = cmd in (NAV_LAND, NAV_RTL) and not why
+        else:
+            why = "has no meaning here: skipped"
+        if why:
+            keyed.append((it.seq, f"item {it.seq}: command {command_name(cmd)} {why}"))
     if not waypoints:
         raise InputError("the plan has no waypoint (NAV_WAYPOINT, LOITER, LAND or RTL item)")
-    if takeoff is None:
-        warnings.append("no NAV_TAKEOFF item: a normal take-off from home is added "
-                        "(the vehicle starts on the ground)")
+    if not takeoff:
+        keyed.append((0, "no NAV_TAKEOFF item: a normal take-off from home is added "
+                         "(the vehicle starts on the ground)"))
     doc["takeoff"] = "normal"
-    _fence_items(plan, doc, warnings)
+    _fence_items(plan, doc)
     if o.obstacle_files:
         doc["obstacle_files"] = [{"file": f, "kind": "buildings"} for f in o.obstacle_files]
     doc["waypoints"] = waypoints
     doc["landing"] = "normal" if landing else "none"
     if takeoff_height is not None and takeoff_height > 0:
         doc["planner"] = {"takeoff": {"normal_height_ft": round(takeoff_height, 2)}}
-    return doc, warnings
+    return doc, [w for _, w in sorted(keyed, key=lambda kw: kw[0])]
 
 
 def _height_ft(it: Item, plan: Plan) -> float | None:
@@ -250,30 +251,35 @@ def _height_ft(it: Item, plan: Plan) -> float | None:
     return (alt - plan.home[2]) * FT_PER_M if frame == FRAME_MSL else alt * FT_PER_M
 
 
-def _waypoint(it: Item, plan: Plan, o: ImportOptions, before: list[dict],
-              warnings: list[str]) -> dict[str, Any] | None:
+def _waypoint(it: Item, plan: Plan, o: ImportOptions, before: list[dict]
+              ) -> tuple[dict[str, Any] | None, str]:
+    """(waypoint, "") or (None, why it is skipped); a landing in place makes the last
+    waypoint a hover point and returns (None, "")."""
     cmd, frame = it.command, FRAME_ALIASES.get(it.frame, it.frame)
     lat, lon, alt = it.params[4], it.params[5], it.params[6]
-    if cmd == NAV_RTL or (cmd == NAV_LAND and (not lat and not lon)):
-        if cmd == NAV_LAND and not before:
-            warnings.append(f"item {it.seq}: NAV_LAND without a position and no waypoint before it: "
-                            "skipped")
-            return None
-        if cmd == NAV_RTL:
-            last = before[-1] if before else {"alt_ft": 100.0, "alt_ref": "agl"}
-            return {"name": f"WP{it.seq}", "type": TYPES[o.environment][0], "lat": plan.home[0],
-                    "lon": plan.home[1], "alt_ft": last["alt_ft"], "alt_ref": last["alt_ref"]}
+    hover_type = TYPES[o.environment][0]
+    if cmd == NAV_RTL:
+        last = before[-1] if before else {"alt_ft": 100.0, "alt_ref": "agl"}
+        return {"name": f"WP{it.seq}", "type": hover_type, "lat": plan.home[0],
+                "lon": plan.home[1], "alt_ft": last["alt_ft"], "alt_ref": last["alt_ref"]}, ""
+    if cmd == NAV_LAND and not lat and not lon:          # land where the vehicle is
+        if not before:
+            return None, "without a position and no waypoint before it: skipped"
         before[-1]["type"] = _hover_of(before[-1]["type"])
-        return None
-    if lat is None or lon is None or alt is None or not (-90 <= lat <= 90 and -180 <= lon <= 180):
-        warnings.append(f"item {it.seq}: command {command_name(cmd)} has no usable position: skipped")
-        return None
+        return None, ""
+    if lat is None or lon is None or not (-90 <= lat <= 90 and -180 <= lon <= 180):
+        return None, "has no usable position: skipped"
+    if cmd == NAV_LAND:         # over the landing point at the height flown before it
+        last = before[-1] if before else {"alt_ft": 100.0, "alt_ref": "agl"}
+        return {"name": f"WP{it.seq}", "type": hover_type, "lat": lat, "lon": lon,
+                "alt_ft": last["alt_ft"], "alt_ref": last["alt_ref"]}, ""
+    if alt is None:
+        return None, "has no altitude: skipped"
     if frame not in (FRAME_MSL, FRAME_RELATIVE, FRAME_TERRAIN):
-        warnings.append(f"item {it.seq}: command {command_name(cmd)} in altitude frame {it.frame} "
-                        "(only 0 MSL, 3 relative to home and 10 above terrain are known): skipped")
-        return None
+        return None, (f"in altitude frame {it.frame} (only 0 MSL, 3 relative to home and "
+                      "10 above terrain are known): skipped")
     hold = it.params[0] or 0.0
-    hover = cmd in (NAV_LOITER_UNLIM, NAV_LOITER_TIME, NAV_LAND) or (cmd == NAV_WAYPOINT and hold > 0)
+    hover = cmd in (NAV_LOITER_UNLIM, NAV_LOITER_TIME) or (cmd == NAV_WAYPOINT and hold > 0)
     types = CONTOUR if frame == FRAME_TERRAIN and o.terrain_file else TYPES[o.environment]
     if frame == FRAME_MSL:
         alt_ft, ref = alt * FT_PER_M, "msl"
@@ -282,14 +288,14 @@ def _waypoint(it: Item, plan: Plan, o: ImportOptions, before: list[dict],
     else:
         alt_ft, ref = alt * FT_PER_M, "agl"
     return {"name": f"WP{it.seq}", "type": types[0] if hover else types[1], "lat": lat, "lon": lon,
-            "alt_ft": round(alt_ft, 2), "alt_ref": ref}
+            "alt_ft": round(alt_ft, 2), "alt_ref": ref}, ""
 
 
 def _hover_of(kind: int) -> int:
     return {6: 1, 7: 2, 3: 0, 5: 4}.get(kind, kind)
 
 
-def _fence_items(plan: Plan, doc: dict[str, Any], warnings: list[str]) -> None:
+def _fence_items(plan: Plan, doc: dict[str, Any]) -> None:
     zones, areas = [], []
     for k, f in enumerate(plan.fences):
         if "circle" in f:

@@ -180,6 +180,21 @@ class RawNoFlyZone(_Shaped):
         return self
 
 
+class RawArea(_Shaped):
+    """One shape of the operating area: a circle or a polygon (no name)."""
+
+    radius_ft: Annotated[float, Field(gt=0.0, le=MAX_EXTENT_FT)] | None = None
+
+    SIZE_KEYS = ("radius_ft",)
+
+    @model_validator(mode="after")
+    def _circle(self) -> RawArea:
+        if not self.has_outline and self.radius_ft is None:
+            raise ValueError("an operating area is a circle (radius_ft) or a polygon "
+                             "(outline_ft or outline_latlon)")
+        return self
+
+
 class RawObstacleFile(_Model):
     """A GeoJSON file of buildings or no-fly zones (``missions/geojson.py``)."""
 
@@ -240,6 +255,7 @@ class RawMission(_Model):
     buildings: list[RawBuilding] = []
     no_fly_zones: list[RawNoFlyZone] = []
     obstacle_files: Annotated[list[RawObstacleFile], Field(max_length=100)] = []
+    operating_area: Annotated[list[RawArea], Field(max_length=100)] = []
     takeoff: TakeoffMode = TakeoffMode.NONE
     waypoints: Annotated[list[RawWaypoint], Field(min_length=1)]
     landing: LandingMode = LandingMode.NONE
@@ -264,5 +280,5 @@ def expected(msg: str) -> str:
 def all_field_names() -> set[str]:
     """Every key the schema knows, for "did you mean" hints."""
     models = (RawMission, RawOrigin, RawTerrain, RawStart, RawWaypoint, RawBuilding,
-              RawNoFlyZone, RawObstacleFile, RawMove, RawInsert, RawEvent)
+              RawNoFlyZone, RawArea, RawObstacleFile, RawMove, RawInsert, RawEvent)
     return {name for m in models for name in m.model_fields}

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..missions.errors import CtgplanError
-from ..missions.model import LandingMode, TakeoffMode, Waypoint
+from ..missions.model import OUTSIDE_AREA, LandingMode, TakeoffMode, Waypoint
 from ..terrain.dem import DemTerrain
 from ..terrain.world import World
 from .ctg_cache import CtgCache
@@ -62,7 +62,8 @@ def _point_findings(world: World, where: str, item) -> tuple[list[Finding], np.n
     if c.building_ft[0] <= 0:
         out.append(Finding("error", where, "position", f"inside building {c.building[0]}"))
     if c.zone_ft[0] <= 0:
-        out.append(Finding("error", where, "position", f"inside no-fly zone {c.zone[0]}"))
+        out.append(Finding("error", where, "position", OUTSIDE_AREA if c.zone[0] == OUTSIDE_AREA
+                           else f"inside no-fly zone {c.zone[0]}"))
     ceiling = world.mission.params.vehicle.ceiling_ft
     if p[2] > ceiling:
         out.append(Finding("error", where, "alt_ft", f"{p[2]:.0f} ft MSL is above the vehicle's "

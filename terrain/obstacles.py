@@ -24,7 +24,7 @@ import shapely
 from numpy.typing import ArrayLike, NDArray
 
 from ..missions.model import Building, Mission, NoFlyZone
-from ..missions.outlines import outline_geometry
+from ..missions.outlines import outline_geometry, outside_zone
 
 
 class Terrain(Protocol):
@@ -97,7 +97,11 @@ class Environment:
 
     @classmethod
     def from_mission(cls, mission: Mission, terrain: Terrain) -> Environment:
-        return cls(terrain, mission.buildings, mission.no_fly_zones)
+        """The mission's obstacles; an operating area adds the zone of everything outside it."""
+        zones = mission.no_fly_zones
+        if mission.operating_area is not None:
+            zones = (*zones, outside_zone(mission.operating_area))
+        return cls(terrain, mission.buildings, zones)
 
     def inflated(self, clearance_ft: float) -> list[shapely.Polygon]:
         """Footprints grown by ``clearance_ft`` (mitred: rectangles stay rectangles)."""

@@ -1,0 +1,83 @@
+"""``import-plan``: a QGroundControl plan (or QGC WPL 110 file) -> a mission file to edit and fly.
+
+Reads the plan (untrusted: at most :data:`MAX_PLAN_BYTES`, plain JSON or
+text), converts it (``missions/qgc.py``), checks that the result loads as a
+mission (so what is written always parses), and writes it whole under a
+temporary name with the output folder locked. Paths to the terrain and the
+obstacle files are written relative to the new mission's folder.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import yaml
+
+from ...missions.errors import InputError, OutputError
+from ...missions.loader import parse_mission
+from ...missions.qgc import ImportOptions, read_plan, to_mission
+from ..files.outputs import ensure_folder, locked_folder, slug, write_bytes
+
+MAX_PLAN_BYTES = 16_000_000
+
+
+@dataclass(frozen=True)
+class Imported:
+    path: Path
+    waypoints: int
+    no_fly_zones: int
+    operating_area: int
+    warnings: list[str]
+
+
+def import_plan(plan_file: Path, out: Path, environment: str = "urban",
+                terrain: Path | None = None, obstacles: tuple[Path, ...] = (),
+                overwrite: bool = False) -> Imported:
+    plan_file, out = Path(plan_file), Path(out)
+    text = _read(plan_file)
+    if out.exists() and not overwrite:
+        raise OutputError(f"{out}: already exists; use --overwrite to replace it")
+    folder = ensure_folder(out.parent if str(out.parent) else Path("."))
+    for f in (terrain, *obstacles):
+        if f is not None and not Path(f).is_file():
+            raise InputError(f"{f}: file not found")
+    opts = ImportOptions(environment=environment,
+                         terrain_file=_relative(terrain, folder) if terrain else None,
+                         obstacle_files=tuple(_relative(f, folder) for f in obstacles),
+                         name=slug(plan_file.stem))
+    doc, warnings = to_mission(read_plan(text, plan_file.name), opts)
+    body = _yaml(doc, plan_file, warnings)
+    parse_mission(body, file=out, base_dir=folder)          # what we write must load
+    with locked_folder(folder, "import-plan"):
+        write_bytes(out, body)
+    return Imported(out, len(doc["waypoints"]), len(doc.get("no_fly_zones", [])),
+                    len(doc.get("operating_area", [])), warnings)
+
+
+def _read(path: Path) -> str:
+    try:
+        size = path.stat().st_size
+        if size > MAX_PLAN_BYTES:
+            raise InputError(f"{path}: {size:,} bytes; a plan is at most {MAX_PLAN_BYTES:,}")
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise InputError(f"{path}: plan file not found") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: cannot read the plan: {exc}") from None
+
+
+def _relative(path: Path, folder: Path) -> str:
+    return os.path.relpath(Path(path).resolve(), Path(folder).resolve())
+
+
+def _yaml(doc: dict, plan_file: Path, warnings: list[str]) -> str:
+    head = [f"# Imported from {slug(plan_file.name)} by ctgplan import-plan.",
+            "# Edit freely: waypoint types, buildings, the planner: section. Not imported:"]
+    head += [f"#   {w}" for w in warnings] or ["#   (nothing: every item was mapped)"]
+    order = ["name", "description", "origin", "terrain", "vehicle", "start", "takeoff",
+             "operating_area", "no_fly_zones", "obstacle_files", "waypoints", "landing", "planner"]
+    ordered = {k: doc[k] for k in order if k in doc}
+    return "\n".join(head) + "\n" + yaml.safe_dump(ordered, sort_keys=False, default_flow_style=None,
+                                                    width=100)
