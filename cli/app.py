@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from . import batch, ctg_map, fly, import_plan, report, validate
+from . import batch, ctg_map, export, fly, import_plan, report, validate
 from .context import RunContext, configure_logging
 
 app = typer.Typer(
@@ -62,6 +62,7 @@ app.command("report")(report.report)
 app.command("validate")(validate.validate)
 app.command("batch")(batch.batch)
 app.command("import-plan")(import_plan.import_plan)
+app.command("export")(export.export)
 
 
 def main() -> None:

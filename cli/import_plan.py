@@ -42,7 +42,7 @@ def import_plan(
 
         ctgplan import-plan hills.waypoints --out hills.yaml -e terrain --terrain dem.tif
     """
-    from ..reports.commands.import_plan import import_plan as run_import   # heavy: not for --help
+    from ..reports.commands.import_plan import import_plan as run_import  # heavy: not for --help
 
     run = run_context(ctx)
     with guarded(run):

@@ -1,0 +1,286 @@
+"""A flown run in other tools' formats: QGroundControl plan, GeoJSON, KML, CSV.
+
+Every export is text made from a :class:`~ctgplan.reports.analysis.run_data.RunView`
+(the log's truth track, arrivals and the mission rebuilt from its attachments);
+writing the file is the caller's job. Positions go back to WGS84 through the
+mission's local frame; altitudes are MSL unless a format or option says
+otherwise. What each format holds:
+
+- ``csv``: one row per truth sample: time, latitude, longitude, altitude MSL
+  and AGL (ft), velocity (ft/s), phase and the waypoint being flown to.
+- ``geojson``: the track as a LineString (``[lon, lat, alt m MSL]``), the
+  waypoints as Points, buildings (with heights) and no-fly zones as Polygons.
+- ``kml``: the track as a 3-D LineString (absolute altitudes), buildings as
+  extruded polygons at their roof altitude, zones as tall extruded polygons,
+  waypoints as placemarks, for Google Earth.
+- ``plan``: a QGroundControl plan: take-off, the route (the flown track reduced
+  by shapely's ``simplify`` within ``tolerance_ft`` between waypoints, each
+  mission waypoint kept at its own position, hover waypoints with a hold time),
+  landing, and the no-fly zones, buildings and operating area as geofence
+  exclusion/inclusion polygons and circles.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import shapely
+
+from ...missions.errors import InputError
+from ...missions.geodesy import M_PER_FT
+from ...missions.model import Mission
+from ...missions.outlines import outline_geometry
+from ...terrain.obstacles import building_footprint, zone_footprint
+from ..analysis.run_data import RunView
+
+FORMATS = ("plan", "geojson", "kml", "csv")
+ALT_FRAMES = {"msl": 0, "relative": 3, "terrain": 10}
+HOLD_S = 2.0          # hold time written for hover waypoints (an import reads > 0 as hover)
+
+
+def _need_world(v: RunView):
+    if v.world is None:
+        raise InputError(f"{v.data.path}: cannot export: {v.world_error or 'no mission in the log'}")
+    return v.world
+
+
+def waypoint_per_sample(v: RunView) -> list[str]:
+    """The waypoint being flown to at each truth sample (from the arrivals in the log)."""
+    arrivals = [(float(a["t_s"]), a["waypoint"]) for a in v.summary.get("arrivals", [])]
+    names = [w.name for w in v.mission.waypoints] if v.mission else []
+    out = []
+    k = 0
+    for t in v.t:
+        while k < len(arrivals) and t > arrivals[k][0]:
+            k += 1
+        if k < len(arrivals):
+            out.append(arrivals[k][1])
+        else:
+            out.append(arrivals[-1][1] if arrivals else (names[0] if names else ""))
+    return out
+
+
+def to_csv(v: RunView) -> str:
+    w = _need_world(v)
+    lat, lon = w.mission.frame.to_geodetic(v.x[:, 0], v.x[:, 1])
+    ground = w.terrain.height_ft(v.x[:, 0], v.x[:, 1], strict=False)
+    buf = io.StringIO()
+    out = csv.writer(buf, lineterminator="\n")
+    out.writerow(["t_s", "lat_deg", "lon_deg", "alt_msl_ft", "alt_agl_ft", "v_north_fps",
+                  "v_east_fps", "v_up_fps", "phase", "waypoint"])
+    for i, wp in enumerate(waypoint_per_sample(v)):
+        s = v.x[i]
+        out.writerow([f"{v.t[i]:.3f}", f"{lat[i]:.8f}", f"{lon[i]:.8f}", f"{s[2]:.3f}",
+                      "" if not np.isfinite(ground[i]) else f"{s[2] - ground[i]:.3f}",
+                      f"{s[3]:.4f}", f"{s[4]:.4f}", f"{s[5]:.4f}", v.phase[i], wp])
+    return buf.getvalue()
+
+
+def _lonlat(m: Mission, north_east: np.ndarray) -> list[list[float]]:
+    lat, lon = m.frame.to_geodetic(north_east[:, 0], north_east[:, 1])
+    return [[round(float(a), 8), round(float(b), 8)] for b, a in zip(lat, lon)]
+
+
+def _rings_lonlat(m: Mission, geom) -> list[list[list[list[float]]]]:
+    """Every polygon of ``geom`` as GeoJSON rings of [lon, lat], closed, exterior first."""
+    polys = list(geom.geoms) if hasattr(geom, "geoms") else [geom]
+    return [[_lonlat(m, np.asarray(r.coords)) for r in (p.exterior, *p.interiors)] for p in polys]
+
+
+def _obstacles(v: RunView) -> list[tuple[str, str, Any, float | None, float | None]]:
+    """(kind, name, footprint, base ft MSL, top ft MSL) of every building and zone."""
+    w = _need_world(v)
+    m, env = w.mission, w.env
+    out: list[tuple[str, str, Any, float | None, float | None]] = []
+    for b, top in zip(m.buildings, env.tops_ft):
+        out.append(("building", b.name, building_footprint(b), float(top - b.height_ft), float(top)))
+    out += [("no_fly_zone", z.name, zone_footprint(z), None, None) for z in m.no_fly_zones]
+    return out
+
+
+def to_geojson(v: RunView) -> str:
+    w = _need_world(v)
+    m = w.mission
+    feats: list[dict[str, Any]] = []
+    coords = [[*ll, round(float(z) * M_PER_FT, 3)] for ll, z in zip(_lonlat(m, v.x[:, :2]), v.x[:, 2])]
+    feats.append({"type": "Feature", "id": "track",
+                  "geometry": {"type": "LineString", "coordinates": coords},
+                  "properties": {"kind": "track", "mission": v.name, "altitude": "m MSL",
+                                 "t_start_s": float(v.t[0]) if len(v.t) else 0.0,
+                                 "t_end_s": float(v.t[-1]) if len(v.t) else 0.0}})
+    for wp in m.waypoints:
+        p = w.position_ft(wp)
+        ll = _lonlat(m, np.array([[wp.north_ft, wp.east_ft]]))[0]
+        feats.append({"type": "Feature", "id": f"waypoint/{wp.name}",
+                      "geometry": {"type": "Point", "coordinates": [*ll, round(float(p[2]) * M_PER_FT, 3)]},
+                      "properties": {"kind": "waypoint", "name": wp.name, "type": int(wp.type),
+                                     "alt_ft": wp.alt_ft, "alt_ref": str(wp.alt_ref)}})
+    for kind, name, fp, base, top in _obstacles(v):
+        rings = _rings_lonlat(m, fp)
+        geom = ({"type": "Polygon", "coordinates": rings[0]} if len(rings) == 1
+                else {"type": "MultiPolygon", "coordinates": rings})
+        props: dict[str, Any] = {"kind": kind, "name": name}
+        if kind == "building":
+            assert base is not None and top is not None
+            props |= {"height": round((top - base) * M_PER_FT, 3), "height_ft": round(top - base, 3),
+                      "roof_ft_msl": round(top, 3)}
+        feats.append({"type": "Feature", "id": f"{kind}/{name}", "geometry": geom, "properties": props})
+    return json.dumps({"type": "FeatureCollection", "features": feats}, indent=1) + "\n"
+
+
+def to_kml(v: RunView) -> str:
+    w = _need_world(v)
+    m = w.mission
+    ns = "http://www.opengis.net/kml/2.2"
+    ET.register_namespace("", ns)
+    root = ET.Element(f"{{{ns}}}kml")
+    doc = ET.SubElement(root, f"{{{ns}}}Document")
+    ET.SubElement(doc, f"{{{ns}}}name").text = f"ctgplan: {v.name}"
+
+    def placemark(name: str) -> ET.Element:
+        pm = ET.SubElement(doc, f"{{{ns}}}Placemark")
+        ET.SubElement(pm, f"{{{ns}}}name").text = name
+        return pm
+
+    def coords(lonlat: Sequence[Sequence[float]], alts_m: Sequence[float]) -> str:
+        return " ".join(f"{a:.8f},{b:.8f},{z:.2f}" for (a, b), z in zip(lonlat, alts_m))
+
+    line = ET.SubElement(placemark("track"), f"{{{ns}}}LineString")
+    ET.SubElement(line, f"{{{ns}}}altitudeMode").text = "absolute"
+    ET.SubElement(line, f"{{{ns}}}coordinates").text = coords(_lonlat(m, v.x[:, :2]),
+                                                              v.x[:, 2] * M_PER_FT)
+    zmax = float(np.max(v.x[:, 2])) + 300.0 if len(v.x) else 1000.0
+    for kind, name, fp, _base, top in _obstacles(v):
+        roof_m = (top if top is not None else zmax) * M_PER_FT
+        for rings in _rings_lonlat(m, fp):
+            poly = ET.SubElement(placemark(f"{kind} {name}"), f"{{{ns}}}Polygon")
+            ET.SubElement(poly, f"{{{ns}}}extrude").text = "1"
+            ET.SubElement(poly, f"{{{ns}}}altitudeMode").text = "absolute"
+            for k, ring in enumerate(rings):
+                bound = ET.SubElement(poly, f"{{{ns}}}{'outerBoundaryIs' if k == 0 else 'innerBoundaryIs'}")
+                lr = ET.SubElement(ET.SubElement(bound, f"{{{ns}}}LinearRing"), f"{{{ns}}}coordinates")
+                lr.text = coords(ring, [roof_m] * len(ring))
+    for wp in m.waypoints:
+        p = w.position_ft(wp)
+        pt = ET.SubElement(placemark(f"waypoint {wp.name}"), f"{{{ns}}}Point")
+        ET.SubElement(pt, f"{{{ns}}}altitudeMode").text = "absolute"
+        ll = _lonlat(m, np.array([[wp.north_ft, wp.east_ft]]))
+        ET.SubElement(pt, f"{{{ns}}}coordinates").text = coords(ll, [float(p[2]) * M_PER_FT])
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def route_points(v: RunView, tolerance_ft: float) -> list[tuple[np.ndarray, str | None]]:
+    """(north, east, alt MSL) vertices of the simplified route and the waypoint each ends
+    (None for a vertex between waypoints). Each mission waypoint keeps its position."""
+    w = _need_world(v)
+    arrivals = [(float(a["t_s"]), a["waypoint"]) for a in v.summary.get("arrivals", [])]
+    known = {wp.name: wp for wp in w.mission.waypoints}
+    out: list[tuple[np.ndarray, str | None]] = []
+    t0 = v.t[0] if len(v.t) else 0.0
+    for t1, name in arrivals:
+        sel = (v.t >= t0) & (v.t <= t1)
+        seg = v.x[sel, :3]
+        if len(seg) >= 2:
+            line = shapely.LineString(seg)        # x, y, z: simplify keeps z of the kept vertices
+            kept = np.asarray(shapely.get_coordinates(shapely.simplify(line, tolerance_ft),
+                                                      include_z=True))
+            out += [(p, None) for p in kept[1:-1]]
+        end = w.position_ft(known[name]) if name in known else (seg[-1] if len(seg) else None)
+        if end is not None:
+            out.append((np.asarray(end, float), name))
+        t0 = t1
+    return out
+
+
+def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative") -> str:
+    if alt_frame not in ALT_FRAMES:
+        raise InputError(f"altitude frame {alt_frame!r}: expected one of {', '.join(ALT_FRAMES)}")
+    w = _need_world(v)
+    m = w.mission
+    frame = ALT_FRAMES[alt_frame]
+    home_ground = float(w.terrain.height_ft(m.start.north_ft, m.start.east_ft, strict=False))
+    home_ll = _lonlat(m, np.array([[m.start.north_ft, m.start.east_ft]]))[0]
+    kinds = {wp.name: wp.type for wp in m.waypoints}
+
+    def alt_m(p: np.ndarray) -> float:
+        if frame == 0:
+            z = p[2]
+        elif frame == 3:
+            z = p[2] - home_ground
+        else:
+            z = p[2] - float(w.terrain.height_ft(p[0], p[1], strict=False))
+        return round(float(z) * M_PER_FT, 3)
+
+    items: list[dict[str, Any]] = []
+
+    def item(cmd: int, p: np.ndarray | None, hold: float = 0.0) -> None:
+        if p is None:
+            lat_lon: list[float | None] = [None, None]
+            alt: float = 0.0
+        else:
+            lat_lon = list(_lonlat(m, np.asarray(p[:2], float)[None])[0][::-1])
+            alt = alt_m(p)
+        items.append({"AMSLAltAboveTerrain": None, "Altitude": alt, "AltitudeMode": 1,
+                      "autoContinue": True, "command": cmd, "doJumpId": len(items) + 1,
+                      "frame": frame, "params": [hold, 0, 0, None, *lat_lon, alt],
+                      "type": "SimpleItem"})
+
+    route = route_points(v, tolerance_ft)
+    if m.takeoff.value != "none":
+        first = route[0][0] if route else np.array([m.start.north_ft, m.start.east_ft, home_ground])
+        item(22, np.array([m.start.north_ft, m.start.east_ft, first[2]]))
+    for p, name in route:
+        hover = name is not None and kinds.get(name) is not None and kinds[name].hover
+        item(16, p, HOLD_S if hover else 0.0)
+    if m.landing.value != "none" and route:
+        last = route[-1][0]
+        item(21, np.array([last[0], last[1], float(w.terrain.height_ft(last[0], last[1],
+                                                                      strict=False))]))
+    plan = {"fileType": "Plan", "groundStation": "ctgplan", "version": 1,
+            "geoFence": {"circles": [], "polygons": [], "version": 2},
+            "mission": {"cruiseSpeed": 15, "firmwareType": 12, "globalPlanAltitudeMode": 1,
+                        "hoverSpeed": 5, "items": items, "vehicleType": 2, "version": 2,
+                        "plannedHomePosition": [home_ll[1], home_ll[0],
+                                                round(home_ground * M_PER_FT, 3)]},
+            "rallyPoints": {"points": [], "version": 2}}
+    _fences(plan["geoFence"], v)
+    return json.dumps(plan, indent=4) + "\n"
+
+
+def _fences(fence: dict[str, Any], v: RunView) -> None:
+    m = _need_world(v).mission
+    for kind, _name, fp, _b, _t in _obstacles(v):
+        z = next((z for z in m.no_fly_zones if z.name == _name), None) if kind == "no_fly_zone" else None
+        if z is not None and z.outline is None:
+            ll = _lonlat(m, np.array([[z.north_ft, z.east_ft]]))[0]
+            fence["circles"].append({"circle": {"center": [ll[1], ll[0]],
+                                                "radius": round(z.radius_ft * M_PER_FT, 3)},
+                                     "inclusion": False, "version": 1})
+            continue
+        for rings in _rings_lonlat(m, fp):        # holes cannot be said: the shell is excluded
+            fence["polygons"].append({"inclusion": False, "version": 1,
+                                      "polygon": [[b, a] for a, b in rings[0][:-1]]})
+    if m.operating_area is not None:
+        for rings in _rings_lonlat(m, outline_geometry(m.operating_area)):
+            fence["polygons"].append({"inclusion": True, "version": 1,
+                                      "polygon": [[b, a] for a, b in rings[0][:-1]]})
+
+
+def export_text(v: RunView, fmt: str, tolerance_ft: float = 10.0, alt_frame: str = "relative") -> str:
+    if fmt == "csv":
+        return to_csv(v)
+    if fmt == "geojson":
+        return to_geojson(v)
+    if fmt == "kml":
+        return to_kml(v)
+    if fmt == "plan":
+        return to_plan(v, tolerance_ft, alt_frame)
+    raise InputError(f"format {fmt!r}: expected one of {', '.join(FORMATS)}")
+
+
