@@ -154,7 +154,7 @@ def to_kml(v: RunView) -> str:
     line = ET.SubElement(placemark("track"), f"{{{ns}}}LineString")
     ET.SubElement(line, f"{{{ns}}}altitudeMode").text = "absolute"
     ET.SubElement(line, f"{{{ns}}}coordinates").text = coords(_lonlat(m, v.x[:, :2]),
-                                                              v.x[:, 2] * M_PER_FT)
+                                                              (v.x[:, 2] * M_PER_FT).tolist())
     zmax = float(np.max(v.x[:, 2])) + 300.0 if len(v.x) else 1000.0
     for kind, name, fp, _base, top in _obstacles(v):
         roof_m = (top if top is not None else zmax) * M_PER_FT
@@ -242,14 +242,14 @@ def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative")
         last = route[-1][0]
         item(21, np.array([last[0], last[1], float(w.terrain.height_ft(last[0], last[1],
                                                                       strict=False))]))
-    plan = {"fileType": "Plan", "groundStation": "ctgplan", "version": 1,
-            "geoFence": {"circles": [], "polygons": [], "version": 2},
+    fence: dict[str, Any] = {"circles": [], "polygons": [], "version": 2}
+    _fences(fence, v)
+    plan = {"fileType": "Plan", "groundStation": "ctgplan", "version": 1, "geoFence": fence,
             "mission": {"cruiseSpeed": 15, "firmwareType": 12, "globalPlanAltitudeMode": 1,
                         "hoverSpeed": 5, "items": items, "vehicleType": 2, "version": 2,
                         "plannedHomePosition": [home_ll[1], home_ll[0],
                                                 round(home_ground * M_PER_FT, 3)]},
             "rallyPoints": {"points": [], "version": 2}}
-    _fences(plan["geoFence"], v)
     return json.dumps(plan, indent=4) + "\n"
 
 
