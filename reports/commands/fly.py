@@ -36,7 +36,7 @@ from ...planner.ctg_cache import CtgCache
 from ...planner.records import Outcome, StepRecord
 from ...planner.validate import validate
 from ...terrain.world import World
-from ..analysis.decisions import log_record
+from ..analysis.decisions import LOG, log_record
 from ..analysis.summary import summarize
 from ..files.outputs import locked_folder, write_bytes
 from ..log import topics as lt
@@ -138,6 +138,9 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
             "python": platform.python_version(), "mission": mission.name, "seed": o.seed,
             "solver": mission.params.milp.solver, "mission_file": str(mission_file)}
     log = RunLog(out / LOG_NAME, world, meta)
+    for note in mission.notes:                 # load-time warnings (defaulted heights, ...)
+        LOG.warning("%s: %s", mission_file, note)
+        log.note(0.0, "warning", note)
     flight = Flight(world, o.seed, maps)
     t0 = time.perf_counter()
     counts = {"solves": 0, "fallbacks": 0}

@@ -14,6 +14,7 @@ from matplotlib.colors import LightSource
 from matplotlib.figure import Figure
 
 from ...missions.model import AddBuilding, AddNoFlyZone
+from ...missions.outlines import outline_geometry
 from ...terrain.dem import FlatTerrain
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.run_data import RunView
@@ -73,6 +74,9 @@ def _obstacles(ax, v: RunView) -> None:
         ax.add_patch(footprint_patch(fp, color="#d7191c", alpha=0.25))
         if label:
             ax.annotate(z.name, label_point(fp), fontsize=7, ha="center")
+    if m.operating_area is not None:        # the geofence: everything outside is blocked
+        ax.add_patch(footprint_patch(outline_geometry(m.operating_area), fill=False, ls=":",
+                                     edgecolor="#7b3294", lw=1.5, label="operating area"))
     for at_s, a in popups:       # pop-ups, with their time of appearance
         is_b = isinstance(a, AddBuilding)
         item = a.building if isinstance(a, AddBuilding) else a.zone

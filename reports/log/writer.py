@@ -109,6 +109,10 @@ class RunLog:
     def proto(self, topic: str, t_s: float, message: Any) -> None:
         self._put(self._proto_channel(topic, message), t_s, message.SerializeToString())
 
+    def note(self, t_s: float, level: str, message: str) -> None:
+        """A line on the log's /log topic (Foxglove's Log panel)."""
+        self.proto(lt.LOG, t_s, fg.log_line(t_s, level, message))
+
     def scene(self, t_s: float) -> None:
         m, env = self.world.mission, self.world.env
         ground = {"buildings": [float(g) for g in env.tops_ft[:len(m.buildings)]
