@@ -151,3 +151,48 @@ def test_legs_over_bathymetry_warn_and_the_floor_can_be_turned_off(tmp_path):
     # --strict makes the warnings fail the check
     code, _ = _findings(EXAMPLES / "juan_de_fuca.yaml", "--strict")
     assert code != 0
+
+
+POLY = """\
+name: poly
+origin: {lat: 34.6, lon: -117.3}
+start: {north_ft: 0, east_ft: 0, alt_ft: 0}
+takeoff: normal
+buildings:
+  - name: L
+    height_ft: 200
+    outline_ft: [[300, -200], [300, 200], [500, 200], [500, -100], [900, -100], [900, -200]]
+operating_area:
+  - {outline_ft: [[-300, -600], [-300, 600], [1500, 600], [1500, -600]]}
+waypoints:
+  - {name: A, type: 1, north_ft: WP_N, east_ft: WP_E, alt_ft: 60}
+landing: normal
+"""
+
+
+@pytest.mark.parametrize("north, east, message", [
+    (700, -150, "inside building L"),            # in the L's long arm
+    (700, 100, None),                            # in the notch of the L: free
+    (1400, 1000, "outside the operating area"),
+])
+def test_polygon_buildings_and_the_operating_area(tmp_path, north, east, message):
+    path = tmp_path / "poly.yaml"
+    path.write_text(POLY.replace("WP_N", str(north)).replace("WP_E", str(east)))
+    code, f = _findings(path)
+    if message is None:
+        assert code == 0 and f == []
+    else:
+        assert code == 4 and [(x["where"], x["message"]) for x in f] == [("waypoints[0] (A)", message)]
+
+
+def test_a_geojson_with_defaulted_heights_is_a_warning(tmp_path):
+    (tmp_path / "b.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": [
+        {"type": "Feature", "id": "way/1", "properties": {"building": "yes"}, "geometry": {
+            "type": "Polygon", "coordinates": [[[-117.299, 34.603], [-117.2985, 34.603],
+                                                [-117.2985, 34.6035], [-117.299, 34.603]]]}}]}))
+    path = tmp_path / "g.yaml"
+    path.write_text(POLY.replace("WP_N", "100").replace("WP_E", "0")
+                    + "obstacle_files: [{file: b.geojson, kind: buildings}]\n")
+    code, f = _findings(path, "--strict")
+    assert code == 4 and [x["message"] for x in f] == [
+        "b.geojson: 1 of 1 buildings have no height or building:levels; they are 30 ft tall"]
