@@ -18,9 +18,8 @@ obstacle_files:
 waypoints:
   - {name: KLUUVI, type: 6, north_ft: 100, east_ft: 840, alt_ft: 40, alt_ref: agl}
   - {name: KRUUNU, type: 1, north_ft: 1400, east_ft: 320, alt_ft: 40, alt_ref: agl}
-  - {name: KAMPPI, type: 6, north_ft: -440, east_ft: -620, alt_ft: 40, alt_ref: agl}
-  - {name: ESPLANADI, type: 1, north_ft: -1700, east_ft: 940, alt_ft: 40, alt_ref: agl}
-landing: normal
+  - {name: KAMPPI, type: 1, north_ft: -440, east_ft: -620, alt_ft: 40, alt_ref: agl}
+landing: fast
 planner:
   # keep low: the map's layers end 30 ft above the waypoints (70 ft above the
   # ground, too low to clear the 6-storey blocks), so the route goes along the

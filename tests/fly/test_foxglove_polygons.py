@@ -22,7 +22,8 @@ def test_a_courtyard_prism_has_the_roof_area_and_every_wall():
     t = pts.reshape(-1, 3, 3)
     roof = t[np.all(np.isclose(t[:, :, 2], 90.0), axis=1)]
     walls = t[~np.all(np.isclose(t[:, :, 2], 90.0), axis=1)]
-    area = 0.5 * np.abs(np.cross(roof[:, 1, :2] - roof[:, 0, :2], roof[:, 2, :2] - roof[:, 0, :2])).sum()
+    u, v = roof[:, 1, :2] - roof[:, 0, :2], roof[:, 2, :2] - roof[:, 0, :2]
+    area = 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]).sum()
     assert area == pytest.approx(300 * 300 - 100 * 100, rel=1e-9)       # the courtyard left open
     assert len(walls) == 2 * (4 + 4)                                    # two triangles per edge
     assert set(np.round(walls[:, :, 2].ravel(), 6)) == {10.0, 90.0}
