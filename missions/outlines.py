@@ -16,7 +16,7 @@ from collections.abc import Sequence
 import numpy as np
 import shapely
 
-from .model import Building, NoFlyZone, Outline
+from .model import OUTSIDE_AREA, Building, NoFlyZone, Outline
 
 MAX_VERTICES = 20_000        # per outline: a footprint, not a survey
 MAX_SIZE_FT = 100_000.0      # as the rectangles' sides (SCHEMA.md, "Bounds and limits")
@@ -113,7 +113,6 @@ def geometry_outline(geom) -> Outline:
 def outside_zone(area: Outline, margin_ft: float = 2_000_000.0) -> NoFlyZone:
     """The no-fly zone that is everything outside ``area``: a wide square with the area as
     its holes (each part of the area a hole), so every obstacle query sees it."""
-    from .model import OUTSIDE_AREA
     geom = outline_geometry(area)
     n0, e0, n1, e1 = geom.bounds
     box = shapely.box(n0 - margin_ft, e0 - margin_ft, n1 + margin_ft, e1 + margin_ft)

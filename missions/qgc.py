@@ -169,9 +169,8 @@ def _fences(fence: Any, file: str) -> list[dict]:
         poly = p.get("polygon") if isinstance(p, Mapping) else None
         if not isinstance(poly, list) or len(poly) < 3:
             raise InputError(f"{file}: geoFence.polygons[{k}] needs at least 3 vertices")
-        verts = [_position([*v, 0.0], f"{file}: geoFence.polygons[{k}]")[:2]
-                 if isinstance(v, list) else _position(None, f"{file}: geoFence.polygons[{k}]")[:2]
-                 for v in poly]
+        where = f"{file}: geoFence.polygons[{k}]"
+        verts = [_position([*v, 0.0] if isinstance(v, list) else None, where)[:2] for v in poly]
         out.append({"inclusion": bool(p.get("inclusion")), "polygon": verts})
     return out
 

@@ -166,33 +166,32 @@ class RawBuilding(_Shaped):
         return self
 
 
-class RawNoFlyZone(_Shaped):
+class _CircleOrPolygon(_Shaped):
+    """A circle (position and ``radius_ft``) or a polygon; ``WHAT`` names it in errors."""
+
+    WHAT: ClassVar[str] = ""
+    SIZE_KEYS = ("radius_ft",)
+    radius_ft: float | None = None
+
+    @model_validator(mode="after")
+    def _circle(self) -> _CircleOrPolygon:
+        if not self.has_outline and self.radius_ft is None:
+            raise ValueError(f"{self.WHAT} is a circle (radius_ft) or a polygon "
+                             "(outline_ft or outline_latlon)")
+        return self
+
+
+class RawNoFlyZone(_CircleOrPolygon):
+    WHAT = "a no-fly zone"
     name: Name
     radius_ft: PositiveFt | None = None
 
-    SIZE_KEYS = ("radius_ft",)
 
-    @model_validator(mode="after")
-    def _circle(self) -> RawNoFlyZone:
-        if not self.has_outline and self.radius_ft is None:
-            raise ValueError("a no-fly zone is a circle (radius_ft) or a polygon "
-                             "(outline_ft or outline_latlon)")
-        return self
-
-
-class RawArea(_Shaped):
+class RawArea(_CircleOrPolygon):
     """One shape of the operating area: a circle or a polygon (no name)."""
 
+    WHAT = "an operating area"
     radius_ft: Annotated[float, Field(gt=0.0, le=MAX_EXTENT_FT)] | None = None
-
-    SIZE_KEYS = ("radius_ft",)
-
-    @model_validator(mode="after")
-    def _circle(self) -> RawArea:
-        if not self.has_outline and self.radius_ft is None:
-            raise ValueError("an operating area is a circle (radius_ft) or a polygon "
-                             "(outline_ft or outline_latlon)")
-        return self
 
 
 class RawObstacleFile(_Model):

@@ -47,23 +47,23 @@ def clearances(env: Environment, points: NDArray) -> Clearances:
     sample's neighbourhood costs.
     """
     p = np.atleast_2d(np.asarray(points, float))[:, :3]
-    nb = len(env.buildings)
-    best_b, who_b = _nearest(env, p, np.arange(nb))
-    best_z, who_z = _nearest(env, p, np.arange(nb, len(env.footprints)))
+    best_b, who_b = _nearest(env, p, *env.group_tree(zones=False))
+    best_z, who_z = _nearest(env, p, *env.group_tree(zones=True))
     names = lambda who: tuple(env.names[k] if k >= 0 else "" for k in who)  # noqa: E731
     ground = env.ground_ft(p)
     terrain = np.where(np.isnan(ground), -np.inf, p[:, 2] - ground)
     return Clearances(best_b, names(who_b), best_z, names(who_z), terrain)
 
 
-def _nearest(env: Environment, p: NDArray, group: NDArray) -> tuple[NDArray, NDArray]:
-    """(distance, obstacle index or -1) of the nearest obstacle of ``group`` to each sample;
-    ties go to the lower index. Buildings are measured to their prism, zones horizontally."""
+def _nearest(env: Environment, p: NDArray, group: NDArray, tree: shapely.STRtree
+             ) -> tuple[NDArray, NDArray]:
+    """(distance, obstacle index or -1) of the nearest obstacle of ``group`` (``tree`` holds
+    their footprints) to each sample; ties go to the lower index. Buildings are measured to
+    their prism, zones horizontally."""
     best, who = np.full(len(p), np.inf), np.full(len(p), -1)
     if not len(group) or not len(p):
         return best, who
-    prints = np.asarray(env.footprints, dtype=object)[group]
-    tree = shapely.STRtree(prints)
+    prints = tree.geometries
     pts = shapely.points(p[:, :2])
     pi, k = tree.query_nearest(pts, all_matches=False)
     bound = _distance(env, p, pi, group[k], shapely.distance(prints[k], pts[pi]))

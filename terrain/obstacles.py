@@ -73,7 +73,7 @@ class Environment:
     footprints: tuple[shapely.Polygon | shapely.MultiPolygon, ...] = field(init=False, repr=False)
     tops_ft: NDArray = field(init=False, repr=False)
     names: tuple[str, ...] = field(init=False, repr=False)
-    _trees: dict = field(default_factory=dict, init=False, repr=False, compare=False)
+    _trees: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # per clearance
 
     def __post_init__(self) -> None:
         prints = [building_footprint(b) for b in self.buildings]
@@ -117,6 +117,18 @@ class Environment:
                                     join_style="mitre"))
             tree = self._trees[key] = shapely.STRtree(grown)
         return tree
+
+    def group_tree(self, zones: bool) -> tuple[NDArray, shapely.STRtree]:
+        """(obstacle indices, STRtree of their footprints) of the buildings or the zones,
+        built once per environment."""
+        key = ("zones" if zones else "buildings")
+        got = self._trees.get(key)
+        if got is None:
+            nb = len(self.buildings)
+            idx = np.arange(nb, len(self.footprints)) if zones else np.arange(nb)
+            got = self._trees[key] = (idx, shapely.STRtree(np.asarray(self.footprints,
+                                                                      dtype=object)[idx]))
+        return got
 
     def near_pairs(self, points: ArrayLike, within_ft: float) -> tuple[NDArray, NDArray, NDArray]:
         """(point index, obstacle index, horizontal distance) of every footprint within

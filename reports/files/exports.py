@@ -254,22 +254,27 @@ def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative")
 
 
 def _fences(fence: dict[str, Any], v: RunView) -> None:
+    """Circles stay circles; polygons (zones, building footprints) become exclusion
+    polygons of their outer rings (a plan cannot say a hole); the operating area inclusion."""
     m = _need_world(v).mission
-    for kind, _name, fp, _b, _t in _obstacles(v):
-        z = next((z for z in m.no_fly_zones if z.name == _name), None) if kind == "no_fly_zone" else None
-        if z is not None and z.outline is None:
-            ll = _lonlat(m, np.array([[z.north_ft, z.east_ft]]))[0]
-            fence["circles"].append({"circle": {"center": [ll[1], ll[0]],
-                                                "radius": round(z.radius_ft * M_PER_FT, 3)},
-                                     "inclusion": False, "version": 1})
+
+    def polygons(geom, inclusion: bool) -> None:
+        for rings in _rings_lonlat(m, geom):
+            fence["polygons"].append({"inclusion": inclusion, "version": 1,
+                                      "polygon": [[b, a] for a, b in rings[0][:-1]]})
+
+    for z in m.no_fly_zones:
+        if z.outline is not None:
+            polygons(zone_footprint(z), False)
             continue
-        for rings in _rings_lonlat(m, fp):        # holes cannot be said: the shell is excluded
-            fence["polygons"].append({"inclusion": False, "version": 1,
-                                      "polygon": [[b, a] for a, b in rings[0][:-1]]})
+        ll = _lonlat(m, np.array([[z.north_ft, z.east_ft]]))[0]
+        fence["circles"].append({"circle": {"center": [ll[1], ll[0]],
+                                            "radius": round(z.radius_ft * M_PER_FT, 3)},
+                                 "inclusion": False, "version": 1})
+    for b in m.buildings:
+        polygons(building_footprint(b), False)
     if m.operating_area is not None:
-        for rings in _rings_lonlat(m, outline_geometry(m.operating_area)):
-            fence["polygons"].append({"inclusion": True, "version": 1,
-                                      "polygon": [[b, a] for a, b in rings[0][:-1]]})
+        polygons(outline_geometry(m.operating_area), True)
 
 
 def export_text(v: RunView, fmt: str, tolerance_ft: float = 10.0, alt_frame: str = "relative") -> str:
