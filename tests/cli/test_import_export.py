@@ -227,3 +227,20 @@ def test_round_trip_plan_mission_fly_plan_keeps_waypoints_and_fences(flown, tmp_
         [(z.outline is None, round(z.radius_ft, 1)) for z in m.no_fly_zones]
     a, b = outline_geometry(back.operating_area), outline_geometry(m.operating_area)
     assert a.symmetric_difference(b).area < 1e-6 * b.area
+
+
+def test_plan_altitude_frames_say_the_same_altitudes(flown, tmp_path):
+    run, _t, _x, m, _phase = flown
+    ground = m.terrain.flat_alt_ft
+    alts = {}
+    for frame in ("relative", "msl", "terrain"):
+        plan = json.loads(export(run, "plan", tmp_path / f"{frame}.plan", "--alt-frame", frame))
+        items = plan["mission"]["items"]
+        assert {it["frame"] for it in items} == {{"relative": 3, "msl": 0, "terrain": 10}[frame]}
+        alts[frame] = np.array([it["params"][6] for it in items if it["command"] == 16])
+    home_m = plan["mission"]["plannedHomePosition"][2]
+    assert home_m == pytest.approx(ground / FT_PER_M, abs=1e-3)
+    assert np.allclose(alts["msl"], alts["relative"] + home_m, atol=2e-3)
+    assert np.allclose(alts["terrain"], alts["relative"], atol=2e-3)      # flat ground at home
+    r = invoke("export", run, "--format", "plan", "--out", tmp_path / "x.plan", "--alt-frame", "agl")
+    assert r.exit_code == 2 and "expected one of msl, relative, terrain" in r.output
