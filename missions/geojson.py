@@ -191,7 +191,7 @@ def _positions(ring: Any) -> np.ndarray:
         raise ValueError("a ring is not a list of [lon, lat] positions")
     try:
         lonlat = np.array([[float(p[0]), float(p[1])] for p in ring])
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):
         raise ValueError("a position is not a pair of numbers") from None
     if not np.isfinite(lonlat).all() or (np.abs(lonlat[:, 0]) > 180).any() \
             or (np.abs(lonlat[:, 1]) > 90).any():
@@ -204,7 +204,7 @@ def _circle(coords: Any, frame: LocalFrame, props: Mapping[str, Any]) -> NoFlyZo
     lonlat = _positions([coords])[0]
     radius = props.get("radius")
     if isinstance(radius, bool) or not isinstance(radius, (int, float)) \
-            or not math.isfinite(radius) or not 0 < radius <= 30_000:
+            or not 0 < radius <= 30_000:
         raise ValueError("a Point zone needs a radius property in metres (0 < radius <= 30000)")
     north, east = frame.to_local(lonlat[1], lonlat[0])
     return NoFlyZone("", float(north), float(east), float(radius) * FT_PER_M)
@@ -229,8 +229,8 @@ def parse_length_ft(value: Any, key: str, unitless: bool = False) -> float:
     if isinstance(value, bool):
         raise ValueError(f"{key} = {value!r} is not a number")
     if isinstance(value, (int, float)):
-        if not math.isfinite(value):
-            raise ValueError(f"{key} = {value!r} is not a finite number")
+        if isinstance(value, int) and abs(value) > 10**9 or not math.isfinite(value):
+            raise ValueError(f"{key} = {value!r} is not a finite number of a sensible size")
         return float(value) * (1.0 if unitless else FT_PER_M)
     text = str(value).strip().replace(",", ".")
     m = _FEET_INCHES.match(text)

@@ -111,16 +111,18 @@ def _read_plan_json(doc: Mapping[str, Any], file: str) -> Plan:
         raise InputError(f"{file}: mission.items must be a list of at most {MAX_ITEMS} items")
     plan = Plan(home, [])
     for k, it in enumerate(raw_items):
-        seq = it.get("doJumpId", k + 1) if isinstance(it, Mapping) else k + 1
+        jump = it.get("doJumpId") if isinstance(it, Mapping) else None
+        seq = int(jump) if _num(jump) is not None and int(jump) == jump else k + 1
         if not isinstance(it, Mapping) or it.get("type") != "SimpleItem":
             kind = it.get("complexItemType", it.get("type", "?")) if isinstance(it, Mapping) else "?"
-            plan.warnings.append((int(seq), f"item {seq}: a {kind} item (a pattern QGroundControl expands) "
+            kind = kind if isinstance(kind, str) else "?"
+            plan.warnings.append((seq, f"item {seq}: a {kind[:40]} item (a pattern QGroundControl expands) "
                                  "has no meaning here: skipped; expand it in QGroundControl first"))
             continue
         params = it.get("params")
         if not isinstance(params, list) or len(params) != 7:
             raise InputError(f"{file}: mission.items[{k}]: params must be a list of 7 values")
-        plan.items.append(Item(int(seq), _int(it.get("command"), f"{file}: mission.items[{k}].command"),
+        plan.items.append(Item(seq, _int(it.get("command"), f"{file}: mission.items[{k}].command"),
                                _int(it.get("frame"), f"{file}: mission.items[{k}].frame"),
                                tuple(_num(p) for p in params)))
     plan.fences = _fences(doc.get("geoFence"), file)
@@ -156,16 +158,20 @@ def _fences(fence: Any, file: str) -> list[dict]:
     if not isinstance(fence, Mapping):
         return []
     out = []
-    for k, c in enumerate(fence.get("circles") or []):
+    circles, polygons = fence.get("circles") or [], fence.get("polygons") or []
+    if not isinstance(circles, list) or not isinstance(polygons, list):
+        raise InputError(f"{file}: geoFence.circles and geoFence.polygons must be lists")
+    for k, c in enumerate(circles):
         circle = c.get("circle") if isinstance(c, Mapping) else None
-        if not isinstance(circle, Mapping):
-            raise InputError(f"{file}: geoFence.circles[{k}] has no circle")
-        lat, lon, _ = _position([*circle.get("center", []), 0.0], f"{file}: geoFence.circles[{k}]")
-        radius = _num(circle.get("radius"))
+        center = circle.get("center") if isinstance(circle, Mapping) else None
+        if not isinstance(center, list):
+            raise InputError(f"{file}: geoFence.circles[{k}] has no circle with a center")
+        lat, lon, _ = _position([*center, 0.0], f"{file}: geoFence.circles[{k}]")
+        radius = _num(circle.get("radius")) if isinstance(circle, Mapping) else None
         if radius is None or not 0 < radius <= 30_000:
             raise InputError(f"{file}: geoFence.circles[{k}].radius must be 0 < radius <= 30000 m")
         out.append({"inclusion": bool(c.get("inclusion")), "circle": (lat, lon, radius)})
-    for k, p in enumerate(fence.get("polygons") or []):
+    for k, p in enumerate(polygons):
         poly = p.get("polygon") if isinstance(p, Mapping) else None
         if not isinstance(poly, list) or len(poly) < 3:
             raise InputError(f"{file}: geoFence.polygons[{k}] needs at least 3 vertices")
@@ -176,14 +182,17 @@ def _fences(fence: Any, file: str) -> list[dict]:
 
 
 def _num(v: Any) -> float | None:
-    if v is None or isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+    """A finite number of a sensible size (|v| <= 1e12), else None."""
+    if v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
         return None
-    return float(v)
+    if isinstance(v, int) and abs(v) > 10**12:
+        return None
+    return float(v) if math.isfinite(v) and abs(v) <= 1e12 else None
 
 
 def _int(v: Any, where: str) -> int:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or int(v) != v:
-        raise InputError(f"{where}: expected an integer, got {v!r}")
+    if _num(v) is None or int(v) != v:
+        raise InputError(f"{where}: expected an integer, got {v!r}"[:300])
     return int(v)
 
 
