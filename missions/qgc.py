@@ -111,8 +111,8 @@ def _read_plan_json(doc: Mapping[str, Any], file: str) -> Plan:
         raise InputError(f"{file}: mission.items must be a list of at most {MAX_ITEMS} items")
     plan = Plan(home, [])
     for k, it in enumerate(raw_items):
-        jump = it.get("doJumpId") if isinstance(it, Mapping) else None
-        seq = int(jump) if _num(jump) is not None and int(jump) == jump else k + 1
+        jump = _num(it.get("doJumpId")) if isinstance(it, Mapping) else None
+        seq = int(jump) if jump is not None and int(jump) == jump else k + 1
         if not isinstance(it, Mapping) or it.get("type") != "SimpleItem":
             kind = it.get("complexItemType", it.get("type", "?")) if isinstance(it, Mapping) else "?"
             kind = kind if isinstance(kind, str) else "?"
