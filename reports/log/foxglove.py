@@ -22,6 +22,7 @@ from foxglove_schemas_protobuf.Pose_pb2 import Pose
 from foxglove_schemas_protobuf.PosesInFrame_pb2 import PosesInFrame
 from foxglove_schemas_protobuf.Quaternion_pb2 import Quaternion
 from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from foxglove_schemas_protobuf.SceneEntityDeletion_pb2 import SceneEntityDeletion
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
 from foxglove_schemas_protobuf.TriangleListPrimitive_pb2 import TriangleListPrimitive
@@ -100,6 +101,12 @@ def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
         entities.append(SceneEntity(timestamp=ts, frame_id=FRAME, id=f"waypoint/{w.name}",
                                     spheres=[sph]))
     return SceneUpdate(entities=entities)
+
+
+def deletion(t_s: float, entity_id: str) -> SceneEntityDeletion:
+    """Delete the scene entity ``entity_id`` (an obstacle removed, a waypoint deleted)."""
+    return SceneEntityDeletion(timestamp=stamp(t_s), type=SceneEntityDeletion.Type.MATCHING_ID,
+                               id=entity_id)
 
 
 def prism(geom, base_ft: float, top_ft: float, color: Color) -> TriangleListPrimitive:

@@ -42,6 +42,7 @@ FIX, TF, SCENE, PLAN, LOG = "/vehicle/fix", "/tf", "/scene", "/plan", "/log"
 
 PROFILE = "ctgplan"
 METADATA_NAME = "ctgplan"
+RUN_METADATA = "run"          # started_utc, host: differs between runs, so not on a topic
 MISSION_ATTACHMENT, PARAMS_ATTACHMENT = "mission.yaml", "params.json"
 OBSTACLES_ATTACHMENT = "obstacles/{index}.geojson"     # the mission's obstacle_files[index]
 TERRAIN_ATTACHMENT_PREFIX = "terrain/"

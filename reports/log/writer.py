@@ -13,6 +13,8 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import platform
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +57,7 @@ class RunLog:
         self.flush_every_s = flush_every_s
         self._last_flush_s = 0.0
         self._seq = 0
+        self._scene_ids: set[str] = set()           # the scene entities drawn so far
         self.topics: dict[str, list[Any]] = {}      # what was written to the JSON topics
         self._write_header(world.mission, meta)
         self.finished = False
@@ -62,6 +65,10 @@ class RunLog:
     # -- set-up --------------------------------------------------------------------------------
     def _write_header(self, mission: Mission, meta: dict[str, Any]) -> None:
         self._w.add_metadata(lt.METADATA_NAME, {k: str(v) for k, v in meta.items()})
+        # when and where it ran: metadata of its own, never on the deterministic topics
+        self._w.add_metadata(lt.RUN_METADATA, {
+            "started_utc": datetime.now(UTC).isoformat(timespec="seconds"),
+            "host": platform.node()})
         if mission.file is not None and Path(mission.file).is_file():
             self._attach(lt.MISSION_ATTACHMENT, Path(mission.file).read_bytes(), "application/yaml")
         self._attach(lt.PARAMS_ATTACHMENT, json.dumps(params_to_dict(mission.params), indent=1,
@@ -120,7 +127,12 @@ class RunLog:
                   "zones": [float(self.world.terrain.height_ft(z.north_ft, z.east_ft, strict=False))
                             for z in m.no_fly_zones],
                   "waypoints": [self._wp(w) for w in m.waypoints]}
-        self.proto(lt.SCENE, t_s, fg.scene(m, ground, t_s))
+        update = fg.scene(m, ground, t_s)
+        ids = {e.id for e in update.entities}
+        for gone in sorted(self._scene_ids - ids):     # a removed obstacle or waypoint: delete it
+            update.deletions.append(fg.deletion(t_s, gone))
+        self._scene_ids = ids
+        self.proto(lt.SCENE, t_s, update)
 
     def _wp(self, w) -> tuple[float, float, float]:
         try:

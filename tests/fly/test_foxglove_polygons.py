@@ -29,3 +29,37 @@ def test_a_courtyard_prism_has_the_roof_area_and_every_wall():
     assert set(np.round(walls[:, :, 2].ravel(), 6)) == {10.0, 90.0}
     # ENU: x is east, y is north
     assert pts[:, 0].max() == pytest.approx(300.0) and pts[:, 1].max() == pytest.approx(300.0)
+
+
+def test_a_removed_obstacle_is_deleted_from_the_scene(tmp_path):
+    """issue 15: a SceneUpdate that leaves an entity out must also delete it."""
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+    from mcap.reader import make_reader
+    from typer.testing import CliRunner
+
+    from ctgplan.cli.app import app
+
+    from .conftest import EXAMPLES
+
+    text = (EXAMPLES / "city_tour.yaml").read_text() + "  - {at_s: 3, remove_obstacle: A1}\n"
+    mission = tmp_path / "m.yaml"
+    mission.write_text(text)
+    r = CliRunner().invoke(app, ["fly", str(mission), "--out", str(tmp_path / "run"),
+                                 "--max-sim-s", "5"])
+    assert r.exit_code in (0, 5, 7), r.output
+    with open(tmp_path / "run" / "run.mcap", "rb") as f:
+        updates = [(m.log_time / 1e9, SceneUpdate.FromString(m.data))
+                   for _s, _c, m in make_reader(f).iter_messages(topics=["/scene"])]
+    first, after = updates[0][1], next(u for t, u in updates if t >= 3.0)
+    assert "building/A1" in {e.id for e in first.entities} and not first.deletions
+    assert "building/A1" not in {e.id for e in after.entities}
+    assert [(d.id, d.type) for d in after.deletions] == [("building/A1", 0)]      # MATCHING_ID
+
+
+def test_the_log_says_when_and_where_it_ran_in_its_metadata(flown):
+    import platform
+
+    f = flown("city_block.yaml")
+    run = f.log.metadata["run"]
+    assert run["host"] == platform.node() and run["started_utc"].startswith("20")
+    assert "started_utc" not in f.summary and "host" not in f.summary
