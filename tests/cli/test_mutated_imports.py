@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 
 from ctgplan.cli.app import app
 
-from .test_mutated_missions import _check, _parent, _paths, values
+from .test_mutated_missions import _check, mutate_once
 
 DATA = Path(__file__).resolve().parents[1] / "missions" / "data"
 EXAMPLES_N = int(os.environ.get("CTGPLAN_FUZZ_EXAMPLES", "40"))    # 1,000 once by hand
@@ -48,20 +48,7 @@ landing: normal
 def mutated_json(draw, doc) -> str:
     doc = copy.deepcopy(doc)
     for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(doc)
-        if not paths:
-            break
-        path = draw(st.sampled_from(paths))
-        parent, key = _parent(doc, path), path[-1]
-        op = draw(st.sampled_from(["value", "value", "delete", "unknown", "duplicate"]))
-        if op == "value":
-            parent[key] = draw(values)
-        elif op == "delete":
-            del parent[key]
-        elif op == "unknown" and isinstance(parent, dict):
-            parent[draw(st.text(min_size=1, max_size=8))] = draw(values)
-        elif op == "duplicate" and isinstance(parent, list):
-            parent.append(copy.deepcopy(parent[key]))
+        mutate_once(draw, doc)
     text = json.dumps(doc, default=str)
     cut = draw(st.sampled_from(["none", "none", "truncate", "splice"]))
     if cut == "truncate":

@@ -58,27 +58,36 @@ def _parent(doc: Any, path: tuple) -> Any:
     return doc
 
 
+def mutate_once(draw, doc: Any) -> None:
+    """One mutation at a drawn place of ``doc``: a new value of any type, the key deleted,
+    an unknown key beside it, or the list item duplicated."""
+    paths = _paths(doc)
+    if not paths:
+        return
+    path = draw(st.sampled_from(paths))
+    parent, key = _parent(doc, path), path[-1]
+    op = draw(st.sampled_from(["value", "value", "delete", "unknown", "duplicate"]))
+    if op == "value":
+        parent[key] = draw(values)
+    elif op == "delete":
+        del parent[key]
+    elif op == "unknown" and isinstance(parent, dict):
+        parent[draw(st.text(min_size=1, max_size=8))] = draw(values)
+    elif op == "duplicate" and isinstance(parent, list):
+        parent.append(copy.deepcopy(parent[key]))
+
+
 @st.composite
 def mutated(draw) -> str:
     name = draw(st.sampled_from(MISSIONS))
     doc = yaml.safe_load((EXAMPLES / name).read_text())
     for _ in range(draw(st.integers(1, 3))):
-        paths = _paths(doc)
-        path = draw(st.sampled_from(paths))
-        parent, key = _parent(doc, path), path[-1]
-        op = draw(st.sampled_from(["value", "value", "delete", "unknown", "duplicate", "type"]))
-        if op == "value":
-            parent[key] = draw(values)
-        elif op == "delete":
-            del parent[key]
-        elif op == "unknown" and isinstance(parent, dict):
-            parent[draw(st.text(min_size=1, max_size=8))] = draw(values)
-        elif op == "duplicate" and isinstance(parent, list):
-            parent.append(copy.deepcopy(parent[key]))
-        elif op == "type":
+        if draw(st.integers(0, 5)) == 0:          # a waypoint type, valid or not
             wps = doc.get("waypoints")
             if isinstance(wps, list) and wps and isinstance(wps[0], dict):
                 wps[draw(st.integers(0, len(wps) - 1))]["type"] = draw(st.integers(-1, 8))
+        else:
+            mutate_once(draw, doc)
     text = yaml.safe_dump(doc, sort_keys=False, allow_unicode=True)
     cut = draw(st.sampled_from(["none", "none", "none", "truncate", "splice"]))
     if cut == "truncate":
