@@ -73,7 +73,7 @@ class Environment:
     footprints: tuple[shapely.Polygon | shapely.MultiPolygon, ...] = field(init=False, repr=False)
     tops_ft: NDArray = field(init=False, repr=False)
     names: tuple[str, ...] = field(init=False, repr=False)
-    _trees: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # STRtrees: per clearance, per group
+    _trees: dict = field(default_factory=dict, init=False, repr=False, compare=False)  # STRtrees by key
 
     def __post_init__(self) -> None:
         prints = [building_footprint(b) for b in self.buildings]
