@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from ...planner.truth import SAT_BITS
+from ..log import messages
 
 QUANTITIES = ("speed_h", "speed_z", "accel_h", "accel_z")
 
@@ -100,10 +101,10 @@ def plan_ratio(steps: list[Mapping[str, Any]], lim: Limits) -> float | None:
     predicted start, which the plan cannot change)."""
     worst_r = None
     for s in steps:
-        ps = s.get("plan_states")
-        if ps is None or len(ps) < 2:
+        ps = messages.rows(s.get("plan", {}))
+        if len(ps) < 2:
             continue
-        r = ratios(np.asarray(ps, float)[1:], lim)
+        r = ratios(ps[1:], lim)
         m = max(float(v.max()) for v in r.values())
         worst_r = m if worst_r is None else max(worst_r, m)
     return worst_r

@@ -113,9 +113,9 @@ def run_view(data: RunData) -> RunView:
     topics = data.topics
     tr = track(topics)
     steps = topics.get(lt.STEP, [])
-    timing = {m["t_s"]: m for m in topics.get(lt.TIMING, []) if m.get("topic") == lt.STEP}
-    wall = np.array([sum(float(v) for k, v in timing.get(s["t_s"], {}).items()
-                         if k.startswith("solves.")) for s in steps])
+    timing = {m["t_s"]: m for m in topics.get(lt.TIMING, []) if m.get("source") == "step"}
+    wall = np.array([float(timing[s["t_s"]]["build_s"] + timing[s["t_s"]]["solve_s"])
+                     if s["t_s"] in timing else 0.0 for s in steps])
     meta = data.metadata.get(lt.METADATA_NAME, {})
     raw = data.attachments.get(lt.PARAMS_ATTACHMENT)
     try:

@@ -13,18 +13,11 @@ from typing import Any
 
 import numpy as np
 
+from ..log import messages
 from ..log import topics as lt
 from . import limits as lm
 
 GROUND_PHASES = ("takeoff", "landing")     # near the ground by design: not en-route terrain clearance
-
-
-def _num(v: Any) -> float:
-    if v is None:
-        return float("nan")
-    if isinstance(v, str):
-        return float(v)
-    return float(v)
 
 
 def _stats(values: list[float]) -> dict[str, float | None]:
@@ -41,15 +34,8 @@ def _min_or_none(values) -> float | None:
 
 def step_solve_times(topics: dict[str, list[Any]]) -> list[float]:
     """Wall-clock build + solve time of every planning step that solved something."""
-    out = []
-    for m in topics.get(lt.TIMING, []):
-        if m.get("topic") != lt.STEP:
-            continue
-        total = sum(float(v) for k, v in m.items() if k.startswith("solves.") and
-                    (k.endswith("wall_solve_s") or k.endswith("wall_build_s")))
-        if any(k.startswith("solves.") for k in m):
-            out.append(total)
-    return out
+    return [float(m["build_s"]) + float(m["solve_s"]) for m in topics.get(lt.TIMING, [])
+            if m.get("source") == "step"]
 
 
 def clearances(topics: dict[str, list[Any]]) -> dict[str, float | None]:
@@ -83,9 +69,9 @@ def track(topics: dict[str, list[Any]]) -> Track:
     if not states:
         return Track(np.zeros(0), np.zeros((0, 9)), np.zeros(0, str), {k: np.zeros(0) for k in keys})
     return Track(np.concatenate([np.asarray(m["t_s"], float) for m in states]),
-                 np.concatenate([np.asarray(m["states"], float) for m in states]),
+                 np.concatenate([messages.rows(m) for m in states]),
                  np.concatenate([[m["phase"]] * len(m["t_s"]) for m in states]).astype(str),
-                 {k: np.concatenate([[_num(v) for v in m[k]] for m in states]) for k in keys})
+                 {k: np.concatenate([messages.clearance(m, k) for m in states]) for k in keys})
 
 
 def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dict[str, Any]]:
@@ -112,11 +98,11 @@ def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dic
         pts = x[sel, :3]
         dist = float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()) if len(pts) > 1 else 0.0
         planned = None
-        leg_steps = [s for s in steps if t0 <= s["t_s"] < t1 and s["waypoint"] == name]
-        target = next((s["goal_ft"] for s in reversed(leg_steps) if s["goal_ft"] is not None), None)
+        leg_steps = [s for s in steps if t0 <= s["t_s"] < t1 and s.get("waypoint") == name]
+        target = next((s["goal_ft"] for s in reversed(leg_steps) if "goal_ft" in s), None)
         for s in leg_steps:
-            step = s["solves"][-1]["arrival_step"] if s["solves"] else None
-            if step is not None and s["goal_ft"] is not None and target is not None and np.linalg.norm(
+            step = s["solves"][-1].get("arrival_step") if s["solves"] else None
+            if step is not None and "goal_ft" in s and target is not None and np.linalg.norm(
                     np.subtract(s["goal_ft"], target)) < 1.0:
                 planned = float(s["t_s"]) + 1.0 + float(step)
                 break
@@ -127,7 +113,7 @@ def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dic
                "min_clearance_no_fly_zones_ft": _min_or_none(clear["zone_ft"][sel]),
                "min_clearance_terrain_ft": _min_or_none(clear["terrain_ft"][sel & ~ground]),
                "incursions": sum(1 for i in incs if t0 < i <= t1),
-               "fallbacks": sum(1 for s in steps if s["fallback"] and t0 <= s["t_s"] < t1)}
+               "fallbacks": sum(1 for s in steps if s.get("fallback") and t0 <= s["t_s"] < t1)}
         row.update(_leg_bound(bounds, name, t0, t1))
         if lim is not None:
             acc = lm.account(t, x, lim, sel)
@@ -142,7 +128,7 @@ def _leg_bound(bounds: list[dict[str, Any]], name: str, t0: float, t1: float) ->
     """The lower bound logged when the leg to ``name`` began, and flown / bound."""
     b = next((m["bound"] for m in reversed(bounds)
               if m["waypoint"] == name and t0 - 1e-9 <= float(m["t_s"]) <= t1), None)
-    if b is None:
+    if b is None or "bound_s" not in b:
         return {"lower_bound_s": None, "time_ratio": None}
     bound = float(b["bound_s"])
     return {"lower_bound_s": bound, "shortest_way_ft": float(b["path_ft"]),
@@ -180,9 +166,9 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
     incs = [m["incursion"] for m in topics.get(lt.INCURSION, [])]
     times = step_solve_times(topics)
     if wall_time_s is None:
-        runs = [m for m in topics.get(lt.TIMING, []) if m.get("topic") == "run"]
-        wall_time_s = float(runs[-1]["wall_time_s"]) if runs else None
-    fallbacks = sum(1 for s in steps if s["fallback"])
+        runs = [m for m in topics.get(lt.TIMING, []) if m.get("source") == "run"]
+        wall_time_s = float(runs[-1]["run_s"]) if runs else None
+    fallbacks = sum(1 for s in steps if s.get("fallback"))
     try:
         lim = lm.Limits.from_params(params) if params is not None else None
     except (KeyError, TypeError, ValueError):      # a log's parameters are untrusted input
@@ -203,7 +189,7 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "solves": sum(statuses.values()),
         "solve_status": statuses,
         "fallbacks": fallbacks,
-        "fallback_steps": [float(s["t_s"]) for s in steps if s["fallback"]],
+        "fallback_steps": [float(s["t_s"]) for s in steps if s.get("fallback")],
         "events": len(topics.get(lt.EVENT, [])),
         "ctg_maps": len(topics.get(lt.MAP, [])),
         "min_clearance": clearances(topics),

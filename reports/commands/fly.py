@@ -171,7 +171,7 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
         reason = f"interrupted by {_signal_name(interrupted)}" if interrupted is not None else \
             f"internal error: {type(error).__name__}: {error}"
         log.write(Outcome("interrupted" if interrupted is not None else "error", last, reason))
-    log.json(lt.TIMING, _last_time(log), {"t_s": _last_time(log), "topic": "run", "wall_time_s": wall})
+    log.json(lt.TIMING, _last_time(log), {"t_s": _last_time(log), "source": "run", "run_s": wall})
     log.finish()
     summary = summarize(log.topics, meta, wall, params=params_to_dict(mission.params))
     write_bytes(out / SUMMARY_NAME, json.dumps(summary, indent=2) + "\n")

@@ -93,7 +93,7 @@ def plan_view(v: RunView) -> Figure:
     b = _bounds(v)
     _terrain(ax, v, b)
     _obstacles(ax, v)
-    goals = np.array([s["goal_ft"] for s in v.steps if s["goal_ft"] is not None])
+    goals = np.array([s["goal_ft"] for s in v.steps if "goal_ft" in s])
     if len(goals):
         ax.scatter(goals[:, 1], goals[:, 0], s=4, color="#fdae61", label="local waypoints", zorder=3)
     if len(v.x):
@@ -147,7 +147,7 @@ def _contour_bands(ax, v: RunView) -> None:
     g = m.params.guidance
     contour = {w.name: w for w in m.waypoints if w.type.environment == "contour"}
     for s in v.steps:
-        w = contour.get(s["waypoint"])
+        w = contour.get(s.get("waypoint", ""))
         if w is not None and s["task"] == "contour":
             ax.fill_between([s["t_s"], s["t_s"] + 1], w.alt_ft - g.contour_margin_minus_ft,
                             w.alt_ft + g.contour_margin_plus_ft, color="#5e3c99", alpha=0.12, lw=0)
@@ -193,8 +193,8 @@ def speeds(v: RunView) -> Figure:
     if len(v.x):
         vh = np.hypot(v.x[:, 3], v.x[:, 4])
         axs[0].plot(v.t, vh, label="horizontal speed", color="#2c7bb6")
-        bt = [s["t_s"] + 1 for s in v.steps if s["speed_bound_fps"] is not None]
-        bv = [s["speed_bound_fps"] for s in v.steps if s["speed_bound_fps"] is not None]
+        bt = [s["t_s"] + 1 for s in v.steps if "speed_bound_fps" in s]
+        bv = [s["speed_bound_fps"] for s in v.steps if "speed_bound_fps" in s]
         axs[0].step(bt, bv, where="post", color="#fdae61", label="step's speed bound")
         axs[1].plot(v.t, v.x[:, 5], label="vertical speed", color="#1a9641")
         axs[2].plot(v.t, np.hypot(v.x[:, 6], v.x[:, 7]), label="horizontal accel", color="#2c7bb6")
@@ -219,7 +219,7 @@ def speeds(v: RunView) -> Figure:
 
 
 def step_status(s: dict) -> str:
-    if s["fallback"]:
+    if s.get("fallback"):
         return "fallback"
     return "optimal" if all(q["status"] == "optimal" for q in s["solves"]) else "feasible"
 

@@ -27,7 +27,6 @@ from ...missions.params import params_to_dict
 from ...planner.records import (
     EventRecord,
     IncursionRecord,
-    LegRecord,
     MapRecord,
     Outcome,
     Record,
@@ -37,7 +36,9 @@ from ...planner.records import (
 )
 from ...terrain.world import World
 from . import foxglove as fg
+from . import messages as lm
 from . import topics as lt
+from .schemas import schema_of
 
 MAX_TERRAIN_ATTACHMENT_BYTES = 32 * 1024 * 1024
 
@@ -58,6 +59,8 @@ class RunLog:
         self._last_flush_s = 0.0
         self._seq = 0
         self._scene_ids: set[str] = set()           # the scene entities drawn so far
+        self._truth: tuple[Any, float | None] | None = None   # the last truth sample and its AGL
+        self._waypoints: dict[str, tuple[float, float, float]] = {}   # of the current world
         self.topics: dict[str, list[Any]] = {}      # what was written to the JSON topics
         self._write_header(world.mission, meta)
         self.finished = False
@@ -94,7 +97,7 @@ class RunLog:
     def _json_channel(self, topic: str) -> int:
         if topic not in self._channels:
             sid = self._w.register_schema(topic.rsplit("/", 1)[-1], SchemaEncoding.JSONSchema,
-                                          json.dumps(lt.schema_of(topic)).encode())
+                                          json.dumps(schema_of(topic)).encode())
             self._channels[topic] = self._w.register_channel(topic, MessageEncoding.JSON, sid)
         return self._channels[topic]
 
@@ -143,25 +146,39 @@ class RunLog:
 
     def write(self, r: Record, world: World | None = None) -> None:
         """One record from the closed loop (``world``: the current one, after events)."""
-        if world is not None:
-            self.world = world
+        if world is not None and world is not self.world:
+            self.world, self._waypoints = world, {}
         t = _time_of(r)
-        data, wall = lt.split_wall(lt.jsonable(r))
         if isinstance(r, Samples):
-            self.json(lt.STATE, t, data)
+            self.json(lt.STATE, t, lm.state_message(r))
+            agl = r.terrain_ft[-1] if len(r.terrain_ft) else None
+            self._truth = (r.states[-1], None if agl is None else float(agl))
             for fix in fg.location_fixes(self.world.mission, r.t_s, r.states):
                 self.proto(lt.FIX, fix.timestamp.seconds + fix.timestamp.nanos * 1e-9, fix)
             for tf, ts in zip(fg.transforms(r.t_s, r.states), r.t_s):
                 self.proto(lt.TF, float(ts), tf)
             self._maybe_flush(float(r.t_s[-1]))
             return
-        topic = {StepRecord: lt.STEP, EventRecord: lt.EVENT, TransitionRecord: lt.TRANSITION,
-                 LegRecord: lt.LEG,
-                 MapRecord: lt.MAP, IncursionRecord: lt.INCURSION, Outcome: lt.OUTCOME}[type(r)]
-        self.json(topic, t, data)
-        if wall:
-            self.json(lt.TIMING, t, {"t_s": t, "topic": topic, **wall})
+        if isinstance(r, StepRecord):
+            truth, agl = self._truth if self._truth is not None else (None, None)
+            self.json(lt.STEP, t, lm.step_message(r, truth, agl, self._waypoint_ft(r.waypoint)))
+            timing = lm.step_timing(r)
+        else:
+            topic, data, timing = lm.record_message(r)
+            self.json(topic, t, data)
+        if timing is not None:
+            self.json(lt.TIMING, t, timing)
         self._foxglove_extras(r, t)
+
+    def _waypoint_ft(self, name: str | None) -> tuple[float, float, float] | None:
+        if name is None:
+            return None
+        if name not in self._waypoints:
+            w = next((w for w in self.world.mission.waypoints if w.name == name), None)
+            if w is None:
+                return None
+            self._waypoints[name] = self._wp(w)
+        return self._waypoints[name]
 
     def _foxglove_extras(self, r: Record, t: float) -> None:
         if isinstance(r, StepRecord):

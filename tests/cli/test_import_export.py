@@ -17,6 +17,7 @@ from ctgplan.cli.app import app
 from ctgplan.missions import load_mission
 from ctgplan.missions.geodesy import FT_PER_M
 from ctgplan.missions.outlines import outline_geometry
+from ctgplan.reports.log.messages import rows
 from ctgplan.reports.log.reader import read_log
 
 DATA = Path(__file__).resolve().parents[1] / "missions" / "data"
@@ -136,7 +137,7 @@ def flown(imported, tmp_path_factory):
     assert r.exit_code == 0, r.output
     log = read_log(run / "run.mcap")
     t = np.concatenate([m["t_s"] for m in log.messages("/ctgplan/state")])
-    x = np.concatenate([np.array(m["states"]) for m in log.messages("/ctgplan/state")])
+    x = np.concatenate([rows(m) for m in log.messages("/ctgplan/state")])
     phase = np.concatenate([[m["phase"]] * len(m["t_s"]) for m in log.messages("/ctgplan/state")])
     return run, t, x, load_mission(imported[1]), phase
 

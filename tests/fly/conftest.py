@@ -13,6 +13,7 @@ import pytest
 from typer.testing import CliRunner
 
 from ctgplan.cli.app import app
+from ctgplan.reports.log.messages import rows
 from ctgplan.reports.log.reader import RunData, read_log
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
@@ -28,7 +29,7 @@ class Flight:
     log: RunData
 
     def states(self) -> np.ndarray:
-        return np.concatenate([np.array(m["states"]) for m in self.log.messages("/ctgplan/state")])
+        return np.concatenate([rows(m) for m in self.log.messages("/ctgplan/state")])
 
     def times(self) -> np.ndarray:
         return np.concatenate([np.array(m["t_s"]) for m in self.log.messages("/ctgplan/state")])

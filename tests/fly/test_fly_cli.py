@@ -16,6 +16,7 @@ import pytest
 from ctgplan.cli.app import app
 from ctgplan.cli.exit_codes import ExitCode
 from ctgplan.reports.log import topics as lt
+from ctgplan.reports.log.messages import rows
 from ctgplan.reports.log.reader import read_log
 
 from .conftest import EXAMPLES, runner
@@ -62,8 +63,8 @@ def test_same_seed_gives_the_same_flight_bit_for_bit(windy):
 
 def test_another_seed_changes_the_gusts_and_the_flight(windy):
     la, lc = read_log(windy["a"][2] / "run.mcap"), read_log(windy["c"][2] / "run.mcap")
-    wa = np.concatenate([m["wind_fps"] for m in la.messages(lt.STATE)])
-    wc = np.concatenate([m["wind_fps"] for m in lc.messages(lt.STATE)])
+    wa = np.concatenate([np.column_stack([m["wind_north_fps"], m["wind_east_fps"]]) for m in la.messages(lt.STATE)])
+    wc = np.concatenate([np.column_stack([m["wind_north_fps"], m["wind_east_fps"]]) for m in lc.messages(lt.STATE)])
     n = min(len(wa), len(wc))
     assert not np.allclose(wa[:n], wc[:n])
     # steady wind from 250 deg blows toward 70 deg: positive north and east components
@@ -84,7 +85,7 @@ def test_forced_solver_failures_fall_back_and_the_run_goes_on(tmp_path):
         assert steps[t]["fallback"] == "plan" and steps[t]["message"] == "injected solver failure"
     # the rest of the last good plan (solved at t = 9) is flown: its commands 1, 2, 3
     plan9 = steps[9.0]
-    assert steps[10.0]["command"] != plan9["command"]
+    assert steps[10.0]["command_fps2"] != plan9["command_fps2"]
 
 
 def test_too_many_failures_abort_with_exit_5(tmp_path):
@@ -95,7 +96,7 @@ def test_too_many_failures_abort_with_exit_5(tmp_path):
     assert s["outcome"] == "aborted" and "5 planning failures in a row" in s["reason"]
     steps = read_log(tmp_path / "out" / "run.mcap").messages(lt.STEP)
     # 15 plan steps of the last good plan would be available: the abort comes first
-    assert [m["fallback"] for m in steps[-5:]] == ["plan"] * 5
+    assert [m.get("fallback") for m in steps[-5:]] == ["plan"] * 5
 
 
 def test_refuses_to_overwrite_without_the_flag(tmp_path, flown):
@@ -118,7 +119,7 @@ def test_json_summary_and_options(tmp_path):
     params = json.loads(log.attachments["params.json"])
     assert params["milp"]["horizon_steps"] == 10 and params["simulation"]["max_sim_s"] == 20.0
     assert log.attachments["mission.yaml"] == (EXAMPLES / "u_trap.yaml").read_bytes()
-    assert all(len(m["plan_states"]) == 11 for m in log.messages(lt.STEP))
+    assert all(len(m["plan"]["north_ft"]) == 11 for m in log.messages(lt.STEP))
 
 
 def test_bad_mission_exits_2_with_one_line(tmp_path):
@@ -183,7 +184,7 @@ def test_model_mismatch_and_wind_still_reach_the_goal_safely(tmp_path):
     states = read_log(out / "run.mcap").messages(lt.STATE)
     # each step's prediction of the state at t + 1 s now misses the truth a little
     # (wind, and the planner's 1 s lags against the truth's): the closed loop corrects it
-    err = [np.linalg.norm(np.array(st["states"][-1][:6]) - np.array(step["predicted"][:6]))
+    err = [np.linalg.norm(rows(st)[-1, :6] - np.array(step["predicted"][:6]))
            for st, step in zip(states, steps)]
     assert max(err) > 0.05
 
@@ -212,7 +213,7 @@ def test_a_faster_true_lag_settles_in_hover_with_move_suppression(tmp_path):
     assert s["reason"].startswith("simulated-time limit of 150 s reached on the leg to GOAL: ")
     assert "(at rest below 1.5 ft/s)" in s["reason"]
     last = read_log(tmp_path / "thesis" / "run.mcap").messages(lt.STATE)[-20:]
-    speeds = [np.linalg.norm(m["states"][-1][3:6]) for m in last]
+    speeds = [np.linalg.norm(rows(m)[-1, 3:6]) for m in last]
     assert min(speeds) > 1.5        # never at rest (guidance.rest_speed_fps)
 
 

@@ -11,6 +11,7 @@ import pytest
 
 from ctgplan.reports.analysis.limits import QUANTITIES, Limits, ratios
 from ctgplan.reports.analysis.summary import track
+from ctgplan.reports.log.messages import rows
 
 from .conftest import fly
 
@@ -29,8 +30,8 @@ def _check_limits(f, max_held_share: float = 0.05) -> None:
     for q in QUANTITIES:
         assert r[q].max() <= TOL, f"flown {q}: {r[q].max():.3f} x its limit"
     for s in f.log.messages("/ctgplan/step"):
-        if s["plan_states"] is not None:
-            rp = ratios(np.asarray(s["plan_states"])[1:], lim)
+        if "plan" in s:
+            rp = ratios(rows(s["plan"])[1:], lim)
             worst = max(float(v.max()) for v in rp.values())
             assert worst <= TOL, f"plan at t = {s['t_s']} s: {worst:.3f} x a limit"
     # the summary says the same, and the truth's envelope held the vehicle rarely (the plans

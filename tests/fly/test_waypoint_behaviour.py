@@ -44,7 +44,7 @@ def test_contour_legs_ride_the_commanded_height_inside_their_band(flown, mission
                                                            WaypointType.CONTOUR_TRANSITION)}
     assert len(contour) == 2
     for name, w in contour.items():
-        leg = [(s, st) for s, st in zip(steps, states) if s["waypoint"] == name]
+        leg = [(s, st) for s, st in zip(steps, states) if s.get("waypoint") == name]
         assert all(s["task"] in ("contour", "go") for s, _ in leg)
         assert sum(s["task"] == "contour" for s, _ in leg) > 20
         agl = np.concatenate([[float(v) for v in st["terrain_ft"]] for s, st in leg
@@ -148,7 +148,8 @@ def test_stop_planner_hovers_in_place_until_launched_and_parameters_change_in_fl
     phases = set(f.phases()[(t > stop) & (t < launch)])
     assert phases == {"hold"}
     # the wind front of set_parameters at 30 s: calm before, 12 ft/s from the east after
-    wind = np.concatenate([m["wind_fps"] for m in f.log.messages("/ctgplan/state")])
+    wind = np.concatenate([np.column_stack([m["wind_north_fps"], m["wind_east_fps"]])
+                           for m in f.log.messages("/ctgplan/state")])
     assert np.allclose(wind[t < events["set parameters simulation"]], 0.0)
     late = t > events["set parameters simulation"] + 1
     assert wind[late, 1].mean() == pytest.approx(-12.0, abs=2.0)
