@@ -10,7 +10,7 @@ window changed" (thesis: compare the lists and decide).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
@@ -29,6 +29,7 @@ class MapComputed:
     n_nodes: int
     n_arcs: int
     wall_time_s: float
+    ctg: CtgMap | None = field(default=None, compare=False, repr=False)   # for the log's /ctg grid
 
 
 def window_box(m: CtgMap) -> shapely.Polygon:
@@ -64,7 +65,7 @@ class CtgCache:
             m = world.ctg_map(name, from_ft=from_ft).without_graph()
             self._maps[k] = (m, window_box(m))
             self.notes.append(MapComputed(name, reason, m.n_nodes, m.n_arcs,
-                                          time.perf_counter() - t0))
+                                          time.perf_counter() - t0, m))
         return self._maps[k][0]
 
     def drop(self, world: World, name: str) -> None:

@@ -34,10 +34,12 @@ import shapely
 
 from ...missions.errors import InputError
 from ...missions.geodesy import M_PER_FT
-from ...missions.model import Mission
 from ...missions.outlines import outline_geometry
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.run_data import RunView
+from .features import lonlat as _lonlat
+from .features import mission_features, obstacles
+from .features import rings_lonlat as _rings_lonlat
 
 FORMATS = ("plan", "geojson", "kml", "csv")
 ALT_FRAMES = {"msl": 0, "relative": 3, "terrain": 10}
@@ -82,55 +84,20 @@ def to_csv(v: RunView) -> str:
     return buf.getvalue()
 
 
-def _lonlat(m: Mission, north_east: np.ndarray) -> list[list[float]]:
-    lat, lon = m.frame.to_geodetic(north_east[:, 0], north_east[:, 1])
-    return [[round(float(a), 8), round(float(b), 8)] for b, a in zip(lat, lon)]
-
-
-def _rings_lonlat(m: Mission, geom) -> list[list[list[list[float]]]]:
-    """Every polygon of ``geom`` as GeoJSON rings of [lon, lat], closed, exterior first."""
-    polys = list(geom.geoms) if hasattr(geom, "geoms") else [geom]
-    return [[_lonlat(m, np.asarray(r.coords)) for r in (p.exterior, *p.interiors)] for p in polys]
-
-
 def _obstacles(v: RunView) -> list[tuple[str, str, Any, float | None, float | None]]:
-    """(kind, name, footprint, base ft MSL, top ft MSL) of every building and zone."""
-    w = _need_world(v)
-    m, env = w.mission, w.env
-    out: list[tuple[str, str, Any, float | None, float | None]] = []
-    for b, top in zip(m.buildings, env.tops_ft):
-        out.append(("building", b.name, building_footprint(b), float(top - b.height_ft), float(top)))
-    out += [("no_fly_zone", z.name, zone_footprint(z), None, None) for z in m.no_fly_zones]
-    return out
+    return obstacles(_need_world(v))
 
 
 def to_geojson(v: RunView) -> str:
     w = _need_world(v)
     m = w.mission
-    feats: list[dict[str, Any]] = []
     coords = [[*ll, round(float(z) * M_PER_FT, 3)] for ll, z in zip(_lonlat(m, v.x[:, :2]), v.x[:, 2])]
-    feats.append({"type": "Feature", "id": "track",
-                  "geometry": {"type": "LineString", "coordinates": coords},
-                  "properties": {"kind": "track", "mission": v.name, "altitude": "m MSL",
-                                 "t_start_s": float(v.t[0]) if len(v.t) else 0.0,
-                                 "t_end_s": float(v.t[-1]) if len(v.t) else 0.0}})
-    for wp in m.waypoints:
-        p = w.position_ft(wp)
-        ll = _lonlat(m, np.array([[wp.north_ft, wp.east_ft]]))[0]
-        feats.append({"type": "Feature", "id": f"waypoint/{wp.name}",
-                      "geometry": {"type": "Point", "coordinates": [*ll, round(float(p[2]) * M_PER_FT, 3)]},
-                      "properties": {"kind": "waypoint", "name": wp.name, "type": int(wp.type),
-                                     "alt_ft": wp.alt_ft, "alt_ref": str(wp.alt_ref)}})
-    for kind, name, fp, base, top in _obstacles(v):
-        rings = _rings_lonlat(m, fp)
-        geom = ({"type": "Polygon", "coordinates": rings[0]} if len(rings) == 1
-                else {"type": "MultiPolygon", "coordinates": rings})
-        props: dict[str, Any] = {"kind": kind, "name": name}
-        if kind == "building":
-            assert base is not None and top is not None
-            props |= {"height": round((top - base) * M_PER_FT, 3), "height_ft": round(top - base, 3),
-                      "roof_ft_msl": round(top, 3)}
-        feats.append({"type": "Feature", "id": f"{kind}/{name}", "geometry": geom, "properties": props})
+    track = {"type": "Feature", "id": "track",
+             "geometry": {"type": "LineString", "coordinates": coords},
+             "properties": {"kind": "track", "mission": v.name, "altitude": "m MSL",
+                            "t_start_s": float(v.t[0]) if len(v.t) else 0.0,
+                            "t_end_s": float(v.t[-1]) if len(v.t) else 0.0}}
+    feats = [track, *mission_features(w)]
     return json.dumps({"type": "FeatureCollection", "features": feats}, indent=1) + "\n"
 
 

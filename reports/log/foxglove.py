@@ -25,6 +25,7 @@ from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
 from foxglove_schemas_protobuf.SceneEntityDeletion_pb2 import SceneEntityDeletion
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from foxglove_schemas_protobuf.SpherePrimitive_pb2 import SpherePrimitive
+from foxglove_schemas_protobuf.TextPrimitive_pb2 import TextPrimitive
 from foxglove_schemas_protobuf.TriangleListPrimitive_pb2 import TriangleListPrimitive
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from google.protobuf.timestamp_pb2 import Timestamp
@@ -34,6 +35,7 @@ from ...missions.model import Mission
 from ...missions.outlines import outline_geometry
 
 FRAME, VEHICLE_FRAME = "enu", "vehicle"
+MAX_LABELS = 40          # obstacles labelled in the 3-D scene (waypoints always are)
 LEVELS = {"info": Log.Level.INFO, "warning": Log.Level.WARNING, "error": Log.Level.ERROR}
 
 
@@ -52,10 +54,23 @@ def enu_pose(north_ft: float, east_ft: float, up_ft: float, yaw_rad: float = 0.0
 
 
 def location_fixes(mission: Mission, t_s: np.ndarray, states: np.ndarray) -> list[LocationFix]:
+    """One fix per sample, with its ENU velocity (m/s) and, when moving, its heading
+    (radians clockwise from north)."""
     lat, lon = mission.frame.to_geodetic(states[:, 0], states[:, 1])
-    return [LocationFix(timestamp=stamp(float(t)), frame_id=VEHICLE_FRAME, latitude=float(la),
-                        longitude=float(lo), altitude=_m(s[2]))
-            for t, la, lo, s in zip(t_s, np.atleast_1d(lat), np.atleast_1d(lon), states)]
+    out = []
+    for t, la, lo, s in zip(t_s, np.atleast_1d(lat), np.atleast_1d(lon), states):
+        fix = LocationFix(timestamp=stamp(float(t)), frame_id=VEHICLE_FRAME, latitude=float(la),
+                          longitude=float(lo), altitude=_m(s[2]),
+                          velocity=Vector3(x=_m(s[4]), y=_m(s[3]), z=_m(s[5])))
+        if math.hypot(s[3], s[4]) > 1.0:
+            fix.heading = math.atan2(s[4], s[3])
+        out.append(fix)
+    return out
+
+
+def label(text: str, north_ft: float, east_ft: float, up_ft: float) -> TextPrimitive:
+    return TextPrimitive(pose=enu_pose(north_ft, east_ft, up_ft), billboard=True, font_size=14.0,
+                         scale_invariant=True, color=Color(r=1.0, g=1.0, b=1.0, a=1.0), text=text)
 
 
 def transforms(t_s: np.ndarray, states: np.ndarray) -> list[FrameTransform]:
@@ -70,9 +85,12 @@ def transforms(t_s: np.ndarray, states: np.ndarray) -> list[FrameTransform]:
 
 
 def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
-    """Buildings (cubes on their ground), no-fly zones (tall cylinders), waypoints (spheres)."""
+    """Buildings (cubes or extruded polygons on their ground), no-fly zones (tall cylinders
+    or prisms), waypoints (spheres); each labelled with its name (obstacles only up to
+    :data:`MAX_LABELS`)."""
     ts = stamp(t_s)
     entities = []
+    named = len(mission.buildings) + len(mission.no_fly_zones) <= MAX_LABELS
     grey, red = Color(r=0.55, g=0.55, b=0.6, a=0.9), Color(r=0.9, g=0.2, b=0.2, a=0.3)
     for b, base in zip(mission.buildings, ground_ft["buildings"]):
         ent = SceneEntity(timestamp=ts, frame_id=FRAME, id=f"building/{b.name}")
@@ -83,6 +101,8 @@ def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
             ent.cubes.append(CubePrimitive(
                 pose=enu_pose(b.north_ft, b.east_ft, base + b.height_ft / 2, yaw),
                 size=Vector3(x=_m(b.length_ft), y=_m(b.width_ft), z=_m(b.height_ft)), color=grey))
+        if named:
+            ent.texts.append(label(b.name, b.north_ft, b.east_ft, base + b.height_ft + 15.0))
         entities.append(ent)
     for z, base in zip(mission.no_fly_zones, ground_ft["zones"]):
         height = 3000.0
@@ -94,12 +114,14 @@ def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
                 pose=enu_pose(z.north_ft, z.east_ft, base + height / 2),
                 size=Vector3(x=_m(2 * z.radius_ft), y=_m(2 * z.radius_ft), z=_m(height)),
                 bottom_scale=1.0, top_scale=1.0, color=red))
+        if named:
+            ent.texts.append(label(z.name, z.north_ft, z.east_ft, base + 300.0))
         entities.append(ent)
     for w, pos in zip(mission.waypoints, ground_ft["waypoints"]):
         sph = SpherePrimitive(pose=enu_pose(*pos), size=Vector3(x=6.0, y=6.0, z=6.0),
                               color=Color(r=0.1, g=0.5, b=1.0, a=1.0))
         entities.append(SceneEntity(timestamp=ts, frame_id=FRAME, id=f"waypoint/{w.name}",
-                                    spheres=[sph]))
+                                    spheres=[sph], texts=[label(w.name, pos[0], pos[1], pos[2] + 30.0)]))
     return SceneUpdate(entities=entities)
 
 

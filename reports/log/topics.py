@@ -21,10 +21,15 @@ the JSON Schema of :mod:`.schemas`, each message is built by :mod:`.messages`):
     /ctgplan/incursion   safety-monitor incursions with their clearance
     /ctgplan/outcome     how the run ended (the last message of a finished log)
 
-Foxglove topics, for a viewer: ``/vehicle/fix`` (LocationFix), ``/tf``
-(FrameTransform enu -> vehicle), ``/scene`` (SceneUpdate: buildings as cubes,
-no-fly zones as cylinders, waypoints as spheres), ``/plan`` (PosesInFrame) and
-``/log`` (Log). Foxglove frames are ENU in metres: x = east, y = north.
+Foxglove topics, for a viewer (protobuf, schemas of foxglove-schemas-protobuf):
+``/vehicle/fix`` (LocationFix with velocity and heading), ``/tf`` (FrameTransform
+enu -> vehicle), ``/scene`` (SceneUpdate: buildings as cubes or extruded polygons,
+no-fly zones as cylinders or prisms, waypoints as spheres, labels; deletions when
+an obstacle is removed), ``/track`` (SceneUpdate: the flown track, one line per
+step), ``/terrain`` (SceneUpdate: the ground as a triangle mesh), ``/ctg``
+(Grid: each CTG map computed, one field per layer), ``/geojson`` (GeoJSON for
+the Map panel), ``/plan`` (PosesInFrame) and ``/log`` (Log). Foxglove frames
+are ENU in metres: x = east, y = north (:mod:`.scene`, :mod:`.foxglove`).
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ LEG = "/ctgplan/leg"
 JSON_TOPICS = (STATE, STEP, TIMING, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
 DETERMINISTIC_TOPICS = (STATE, STEP, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
 FIX, TF, SCENE, PLAN, LOG = "/vehicle/fix", "/tf", "/scene", "/plan", "/log"
+TRACK, TERRAIN, CTG, GEOJSON = "/track", "/terrain", "/ctg", "/geojson"
 
 PROFILE = "ctgplan"
 METADATA_NAME = "ctgplan"

@@ -18,6 +18,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
@@ -37,6 +38,7 @@ from ...planner.records import (
 from ...terrain.world import World
 from . import foxglove as fg
 from . import messages as lm
+from . import scene as sc
 from . import topics as lt
 from .schemas import schema_of
 
@@ -61,6 +63,8 @@ class RunLog:
         self._scene_ids: set[str] = set()           # the scene entities drawn so far
         self._truth: tuple[Any, float | None] | None = None   # the last truth sample and its AGL
         self._waypoints: dict[str, tuple[float, float, float]] = {}   # of the current world
+        self._track_end: Any = None                 # the last point of the track drawn so far
+        self._track_steps = 0
         self.topics: dict[str, list[Any]] = {}      # what was written to the JSON topics
         self._write_header(world.mission, meta)
         self.finished = False
@@ -90,6 +94,7 @@ class RunLog:
                 self._attach(lt.TERRAIN_ATTACHMENT_PREFIX + Path(src).name, data,
                              "application/octet-stream")
         self.scene(0.0)
+        self.proto(lt.TERRAIN, 0.0, sc.terrain_update(self.world))
 
     def _attach(self, name: str, data: bytes, media_type: str) -> None:
         self._w.add_attachment(0, 0, name, media_type, data)
@@ -136,6 +141,7 @@ class RunLog:
             update.deletions.append(fg.deletion(t_s, gone))
         self._scene_ids = ids
         self.proto(lt.SCENE, t_s, update)
+        self.proto(lt.GEOJSON, t_s, sc.geojson(self.world))
 
     def _wp(self, w) -> tuple[float, float, float]:
         try:
@@ -153,6 +159,9 @@ class RunLog:
             self.json(lt.STATE, t, lm.state_message(r))
             agl = r.terrain_ft[-1] if len(r.terrain_ft) else None
             self._truth = (r.states[-1], None if agl is None else float(agl))
+            pts = r.states[:, :3] if self._track_end is None else np.vstack([self._track_end, r.states[:, :3]])
+            self.proto(lt.TRACK, t, sc.track_update(t, self._track_steps, pts))
+            self._track_end, self._track_steps = r.states[-1, :3], self._track_steps + 1
             for fix in fg.location_fixes(self.world.mission, r.t_s, r.states):
                 self.proto(lt.FIX, fix.timestamp.seconds + fix.timestamp.nanos * 1e-9, fix)
             for tf, ts in zip(fg.transforms(r.t_s, r.states), r.t_s):
@@ -186,6 +195,8 @@ class RunLog:
                 self.proto(lt.PLAN, t, fg.plan_poses(t, r.plan_states))
             if r.fallback:
                 self.proto(lt.LOG, t, fg.log_line(t, "warning", f"fallback ({r.fallback}): {r.message}"))
+        elif isinstance(r, MapRecord) and r.note.ctg is not None:
+            self.proto(lt.CTG, t, sc.ctg_grid(t, r.note.ctg))
         elif isinstance(r, EventRecord):
             self.proto(lt.LOG, t, fg.log_line(t, "info", f"event: {r.description}"))
             self.scene(t)

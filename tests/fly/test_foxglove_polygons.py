@@ -54,6 +54,16 @@ def test_a_removed_obstacle_is_deleted_from_the_scene(tmp_path):
     assert "building/A1" in {e.id for e in first.entities} and not first.deletions
     assert "building/A1" not in {e.id for e in after.entities}
     assert [(d.id, d.type) for d in after.deletions] == [("building/A1", 0)]      # MATCHING_ID
+    # the Map panel's GeoJSON is sent again without it
+    import json
+
+    from foxglove_schemas_protobuf.GeoJSON_pb2 import GeoJSON
+    with open(tmp_path / "run" / "run.mcap", "rb") as f:
+        maps = [(m.log_time / 1e9, json.loads(GeoJSON.FromString(m.data).geojson))
+                for _s, _c, m in make_reader(f).iter_messages(topics=["/geojson"])]
+    ids = [{ft["id"] for ft in fc["features"]} for _t, fc in maps]
+    assert [t for t, _ in maps] == [t for t, _ in updates]
+    assert "building/A1" in ids[0] and "building/A1" not in ids[-1] and "building/A2" in ids[-1]
 
 
 def test_the_log_says_when_and_where_it_ran_in_its_metadata(flown):
