@@ -30,6 +30,7 @@ class MapComputed:
     n_arcs: int
     wall_time_s: float
     ctg: CtgMap | None = field(default=None, compare=False, repr=False)   # for the log's /ctg grid
+    from_ft: tuple[float, float, float] | None = None      # where its window was computed from
 
 
 def window_box(m: CtgMap) -> shapely.Polygon:
@@ -64,8 +65,9 @@ class CtgCache:
             t0 = time.perf_counter()
             m = world.ctg_map(name, from_ft=from_ft).without_graph()
             self._maps[k] = (m, window_box(m))
+            start = None if from_ft is None else (float(from_ft[0]), float(from_ft[1]), float(from_ft[2]))
             self.notes.append(MapComputed(name, reason, m.n_nodes, m.n_arcs,
-                                          time.perf_counter() - t0, m))
+                                          time.perf_counter() - t0, m, start))
         return self._maps[k][0]
 
     def drop(self, world: World, name: str) -> None:

@@ -117,25 +117,34 @@ def plan_view(v: RunView) -> Figure:
 
 
 def profile(v: RunView) -> Figure:
-    fig = Figure(figsize=(10, 5))
-    ax = fig.add_subplot()
+    """Altitude over the ground on one MSL axis (the ground filled from the axis' floor), and
+    below it, on its own axis from 0, the height above the ground with the contour bands."""
+    fig = Figure(figsize=(10, 6.5))
+    ax, agl = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [3, 2]})
     if len(v.x):
         ground = v.x[:, 2] - v.clear["terrain_ft"]
+        finite = np.isfinite(ground)
+        low = float(min(np.nanmin(ground[finite]) if finite.any() else 0.0, v.x[:, 2].min()))
+        high = float(v.x[:, 2].max())
+        floor = low - 0.05 * max(high - low, 100.0)
+        ax.fill_between(v.t, floor, np.where(finite, ground, floor), color="#a6611a", alpha=0.4,
+                        label="ground under the track (ft MSL)")
         ax.plot(v.t, v.x[:, 2], label="altitude (ft MSL)", color="#2c7bb6")
-        ax.fill_between(v.t, np.nanmin(ground) - 20, ground, color="#a6611a", alpha=0.4,
-                        label="ground under the track")
+        ax.set_ylim(floor, high + 0.05 * max(high - low, 100.0))
         for ph, colour in (("takeoff", "#b8e186"), ("landing", "#f1b6da"), ("hold", "#dddddd")):
             sel = np.char.startswith(v.phase, ph)
             if sel.any():
                 ax.fill_between(v.t, 0, 1, where=sel, color=colour, alpha=0.5,
                                 transform=ax.get_xaxis_transform(), label=ph)
-        self_agl = ax.twinx()
-        self_agl.plot(v.t, v.clear["terrain_ft"], color="#5e3c99", lw=0.8, label="AGL (ft)")
-        self_agl.set_ylabel("AGL (ft)", color="#5e3c99")
-        _contour_bands(self_agl, v)
-    ax.set_xlabel("time (s)")
+        agl.plot(v.t, v.clear["terrain_ft"], color="#5e3c99", lw=1.0, label="height above the ground")
+        agl.set_ylim(bottom=min(0.0, float(np.nanmin(v.clear["terrain_ft"][finite])) if finite.any()
+                                else 0.0))
+        _contour_bands(agl, v)
     ax.set_ylabel("ft MSL")
+    agl.set_ylabel("ft AGL")
+    agl.set_xlabel("time (s)")
     _legend(ax, loc="upper left", fontsize=7)
+    _legend(agl, loc="upper left", fontsize=7)
     ax.set_title(f"{v.name}: altitude profile")
     return fig
 
@@ -146,11 +155,14 @@ def _contour_bands(ax, v: RunView) -> None:
         return
     g = m.params.guidance
     contour = {w.name: w for w in m.waypoints if w.type.environment == "contour"}
+    drawn = False
     for s in v.steps:
         w = contour.get(s.get("waypoint", ""))
         if w is not None and s["task"] == "contour":
             ax.fill_between([s["t_s"], s["t_s"] + 1], w.alt_ft - g.contour_margin_minus_ft,
-                            w.alt_ft + g.contour_margin_plus_ft, color="#5e3c99", alpha=0.12, lw=0)
+                            w.alt_ft + g.contour_margin_plus_ft, color="#5e3c99", alpha=0.12, lw=0,
+                            label=None if drawn else "contour band")
+            drawn = True
 
 
 def view_3d(v: RunView) -> Figure:

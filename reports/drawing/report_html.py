@@ -1,10 +1,14 @@
 """The report page: figures (one PNG each), CTG slices and tables of runs read from logs.
 
-``render_report(views, errors, out)`` draws each run's figures, the CTG
-slices of its mapped waypoints, and writes ``out/index.html``: one
-self-contained page (figures embedded as data URIs, no network access), every
-string that came from a mission file escaped. Several runs add a comparison
-section. A truncated log is reported as far as it goes, under a banner.
+``render_report(views, errors, out)`` writes ``out/index.html``: one
+self-contained page (BokehJS and the figures inline, no network access), every
+string that came from a mission file or a log escaped. Per run: the summary,
+legs and limits tables, the interactive plots (:mod:`.interactive`), the log's
+lines, the static PNGs (also written beside the page for CI artifacts), the
+CTG maps as they were flown (each rebuilt on the world of its time), and
+links to the run's summary and exports written beside the page. Several runs
+add a comparison with the parameters that differ. A truncated log is reported
+as far as it goes, under a banner.
 """
 
 from __future__ import annotations
@@ -15,12 +19,24 @@ import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+from bokeh.embed import components
+from bokeh.resources import Resources
+
 from ...missions.errors import CtgplanError
-from ..analysis.run_data import RunView
-from ..files.outputs import slug
+from ..analysis.run_data import RunView, world_at
+from ..files.exports import export_text
+from ..files.outputs import slug, write_bytes
+from ..log import topics as lt
+from . import interactive
 from . import report_figures as rf
+from . import report_tables as tables
 from .ctg_figures import horizontal_figure, save, vertical_figure
 
+EXPORTS = (("geojson", "track.geojson", "track, waypoints and obstacles (GeoJSON)"),
+           ("kml", "track.kml", "3-D track and obstacles (KML, Google Earth)"),
+           ("plan", "route.plan", "the flown route as a QGroundControl plan"),
+           ("csv", "track.csv", "truth samples (CSV)"))
 FIGURES = (("plan", rf.plan_view), ("profile", rf.profile), ("3d", rf.view_3d),
            ("speeds", rf.speeds), ("solve_times", rf.solve_times))
 
@@ -51,26 +67,39 @@ def _fmt(v, unit: str = "") -> str:
     return f"{v}{unit}"
 
 
+def _maps_flown(v: RunView) -> list[tuple[float, str, str, list[float] | None]]:
+    """(t, waypoint, reason, from_ft) of every CTG map the flight computed; a log without
+    map records gives the mission's mapped waypoints before any event."""
+    maps = [(float(m["t_s"]), m["note"]["waypoint"], m["note"]["reason"], m["note"].get("from_ft"))
+            for m in v.data.messages(lt.MAP)]
+    if maps or v.world is None:
+        return maps
+    return [(0.0, w.name, "mission", None) for w in v.world.mission.waypoints if w.type.uses_ctg]
+
+
 def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path | None, str]]:
+    """The CTG maps as they were flown: each rebuilt on the world of its time (the events
+    due by then applied), over the window it was computed from."""
     out: list[tuple[Path | None, str]] = []
     if v.world is None:
         return out
     taken: set[str] = set()           # waypoint names as safe, unique file-name parts
-    for w in v.world.mission.waypoints:
-        if not w.type.uses_ctg:
-            continue
+    for t, name, reason, from_ft in _maps_flown(v):
+        world = world_at(v.world, t)
+        start = np.asarray(from_ft, float) if from_ft is not None else None
         try:
-            ctg = v.world.ctg_map(w.name)
+            ctg = world.ctg_map(name, from_ft=start)
+            origin = start if start is not None else world.leg_start_ft(name)
         except CtgplanError as exc:
-            out.append((None, f"CTG map toward {w.name}: {exc}"))
+            out.append((None, f"CTG map toward {name} at t = {t:g} s: {exc}"))
             continue
         costs = ctg.lattice_costs()
-        title = f"{v.name}: time to {w.name}"
-        key = slug(w.name, taken)
-        h = save(horizontal_figure(ctg, costs, v.world.leg_start_ft(w.name), title),
-                 folder / f"{prefix}ctg_{key}_horizontal.png")
+        title = f"{v.name}: time to {name} (map of t = {t:g} s, {reason})"
+        key = slug(f"{name}_t{t:g}", taken)
+        h = save(horizontal_figure(ctg, costs, origin, title), folder / f"{prefix}ctg_{key}_horizontal.png")
         vv = save(vertical_figure(ctg, costs, title), folder / f"{prefix}ctg_{key}_vertical.png")
-        out += [(h, f"CTG toward {w.name}, horizontal layers"), (vv, f"CTG toward {w.name}, vertical slices")]
+        out += [(h, f"CTG toward {name} at t = {t:g} s ({reason}), horizontal layers"),
+                (vv, f"CTG toward {name} at t = {t:g} s ({reason}), vertical slices")]
     return out
 
 
@@ -149,16 +178,40 @@ def _legs_table(v: RunView) -> str:
     return f'<table class="legs"><tr>{head}</tr>{rows}</table>'
 
 
-def _run_section(v: RunView, folder: Path, prefix: str, report: Report) -> str:
+def _files(v: RunView, folder: Path, prefix: str) -> tuple[list[tuple[str, str]], list[str]]:
+    """The run's summary and exports beside the page: (label, href) and what could not be."""
+    files = [(f"{prefix}summary.json", "summary (JSON)")]
+    write_bytes(folder / files[0][0], json.dumps(v.summary, indent=1) + "\n")
+    problems = []
+    for fmt, name, label in EXPORTS:
+        try:
+            text = export_text(v, fmt)
+        except CtgplanError as exc:
+            problems.append(f"{label}: {exc}")
+            continue
+        write_bytes(folder / f"{prefix}{name}", text)
+        files.append((f"{prefix}{name}", label))
+    return [(label, href) for href, label in files], problems
+
+
+def _run_section(v: RunView, folder: Path, prefix: str, report: Report, index: int) -> str:
     parts = [f"<h2>{_e(v.name)}</h2>", f"<p class='src'>{_e(v.data.path)}</p>", _banner(v)]
     if v.world_error:
         parts.append(f"<p class='warn'>{_e(v.world_error)}; figures without the mission.</p>")
-    parts += ["<h3>Summary</h3>", _summary_table(v), "<h3>Legs</h3>", _legs_table(v)]
+    files, problems = _files(v, folder, prefix)
+    parts += ["<h3>Summary</h3>", _summary_table(v), tables.links(files),
+              *(f"<p class='warn'>{_e(p)}</p>" for p in problems),
+              "<h3>Legs</h3>", _legs_table(v), "<h3>Limits: flown against the vehicle's, per leg</h3>",
+              tables.limits_table(v),
+              "<h3>Interactive plots</h3><p>Drag to pan, wheel or box to zoom (the time plots move "
+              "together), hover for values; click a legend entry to hide it.</p>",
+              f"<!--bokeh:{index}-->", "<h3>Log: events, phases, fallbacks, incursions</h3>",
+              tables.log_table(v), "<details><summary>Static figures (PNG, also beside the page)</summary>"]
     for key, draw in FIGURES:
         png = save(draw(v), folder / f"{prefix}{key}.png")
         report.pngs.append(png)
         parts.append(_img(png, f"{v.name}: {key.replace('_', ' ')}"))
-    parts.append("<h3>Cost-to-go maps</h3>")
+    parts.append("</details><h3>Cost-to-go maps, as flown</h3>")
     for ctg_png, caption in _ctg_pngs(v, folder, prefix):
         if ctg_png is None:
             parts.append(f"<p class='warn'>{_e(caption)}</p>")
@@ -170,10 +223,35 @@ def _run_section(v: RunView, folder: Path, prefix: str, report: Report) -> str:
     return "\n".join(parts)
 
 
-CSS = """body{font-family:sans-serif;margin:2em;max-width:1200px}table{border-collapse:collapse;
+CSS = """body{font-family:sans-serif;margin:2em;max-width:1400px}table{border-collapse:collapse;
 margin:1em 0}td,th{border:1px solid #ccc;padding:3px 8px;text-align:left;font-size:13px}
 img{max-width:100%}.banner{background:#fdd;border:2px solid #d7191c;padding:1em;font-weight:bold}
-.warn{color:#b2182b}figure{margin:1em 0}"""
+.warn{color:#b2182b}figure{margin:1em 0}td.over{background:#fddbc7}tr.error td,tr.fatal td{color:#b2182b}
+tr.warning td{color:#8c510a}tr.total td{font-weight:bold}ul.files{columns:2}"""
+
+
+def _comparison(report: Report, out: Path) -> str:
+    png = save(rf.comparison(report.runs), out / "comparison.png")
+    report.pngs.append(png)
+    rows = "".join(f"<tr><td>{_e(v.data.path)}</td><td>{_e(v.summary['outcome'])}</td>"
+                   f"<td>{_e(_fmt(v.summary['mission_time_s'], ' s'))}</td>"
+                   f"<td>{_e(_ratio(v.summary.get('time_ratio')))}</td>"
+                   f"<td>{_e(_fmt(v.summary['solve_time_s']['p95'], ' s'))}</td>"
+                   f"<td>{v.summary['fallbacks']}</td><td>{v.summary['incursions']}</td></tr>"
+                   for v in report.runs)
+    return ("<h2>Comparison</h2><table><tr><th>log</th><th>outcome</th><th>mission time</th>"
+            "<th>time ratio</th><th>solve p95</th><th>fallbacks</th><th>incursions</th></tr>"
+            f"{rows}</table><h3>Parameters that differ</h3>{tables.param_diff(report.runs)}"
+            + _img(png, "comparison of the runs"))
+
+
+def _bokeh(report: Report) -> tuple[str, list[str]]:
+    """BokehJS inline (core only: no widgets, tables or MathJax), the plots' script and one
+    div per run."""
+    if not report.runs:
+        return "", []
+    script, divs = components([interactive.run_layout(v) for v in report.runs])
+    return Resources(mode="inline", components=["bokeh"]).render_js() + script, list(divs)
 
 
 def render_report(views: list[RunView], errors: list[str], out: Path) -> Report:
@@ -182,23 +260,19 @@ def render_report(views: list[RunView], errors: list[str], out: Path) -> Report:
     sections = []
     for i, v in enumerate(report.runs):
         prefix = f"run{i + 1}_" if len(report.runs) > 1 else ""
-        sections.append(_run_section(v, out, prefix, report))
+        sections.append(_run_section(v, out, prefix, report, i))
     if len(report.runs) > 1:
-        png = save(rf.comparison(report.runs), out / "comparison.png")
-        report.pngs.append(png)
-        rows = "".join(f"<tr><td>{_e(v.data.path)}</td><td>{_e(v.summary['outcome'])}</td>"
-                       f"<td>{_e(_fmt(v.summary['mission_time_s'], ' s'))}</td>"
-                       f"<td>{_e(_fmt(v.summary['solve_time_s']['p95'], ' s'))}</td>"
-                       f"<td>{v.summary['fallbacks']}</td><td>{v.summary['incursions']}</td></tr>"
-                       for v in report.runs)
-        sections.insert(0, "<h2>Comparison</h2><table><tr><th>log</th><th>outcome</th><th>mission"
-                        " time</th><th>solve p95</th><th>fallbacks</th><th>incursions</th></tr>"
-                        f"{rows}</table>" + _img(png, "comparison of the runs"))
+        sections.insert(0, _comparison(report, out))
+    head_js, divs = _bokeh(report)
+    body = "".join(sections)
+    for i, div in enumerate(divs):
+        body = body.replace(f"<!--bokeh:{i}-->", div, 1)
     warnings = "".join(f"<p class='warn'>{_e(e)}</p>" for e in report.errors)
     title = "ctgplan report: " + ", ".join(v.name for v in report.runs)
+    summaries = tables.links([("summaries of every run (JSON)", "summaries.json")])
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(title)}</title>"
-            f"<style>{CSS}</style></head><body><h1>{_e(title)}</h1>{warnings}{''.join(sections)}"
-            "</body></html>")
+            f"<style>{CSS}</style>{head_js}</head><body><h1>{_e(title)}</h1>{warnings}{summaries}"
+            f"{body}</body></html>")
     report.index.write_text(page, encoding="utf-8")
     (out / "summaries.json").write_text(json.dumps([v.summary for v in report.runs], indent=1))
     return report

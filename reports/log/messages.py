@@ -165,8 +165,9 @@ def record_message(r: Record) -> tuple[str, dict[str, Any], dict[str, Any] | Non
             "takeoff_s": _finite(b.takeoff_s)})}, None
     if isinstance(r, MapRecord):
         n = r.note
-        return (lt.MAP, {"t_s": r.t_s, "note": {"waypoint": n.waypoint, "reason": n.reason,
-                                                "n_nodes": n.n_nodes, "n_arcs": n.n_arcs}},
+        return (lt.MAP, {"t_s": r.t_s, "note": _compact({
+            "waypoint": n.waypoint, "reason": n.reason, "n_nodes": n.n_nodes, "n_arcs": n.n_arcs,
+            "from_ft": None if n.from_ft is None else list(n.from_ft)})},
                 {"t_s": r.t_s, "source": "map", "map_s": n.wall_time_s, "waypoint": n.waypoint})
     if isinstance(r, IncursionRecord):
         i = r.incursion

@@ -1,6 +1,7 @@
 """Read a ctgplan MCAP log back: metadata, attachments and the decoded JSON topics.
 
-A finished log is read through its summary; a truncated one (a killed run,
+The JSON topics are decoded as written, and ``/log`` (protobuf) as dicts of
+``t_s``, ``level`` and ``message``. A finished log is read through its summary; a truncated one (a killed run,
 ``run.mcap.part``, bytes cut off the end) is read record by record up to the
 last complete chunk, and :attr:`RunData.truncated` says so. A file that is
 not an MCAP log written by ctgplan raises :class:`LogError` naming it.
@@ -12,6 +13,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from foxglove_schemas_protobuf.Log_pb2 import Log
+from google.protobuf.message import DecodeError
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Attachment, Channel, Header, Message, Metadata
@@ -106,7 +109,19 @@ def _read_streaming(f, data: RunData) -> None:
         pass
 
 
+LOG_LEVELS = {1: "debug", 2: "info", 3: "warning", 4: "error", 5: "fatal"}
+
+
 def _keep(data: RunData, channel: Channel, message: Message) -> None:
+    if channel.topic == lt.LOG:           # the Log panel's lines, as dicts for the report
+        try:
+            line = Log.FromString(message.data)
+        except DecodeError:
+            return
+        data.topics.setdefault(lt.LOG, []).append({
+            "t_s": line.timestamp.seconds + line.timestamp.nanos * 1e-9,
+            "level": LOG_LEVELS.get(int(line.level), "unknown"), "message": line.message})
+        return
     if channel.message_encoding != "json":
         return
     try:

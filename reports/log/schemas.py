@@ -158,7 +158,10 @@ def _simple() -> dict[str, S]:
         "horizontal_s": num("rest-to-rest time along it, s"), "vertical_s": num("climb or descent time, s"),
         "takeoff_s": num("take-off time included, s")}, required=())
     note = obj("a CTG map computed", {"waypoint": text("its waypoint"), "reason": text("why"),
-                                      "n_nodes": integer("graph nodes"), "n_arcs": integer("graph arcs")})
+                                      "n_nodes": integer("graph nodes"), "n_arcs": integer("graph arcs"),
+                                      "from_ft": array("the point its window was computed from (north, "
+                                                       "east, alt MSL), ft; absent: the leg's start", n=3)},
+               required=("waypoint", "reason", "n_nodes", "n_arcs"))
     incursion = obj("a safety-monitor incursion", {
         "at_s": num("simulated time, s"), "kind": text("building, no_fly_zone or terrain"),
         "obstacle": text("its name"), "clearance_ft": num("how deep, ft (negative: below the ground)"),

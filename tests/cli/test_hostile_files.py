@@ -95,7 +95,7 @@ def test_waypoint_names_become_safe_unique_file_names(tmp_path, monkeypatch):
     assert r.exit_code == 0, r.output
     r = runner.invoke(app, ["report", str(work / "run"), "--out", str(work / "rep")])
     assert r.exit_code == 0, r.output
-    assert (work / "rep" / "ctg_X-GOAL_horizontal.png").exists()
+    assert (work / "rep" / "ctg_X-GOAL_t0_horizontal.png").exists()
     assert all(work in p.parents for p in _files(tmp_path) - {m})
 
 

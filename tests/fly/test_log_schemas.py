@@ -105,7 +105,7 @@ def assert_log_valid(log: RunData, path) -> dict[str, int]:
             errors = sorted(validators[channel.id].iter_errors(data), key=str)
             assert not errors, f"{channel.topic} at {message.log_time / 1e9:g} s: {errors[0].message}"
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
-    assert counts == {t: len(ms) for t, ms in log.topics.items()}
+    assert counts == {t: len(ms) for t, ms in log.topics.items() if t != lt.LOG}
     return counts
 
 

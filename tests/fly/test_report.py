@@ -14,6 +14,7 @@ from matplotlib import image
 
 from ctgplan.cli.app import app
 from ctgplan.reports.drawing.report_html import FIGURES, LEG_COLUMNS, _fmt
+from ctgplan.reports.log import topics as lt
 
 from .conftest import EXAMPLES, runner
 
@@ -38,14 +39,25 @@ def test_every_figure_is_drawn_from_the_log(reports, mission):
     for key, _ in FIGURES:
         img = image.imread(folder / f"{key}.png")
         assert img.shape[0] > 300 and img[..., :3].std() > 0.03, key
+    # one pair of CTG figures per map the flight computed, named by waypoint and time
     ctg = sorted(folder.glob("ctg_*_horizontal.png"))
-    mapped = [w for w in f.log.attachments["mission.yaml"].decode().split("\n") if "type: 1" in w
-              or "type: 2" in w or "type: 6" in w or "type: 7" in w]
-    assert len(ctg) == len(mapped)
+    maps = f.log.messages(lt.MAP)
+    assert len(ctg) == len(maps) and {p.name for p in ctg} == {
+        f"ctg_{m['note']['waypoint']}_t{m['t_s']:g}_horizontal.png" for m in maps}
     page = (folder / "index.html").read_text()
-    # self-contained: every image inline, nothing fetched
-    assert page.count("data:image/png;base64,") == len(FIGURES) + 2 * len(ctg)
-    assert not re.search(r'(src|href)="(http|//)', page)
+    # self-contained: every image and BokehJS inline, nothing fetched
+    assert page.count('<img src="data:image/png;base64,') == len(FIGURES) + 2 * len(ctg)
+    # (BokehJS holds a MathJax loader for LaTeX labels, which no figure here uses)
+    markup = re.sub(r"<script[^>]*>.*?</script>", "", page, flags=re.S)
+    assert not re.search(r'(src|href)="(http|//)', markup) and not re.search(r"<script[^>]+src=", page)
+    assert "Bokeh" in page
+    # the files the page links to are beside it: the summary and the exports
+    links = re.findall(r'<a href="([^"]+)">', page)
+    assert {"summaries.json", "summary.json", "track.geojson", "track.kml", "route.plan",
+            "track.csv"} <= set(links)
+    assert all((folder / href).is_file() for href in links)
+    rs = json.loads((folder / "summary.json").read_text())
+    assert rs["legs"] == f.summary["legs"] and rs["outcome"] == f.summary["outcome"]
 
 
 @pytest.mark.parametrize("mission", ["jacksboro.yaml", "city_tour.yaml"])
@@ -119,7 +131,24 @@ def _chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
 
+PROBE = """<script>window.__errors=[];addEventListener('error',e=>__errors.push(String(e.message)));
+const __ce=console.error;console.error=(...a)=>{__errors.push(a.join(' '));__ce(...a)};</script>"""
+CHECK = """<script>addEventListener('load',()=>setTimeout(()=>{
+const bad=[...document.images].filter(i=>!i.complete||i.naturalWidth==0).length;
+const docs=(window.Bokeh&&Bokeh.documents)||[];const roots=docs.flatMap(d=>d.roots());
+const shown=[...document.querySelectorAll('[data-root-id]')].filter(d=>d.shadowRoot?
+  d.shadowRoot.childElementCount>0:d.childElementCount>0).length;
+const speed=docs.length?docs[0].get_model_by_name('speed'):null;
+const alt=docs.length?docs[0].get_model_by_name('altitude'):null;
+let zoom='none';if(speed){speed.x_range.start=20;speed.x_range.end=40;
+  zoom=(alt.x_range.start==20&&alt.x_range.end==40)?'linked':'unlinked';}
+document.title='IMAGES '+document.images.length+' BROKEN '+bad+' ROOTS '+roots.length+' SHOWN '+shown+
+  ' ZOOM '+zoom+' ERRORS '+__errors.length+' '+__errors.join(' | ');},1500));</script>"""
+
+
 def test_report_opens_in_headless_chromium(reports):
+    """Loads with no console error, every image decodes, every bokeh root renders, and a
+    zoom set by script on one time plot moves the linked others; a screenshot of it."""
     browser = _chromium()
     if browser is None:
         pytest.skip("chromium is not installed (make test installs Debian's chromium where it can)")
@@ -128,22 +157,65 @@ def test_report_opens_in_headless_chromium(reports):
     flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
              "--disable-background-networking", "--disable-component-update", "--disable-sync",
              f"--user-data-dir={folder / 'chrome-profile'}"]
-    # every image decodes: the page's own script reports broken ones in the DOM dump
     probe = folder / "probe.html"
-    probe.write_text((folder / "index.html").read_text().replace(
-        "</body>", "<script>window.onload=()=>{const bad=[...document.images].filter(i=>!i.complete"
-        "||i.naturalWidth==0).length;document.title='IMAGES '+document.images.length+' BROKEN '+bad;}"
-        "</script></body>"))
-    dom = subprocess.run([browser, *flags, "--virtual-time-budget=5000", "--dump-dom", probe.as_uri()],
+    page = (folder / "index.html").read_text()
+    probe.write_text(page.replace("<head>", "<head>" + PROBE, 1).replace("</body>", CHECK + "</body>"))
+    dom = subprocess.run([browser, *flags, "--virtual-time-budget=10000", "--dump-dom", probe.as_uri()],
                          capture_output=True, text=True, timeout=120)
-    m = re.search(r"<title>IMAGES (\d+) BROKEN (\d+)</title>", dom.stdout)
+    m = re.search(r"<title>IMAGES (\d+) BROKEN (\d+) ROOTS (\d+) SHOWN (\d+) ZOOM (\w+) ERRORS (\d+)(.*?)"
+                  r"</title>", dom.stdout, re.S)
     assert m, dom.stderr[-2000:]
-    assert int(m.group(1)) >= len(FIGURES) and int(m.group(2)) == 0
+    images, broken, roots, shown, zoom, errors, what = m.groups()
+    assert int(images) >= len(FIGURES) and int(broken) == 0
+    assert int(errors) == 0, what
+    assert int(roots) == 1 and int(shown) == 1            # one run: one layout, rendered
+    assert zoom == "linked"
     assert "Uncaught" not in dom.stderr
-    subprocess.run([browser, *flags, "--window-size=1280,2000", f"--screenshot={shot}",
-                    (folder / "index.html").as_uri()], capture_output=True, timeout=120)
+    subprocess.run([browser, *flags, "--window-size=1280,2400", "--virtual-time-budget=10000",
+                    f"--screenshot={shot}", probe.as_uri()], capture_output=True, timeout=120)
     img = image.imread(shot)
     assert img.shape[0] >= 1000 and img[..., :3].std() > 0.05
+
+
+def test_the_jacksboro_report_stays_small_and_the_maps_are_as_flown(reports):
+    f, folder, _ = reports["jacksboro.yaml"]
+    assert (folder / "index.html").stat().st_size < 10 * 1024 * 1024
+    page = (folder / "index.html").read_text()
+    # limit ratios per leg and the log's lines are tables of the page
+    assert page.count("<tr>", page.index('<table class="limits">')) and "class='total'" in page
+    lines = f.log.messages(lt.LOG)
+    assert lines and all(html.escape(m["message"], quote=True) in page for m in lines)
+    # the map of W2 rebuilt after the pop-up zone Z2 (170 s) blocks it; the mission's does not
+    from ctgplan.reports.analysis.run_data import run_view, world_at
+    from ctgplan.reports.log.reader import read_log
+
+    v = run_view(read_log(f.out / "run.mcap"))
+    late = next(m for m in f.log.messages(lt.MAP) if m["t_s"] > 0)
+    assert late["note"]["waypoint"] == "W2"
+    flown = world_at(v.world, late["t_s"])
+    z2 = next(z for z in flown.mission.no_fly_zones if z.name == "Z2")
+    assert "Z2" not in {z.name for z in v.world.mission.no_fly_zones}
+    assert flown.env.blocked([[z2.north_ft, z2.east_ft, 1500.0]]).all()
+    assert not v.world.env.blocked([[z2.north_ft, z2.east_ft, 1500.0]]).any()
+
+
+def test_the_comparison_lists_the_parameters_that_differ(reports, tmp_path):
+    from ctgplan.reports.log.reader import read_log
+
+    a, _, _ = reports["city_block.yaml"]
+    r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(tmp_path / "b"),
+                            "--horizon", "10", "--max-sim-s", "8", "--set", "guidance.hover_input_rate_weight=0"])
+    assert r.exit_code == 5, r.output                  # timed out: a short comparison run
+    r = runner.invoke(app, ["report", str(a.out), str(tmp_path / "b"), "--out", str(tmp_path / "cmp")])
+    assert r.exit_code == 0, r.output
+    page = (tmp_path / "cmp" / "index.html").read_text()
+    diff = page.split('<table class="params">')[1].split("</table>")[0]
+    pa = json.loads(a.log.attachments["params.json"])
+    pb = json.loads(read_log(tmp_path / "b" / "run.mcap").attachments["params.json"])
+    differ = [f"{g}.{k}" for g in pa if isinstance(pa[g], dict) for k in pa[g] if pa[g][k] != pb[g].get(k)]
+    assert len(differ) == 3 and all(f"<th>{k}</th>" in diff for k in differ)   # horizon, time, weight
+    assert diff.count("<tr>") == 1 + 3
+    assert "<th>milp.step_s</th>" not in diff              # equal ones are left out
 
 
 @pytest.mark.parametrize("share, recovered", [(0.002, False), (0.995, True)])

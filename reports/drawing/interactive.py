@@ -1,0 +1,229 @@
+"""The report's interactive plots (bokeh, resources inline: the page needs no network).
+
+One bokeh layout per run: the plan view (obstacles, waypoints, the track with
+time, position, latitude/longitude, altitude and speed on hover; a scale bar
+and a north arrow) and, on one linked time axis (pan or zoom one, all
+follow), the altitude over the ground, the height above it, the speeds and
+accelerations against their limits and the step's speed bound, the solve time
+of every step by status, and the clearances. As in Flight Review, bokeh; the
+static PNGs stay beside the page for CI artifacts.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from bokeh.layouts import column
+from bokeh.models import ColumnDataSource, HoverTool, Range1d
+from bokeh.models.annotations.arrows import Arrow, NormalHead
+from bokeh.models.annotations.dimensional import ImperialLength
+from bokeh.models.annotations.geometry import Span
+from bokeh.models.annotations.labels import Label
+from bokeh.models.annotations.legends import ScaleBar
+from bokeh.plotting import figure
+
+from ...missions.model import AddBuilding, AddNoFlyZone
+from ...missions.outlines import outline_geometry
+from ...terrain.obstacles import building_footprint, zone_footprint
+from ..analysis.run_data import RunView
+from .report_figures import STATUS_COLOURS, step_status
+from .shapes import parts
+
+TOOLS = "pan,wheel_zoom,box_zoom,reset,save"
+MAX_POINTS = 20_000          # samples per series at most (a long flight is decimated evenly)
+
+
+def _legend(p, location: str) -> None:
+    """Clickable legends, where the plot has one (a short log may have nothing to label)."""
+    if len(p.legend):
+        p.legend.click_policy = "hide"
+        p.legend.location = location
+
+
+def _every(n: int) -> slice:
+    return slice(None, None, max(1, int(np.ceil(n / MAX_POINTS))))
+
+
+def _polygons(geoms) -> tuple[list, list]:
+    """bokeh multi_polygons coordinates (east, north) of footprints, holes kept."""
+    xs, ys = [], []
+    for g in geoms:
+        px, py = [], []
+        for p in parts(g):
+            ringset = [np.asarray(p.exterior.coords)] + [np.asarray(r.coords) for r in p.interiors]
+            px.append([r[:, 1] for r in ringset])
+            py.append([r[:, 0] for r in ringset])
+        xs.append(px)
+        ys.append(py)
+    return xs, ys
+
+
+def _obstacles(p, v: RunView) -> None:
+    m = v.mission
+    if m is None:
+        return
+    for geoms, names, colour, alpha, label in (
+            ([building_footprint(b) for b in m.buildings], [b.name for b in m.buildings], "#636363",
+             0.6, "buildings"),
+            ([zone_footprint(z) for z in m.no_fly_zones], [z.name for z in m.no_fly_zones], "#d7191c",
+             0.25, "no-fly zones"),
+            ([building_footprint(e.action.building) if isinstance(e.action, AddBuilding)
+              else zone_footprint(e.action.zone) for e in m.events
+              if isinstance(e.action, (AddBuilding, AddNoFlyZone))],
+             [f"{e.action.building.name if isinstance(e.action, AddBuilding) else e.action.zone.name}"
+              f" at {e.at_s:g} s" for e in m.events if isinstance(e.action, (AddBuilding, AddNoFlyZone))],
+             "#e66101", 0.2, "pop-ups")):
+        if not geoms:
+            continue
+        xs, ys = _polygons(geoms)
+        src = ColumnDataSource({"xs": xs, "ys": ys, "name": names})
+        r = p.multi_polygons("xs", "ys", source=src, fill_color=colour, fill_alpha=alpha,
+                             line_color=colour, legend_label=label)
+        p.add_tools(HoverTool(renderers=[r], tooltips=[("obstacle", "@name")]))
+    if m.operating_area is not None:
+        for poly in parts(outline_geometry(m.operating_area)):
+            c = np.asarray(poly.exterior.coords)
+            p.line(c[:, 1], c[:, 0], line_dash="dotted", color="#1a9641", legend_label="operating area")
+
+
+def plan_view(v: RunView) -> Any:
+    p = figure(title=f"{v.name}: plan view (drag to pan, wheel to zoom)", tools=TOOLS,
+               active_scroll="wheel_zoom", match_aspect=True, sizing_mode="stretch_width",
+               height=560, x_axis_label="east (ft)", y_axis_label="north (ft)", name="plan")
+    _obstacles(p, v)
+    if len(v.x):
+        k = _every(len(v.x))
+        x, t = v.x[k], v.t[k]
+        data = {"east": x[:, 1], "north": x[:, 0], "alt": x[:, 2], "t": t,
+                "speed": np.hypot(x[:, 3], x[:, 4]), "phase": v.phase[k]}
+        if v.mission is not None:
+            lat, lon = v.mission.frame.to_geodetic(x[:, 0], x[:, 1])
+            data |= {"lat": np.asarray(lat, float), "lon": np.asarray(lon, float)}
+        src = ColumnDataSource(data)
+        p.line("east", "north", source=src, color="#2c7bb6", line_width=2, legend_label="flown track")
+        dots = p.scatter("east", "north", source=src, size=3, color="#2c7bb6", alpha=0.0,
+                         hover_alpha=1.0, hover_color="#d7191c")
+        tips = [("t", "@t{0.0} s"), ("north, east", "@north{0}, @east{0} ft"), ("alt", "@alt{0} ft MSL"),
+                ("speed", "@speed{0.0} ft/s"), ("phase", "@phase")]
+        if "lat" in data:
+            tips.insert(2, ("lat, lon", "@lat{0.000000}, @lon{0.000000}"))
+        p.add_tools(HoverTool(renderers=[dots], tooltips=tips))
+        p.scatter([x[0, 1]], [x[0, 0]], marker="triangle", size=12, color="#1a9641", legend_label="start")
+    if v.mission is not None:
+        wps = v.mission.waypoints
+        src = ColumnDataSource({"east": [w.east_ft for w in wps], "north": [w.north_ft for w in wps],
+                                "name": [f"{w.name} ({int(w.type)})" for w in wps]})
+        r = p.scatter("east", "north", source=src, marker="star", size=14, color="#b2182b",
+                      legend_label="waypoints")
+        p.text("east", "north", text="name", source=src, x_offset=6, y_offset=-6, text_font_size="9pt",
+               text_color="#b2182b")
+        p.add_tools(HoverTool(renderers=[r], tooltips=[("waypoint", "@name")]))
+    p.add_layout(ScaleBar(range=p.x_range, unit="ft", dimensional=ImperialLength(), location="bottom_left",
+                          bar_length=0.2))
+    p.add_layout(Arrow(end=NormalHead(size=10), x_start=40, y_start=40, x_end=40, y_end=90,
+                       start_units="screen", end_units="screen"))
+    p.add_layout(Label(x=34, y=94, x_units="screen", y_units="screen", text="N", text_font_style="bold"))
+    _legend(p, "top_right")
+    return p
+
+
+def _time_figure(title: str, y_label: str, x_range, name: str, height: int = 230):
+    return figure(title=title, tools=TOOLS, active_scroll="wheel_zoom", x_range=x_range, height=height,
+                  sizing_mode="stretch_width", x_axis_label="time (s)", y_axis_label=y_label, name=name)
+
+
+def _series(v: RunView) -> ColumnDataSource:
+    k = _every(len(v.x))
+    x, agl = v.x[k], v.clear["terrain_ft"][k]
+    agl = np.where(np.isfinite(agl), agl, np.nan)
+    return ColumnDataSource({"t": v.t[k], "alt": x[:, 2], "ground": x[:, 2] - agl, "agl": agl,
+                             "vh": np.hypot(x[:, 3], x[:, 4]), "vz": x[:, 5],
+                             "ah": np.hypot(x[:, 6], x[:, 7]), "az": x[:, 8],
+                             "building": np.where(np.isfinite(v.clear["building_ft"][k]),
+                                                  v.clear["building_ft"][k], np.nan),
+                             "zone": np.where(np.isfinite(v.clear["zone_ft"][k]), v.clear["zone_ft"][k],
+                                              np.nan)})
+
+
+def _limit(p, value: float, label: str, dash: str = "dashed") -> None:
+    p.add_layout(Span(location=value, dimension="width", line_dash=dash, line_color="black", line_width=1))
+    p.line([], [], line_dash=dash, color="black", legend_label=label)
+
+
+def time_plots(v: RunView) -> list[Any]:
+    if not len(v.t):
+        return []
+    xr = Range1d(start=float(v.t[0]), end=float(v.t[-1]), name="time")
+    src = _series(v)
+    hover = HoverTool(mode="vline", tooltips=[("t", "@t{0.0} s"), ("alt", "@alt{0} ft MSL"),
+                                              ("ground", "@ground{0} ft MSL"), ("AGL", "@agl{0.0} ft")])
+    alt = _time_figure("altitude over the ground (ft MSL)", "ft MSL", xr, "altitude", 260)
+    floor = float(np.nanmin([np.nanmin(src.data["ground"]), np.nanmin(src.data["alt"])])) - 50.0
+    alt.varea("t", y1=floor, y2="ground", source=src, fill_color="#a6611a", fill_alpha=0.4,
+              legend_label="ground under the track")
+    alt.line("t", "alt", source=src, color="#2c7bb6", line_width=2, legend_label="altitude")
+    alt.add_tools(hover)
+    agl = _time_figure("height above the ground (ft)", "ft AGL", xr, "agl", 200)
+    agl.line("t", "agl", source=src, color="#5e3c99", legend_label="AGL")
+    agl.add_tools(HoverTool(mode="vline", tooltips=[("t", "@t{0.0} s"), ("AGL", "@agl{0.0} ft")]))
+    sp = _time_figure("horizontal speed (ft/s)", "ft/s", xr, "speed")
+    sp.line("t", "vh", source=src, color="#2c7bb6", legend_label="flown")
+    bounds = [(s["t_s"] + 1, s["speed_bound_fps"]) for s in v.steps if "speed_bound_fps" in s]
+    if bounds:
+        bt, bv = zip(*bounds)
+        sp.step(list(bt), list(bv), mode="after", color="#fdae61", legend_label="step's speed bound")
+    sp.add_tools(HoverTool(mode="vline", tooltips=[("t", "@t{0.0} s"), ("speed", "@vh{0.0} ft/s")]))
+    vz = _time_figure("vertical speed (ft/s, up)", "ft/s", xr, "vertical_speed", 200)
+    vz.line("t", "vz", source=src, color="#1a9641", legend_label="flown")
+    acc = _time_figure("accelerations (ft/s²)", "ft/s²", xr, "accelerations")
+    acc.line("t", "ah", source=src, color="#2c7bb6", legend_label="horizontal")
+    acc.line("t", "az", source=src, color="#1a9641", legend_label="vertical")
+    if v.mission is not None:
+        veh = v.mission.params.vehicle
+        _limit(sp, veh.max_speed_h_fps, "max")
+        _limit(sp, veh.vlim_fps, "vlim (hover below)", "dotted")
+        for lim in (veh.min_speed_z_fps, veh.max_speed_z_fps):
+            _limit(vz, lim, "limits")
+        _limit(acc, veh.max_accel_h_cruise_fps2, "cruise accel limit")
+        _limit(acc, veh.max_accel_h_hover_fps2, "hover accel limit", "dotted")
+    out = [alt, agl, sp, vz, acc, _solve_times(v, xr), _clearances(src, xr)]
+    for p in out:
+        _legend(p, "top_left")
+    return out
+
+
+def _solve_times(v: RunView, xr) -> Any:
+    p = _time_figure("solve time of each step (ms, wall)", "ms", xr, "solve_times")
+    data: dict[str, list] = {"t": [], "ms": [], "status": [], "forms": [], "objective": [], "colour": []}
+    for s, w in zip(v.steps, v.step_wall_s):
+        if not s["solves"]:
+            continue
+        st = step_status(s)
+        data["t"].append(s["t_s"])
+        data["ms"].append(float(w) * 1000)
+        data["status"].append(st)
+        data["forms"].append("+".join(q["formulation"] for q in s["solves"]))
+        data["objective"].append(s.get("objective", float("nan")))
+        data["colour"].append(STATUS_COLOURS[st])
+    src = ColumnDataSource(data)
+    r = p.scatter("t", "ms", source=src, color="colour", size=5, legend_field="status")
+    p.add_tools(HoverTool(renderers=[r], tooltips=[("t", "@t{0} s"), ("solve", "@ms{0.0} ms"),
+                                                   ("status", "@status"), ("formulations", "@forms"),
+                                                   ("objective", "@objective{0.000e}")]))
+    return p
+
+
+def _clearances(src: ColumnDataSource, xr) -> Any:
+    p = _time_figure("clearances (ft)", "ft", xr, "clearances", 200)
+    if np.isfinite(src.data["building"]).any():
+        p.line("t", "building", source=src, color="#636363", legend_label="nearest building")
+    if np.isfinite(src.data["zone"]).any():
+        p.line("t", "zone", source=src, color="#d7191c", legend_label="nearest no-fly zone")
+    p.line("t", "agl", source=src, color="#5e3c99", alpha=0.5, legend_label="AGL")
+    return p
+
+
+def run_layout(v: RunView) -> Any:
+    """The run's interactive plots, one column (the time plots share one x range)."""
+    return column([plan_view(v), *time_plots(v)], sizing_mode="stretch_width", name=f"run:{v.name}")
