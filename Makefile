@@ -61,6 +61,7 @@ bench: $(STAMP)
 	$(BIN)/python tests/bench/fly.py --out bench-results
 	$(BIN)/python tests/bench/batch.py --out bench-results
 	$(BIN)/python tests/bench/startup.py --out bench-results
+	$(BIN)/python tests/bench/comparison.py --out bench-results
 	$(BIN)/python tests/bench/city.py --out bench-results
 
 terrain: $(STAMP)

@@ -51,8 +51,8 @@ def for_signal(signum: int) -> int:
 
 
 def for_flight(summary: dict[str, Any]) -> ExitCode:
-    """OK completed cleanly, DEGRADED with fallbacks or incursions, FLIGHT_FAILED aborted or
-    timed out, INTERRUPTED interrupted."""
+    """OK completed cleanly, DEGRADED with fallbacks or incursions, FLIGHT_FAILED aborted,
+    timed out or trapped, INTERRUPTED interrupted."""
     if summary["outcome"] == "completed":
         return ExitCode.DEGRADED if summary["fallbacks"] or summary["incursions"] else ExitCode.OK
     if summary["outcome"] == "interrupted":

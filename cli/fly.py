@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING, Optional
 
 import typer
 
-from ..missions.names import Solver
+from ..missions.names import Planner, Solver
 from .context import RunContext, Terminated, guarded, run_context
 from .exit_codes import for_flight
 
@@ -94,6 +94,10 @@ def fly(
                                                   help="MILP solver (default: the mission's, scip)."),
     horizon: Optional[int] = typer.Option(None, "--horizon", min=2, max=60,
                                           help="Planning horizon H, steps."),
+    planner: Optional[Planner] = typer.Option(
+        None, "--planner", help="What flies the urban legs: ctg (the thesis, default), or the "
+        "alternatives it rejects: obstacle-milp (obstacles in the MILP) or visibility (a "
+        "visibility graph through the obstacles' corners). Same as --set guidance.planner=..."),
     max_sim_s: Optional[float] = typer.Option(None, "--max-sim-s", min=1.0,
                                               help="Simulated-time limit, s (then: timed out)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing run in --out."),
@@ -110,7 +114,7 @@ def fly(
     topics for a viewer) and OUT/summary.json. The checks of ``ctgplan
     validate`` run first: a mission with errors is refused (exit 4) unless
     --force. Exit codes: 0 completed, 7 completed with fallbacks or incursions,
-    4 refused by the checks, 5 aborted or timed out, 2 bad input (or an output
+    4 refused by the checks, 5 aborted, timed out or trapped, 2 bad input (or an output
     that cannot be written, or another run holding --out), 3 a planning or
     terrain failure, 130 interrupted by Ctrl-C (SIGINT), 143 by SIGTERM (the
     log and summary are still written).
@@ -120,6 +124,8 @@ def fly(
         ctgplan fly missions/examples/city_block.yaml --out out/city
 
         ctgplan fly missions/examples/jacksboro.yaml --seed 3 --solver highs -o out/j3 --overwrite
+
+        ctgplan fly missions/examples/u_trap.yaml --planner obstacle-milp -o out/u-milp
     """
     from ..reports.commands.fly import FlyOptions, fly_mission  # heavy: not for --help
     from ..reports.files.outputs import slug
@@ -138,7 +144,7 @@ def fly(
             try:
                 summary = fly_mission(mission_file, folder, FlyOptions(
                     seed, solver.value if solver else None, horizon, max_sim_s, overwrite, force,
-                    tuple(overrides or ())),
+                    tuple(overrides or ()) + ((f"guidance.planner={planner.value}",) if planner else ())),
                     on_step)
             finally:
                 progress.close()

@@ -19,6 +19,14 @@ class Solver(StrEnum):
     CP_SAT = "cp-sat"
 
 
+class Planner(StrEnum):
+    """What flies the urban legs: the thesis's CTG planner or an alternative it rejects."""
+
+    CTG = "ctg"
+    OBSTACLE_MILP = "obstacle-milp"
+    VISIBILITY = "visibility"
+
+
 class WaypointType(IntEnum):
     """Waypoint types 0-7 of thesis §4.3.1."""
 

@@ -254,6 +254,14 @@ class GuidanceParams:
         ft and ft/s, a peak decaying by 0.8 per step) stays at most
         ``sight_max_error``, the free disc otherwise (wind, a lag mismatch).
     max_consecutive_failures: abort after this many failed solves in a row.
+    planner: what flies the urban legs (types 1, 6): ``ctg`` (the thesis: the local
+        waypoint on the global cost-to-go map), or the alternatives the thesis
+        rejects (§1.1.2-1.1.3), to compare on the same closed loop:
+        ``obstacle-milp`` (no map: per step the MILP of eqs. 1.41-1.47 with the
+        obstacles within the horizon's reach as faces with binaries, aimed at
+        the waypoint itself) or ``visibility`` (the local waypoint on the
+        shortest path of a visibility graph through the corners of the grown
+        footprints). Terrain legs (types 2, 7) keep the CTG map.
     hover_input_rate_weight: weight of sum |input[t] - input[t-1]| (ft/s^2, from
         the command flown now) in the objective of hover arrivals (arrive and
         stay: hover waypoints, take-off, landing, holds) within twice their
@@ -286,6 +294,7 @@ class GuidanceParams:
     sight_corridor: bool = False
     max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
     hover_input_rate_weight: Weight = 1.0
+    planner: Literal["ctg", "obstacle-milp", "visibility"] = "ctg"
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -308,6 +317,10 @@ class SimulationParams:
         max_speed_z_fps: the envelope's limits; None = the vehicle's
         (``planner.vehicle``; horizontally the hover or cruise value by mode).
     max_sim_s: simulated-time limit of a mission, s (then: timed out).
+    trapped_after_s: a leg that gets no nearer its waypoint (3-D, by at least
+        ``trapped_min_gain_ft``) for this long, while farther than
+        ``trapped_min_distance_ft`` from it, ends the run as ``trapped`` (a
+        planner stuck in a pocket, not left to the time limit); 0 = never.
     fail_solves_at_s: fault injection for drills and tests: the solves of
         these planning times report a solver failure.
     """
@@ -327,6 +340,9 @@ class SimulationParams:
     min_speed_z_fps: Annotated[float, Field(ge=-2_000.0, le=2_000.0)] | None = None
     max_speed_z_fps: Fps | None = None
     max_sim_s: Annotated[float, Field(gt=0, le=604_800.0)] = 3600.0
+    trapped_after_s: Annotated[float, Field(ge=0, le=604_800.0)] = 90.0
+    trapped_min_gain_ft: PosFt = 25.0
+    trapped_min_distance_ft: PosFt = 200.0
     fail_solves_at_s: tuple[Annotated[float, Field(ge=0, le=604_800.0)], ...] = ()
 
 

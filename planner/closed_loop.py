@@ -32,6 +32,7 @@ from .events import apply_event
 from .lower_bound import mission_leg_bound
 from .monitor import clearances, incursions
 from .phases import Phases
+from .progress import Progress
 from .records import (
     EventRecord,
     IncursionRecord,
@@ -77,6 +78,7 @@ class Flight:
         events = sorted(world.mission.events, key=lambda e: e.at_s)
         x, command, recent = initial_state(world), np.zeros(3), None
         bounded: int | None = None          # the leg whose lower bound was logged last
+        progress = Progress()
         k = 0
         while True:
             t = k * dt
@@ -104,6 +106,9 @@ class Flight:
                 except CtgplanError:        # a point off the terrain: validate says so; no bound
                     pass
             end = self._ended(world, phases, x, t)
+            why = progress.trapped(world, phases, x, t) if end is None else None
+            if why is not None:
+                end = Outcome("trapped", t, why)
             if end is not None:
                 yield end
                 return

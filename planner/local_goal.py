@@ -25,12 +25,22 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..terrain.ctg import CtgMap
 from ..terrain.obstacles import Environment
+
+
+class Route(Protocol):
+    """What the local-waypoint rules read: a CTG map (``terrain.ctg.CtgMap``) or a
+    visibility route (``planner.visibility.VisibilityRoute``)."""
+
+    @property
+    def env(self) -> Environment: ...
+
+    def path_to_goal(self, point) -> NDArray: ...
 
 
 @dataclass(frozen=True)
@@ -74,7 +84,7 @@ def along(path: NDArray, s_ft: NDArray) -> NDArray:
     return np.stack([np.interp(s, cum, path[:, k]) for k in range(path.shape[1])], axis=1)
 
 
-def sight_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft: float,
+def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_ft: float,
                      speed_limit: Callable[[float], float], clearance_ft: float,
                      terrain_clearance_ft: float, brake_accel_fps2: float, lag_s: float = 0.0,
                      step_ft: float = 25.0) -> LocalGoal | None:
@@ -125,7 +135,7 @@ def stopping_speed_fps(distance_ft: float, accel_fps2: float, lag_s: float) -> f
     return float(accel_fps2 * (-lag_s + np.sqrt(lag_s ** 2 + 2.0 * d / accel_fps2)))
 
 
-def ctg_local_goal(ctg: CtgMap, env: Environment, position_ft: NDArray, reach_ft: float,
+def ctg_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_ft: float,
                    speed_limit: Callable[[float], float], clearance_ft: float, terrain_clearance_ft: float,
                    min_radius_ft: float = 20.0) -> LocalGoal | None:
     """§2.4.1 on a CTG map; None when the map cannot lead from ``position_ft`` to its goal."""

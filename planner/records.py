@@ -102,7 +102,7 @@ class IncursionRecord:
 
 @dataclass(frozen=True)
 class Outcome:
-    status: str              # completed | aborted | timed_out | interrupted
+    status: str              # completed | aborted | timed_out | trapped | interrupted
     t_s: float
     reason: str = ""
 

@@ -41,6 +41,7 @@ from .task_solver import solve_task
 from .tasks import GoTask, NoTask, StepPlan, Task, task_goal, task_kind
 from .truth import TruthModel
 from .vehicle import POS, VEL, VehicleModel
+from .visibility import VisibilityRoute, build_route
 
 BRAKE_TIME_S = 2.0           # the hover fallback commands -v / BRAKE_TIME_S
 
@@ -91,6 +92,8 @@ class PlanningStep:
         self.last_good: tuple[int, NDArray] | None = None   # (step it was solved at, its inputs)
         self.failures = 0             # failed steps in a row
         self.disturbance = 0.0        # decaying peak of the one-step prediction error
+        self._routes: dict[str, VisibilityRoute] = {}     # guidance.planner: visibility
+        self._routes_env: object = None                    # the environment they were built in
 
     def reconfigure(self, params: Params) -> None:
         """New parameters (a set_parameters event) from the next step on."""
@@ -132,14 +135,37 @@ class PlanningStep:
         return g.local_goal == "sight" or (
             g.local_goal == "auto" and self.disturbance <= g.sight_max_error)
 
+    def _mapless(self, world: World, name: str | None) -> bool:
+        """An urban leg flown by one of the thesis's alternatives (no CTG map)."""
+        if name is None or world.mission.params.guidance.planner == "ctg":
+            return False
+        wp = next((w for w in world.mission.waypoints if w.name == name), None)
+        return wp is not None and wp.type.environment == "urban"
+
+    def _route(self, world: World, name: str, xp: NDArray) -> VisibilityRoute:
+        """The visibility route toward ``name``, built once per leg and environment."""
+        if self._routes_env is not world.env:
+            self._routes, self._routes_env = {}, world.env
+        if name not in self._routes:
+            wp = next(w for w in world.mission.waypoints if w.name == name)
+            self._routes[name] = build_route(world.env, xp[POS], world.position_ft(wp),
+                                             world.mission.params.ctg.clearance_ft)
+        return self._routes[name]
+
     def _task(self, world: World, phases: Phases, xp: NDArray) -> Task | NoTask:
         phases.hold_point(xp, world.mission.params.guidance.rest_speed_fps)
         for req in map_requests(world, phases, xp):
-            if not self.cache.has(world, req.waypoint):
+            if not self.cache.has(world, req.waypoint) and not self._mapless(world, req.waypoint):
                 self.cache.get(world, req.waypoint, req.from_ft, req.reason)
         name = leg_map(world, phases)
-        ctg = None if name is None else self.cache.get(world, name, xp[POS], "leg")
         vehicle, sight = self.models.vehicle, self._sight(world)
+        if self._mapless(world, name):
+            assert name is not None
+            route = self._route(world, name, xp) \
+                if world.mission.params.guidance.planner == "visibility" else None
+            task = build_task(world, phases, xp, vehicle, route, sight)
+            return no_route(name, xp) if isinstance(task, OffWindow) else task
+        ctg = None if name is None else self.cache.get(world, name, xp[POS], "leg")
         task = build_task(world, phases, xp, vehicle, ctg, sight)
         if isinstance(task, OffWindow) and name is not None:
             # off the map's window (after a detour or an event): map again from here

@@ -22,12 +22,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import shapely
 from numpy.typing import NDArray
 
 from ..missions.model import LandingMode, TakeoffMode, Waypoint, WaypointType
-from ..terrain.ctg import CtgMap
 from ..terrain.world import World
 from .local_goal import (
+    Route,
     approach_speed_fps,
     contour_local_goal,
     ctg_local_goal,
@@ -35,6 +36,7 @@ from .local_goal import (
     stopping_speed_fps,
     straight_local_goal,
 )
+from .milp.baseline import Face, building_faces, zone_faces
 from .phases import Phases
 from .tasks import ContourTask, Corridor, GoTask, NoTask, Task, ThroughTask
 from .vehicle import NE, POS, E, N, U, VehicleModel, vehicle_lag_s
@@ -81,7 +83,7 @@ def leg_map(world: World, phases: Phases) -> str | None:
 
 
 def build_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
-               ctg: CtgMap | None = None, sight: bool = False) -> Task | NoTask | OffWindow:
+               ctg: Route | None = None, sight: bool = False) -> Task | NoTask | OffWindow:
     """The task of the step flown from the predicted state ``xp``.
 
     ``ctg`` is the map of :func:`leg_map` (None on other legs); ``sight`` picks
@@ -110,6 +112,8 @@ def build_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
         return _simple_task(world, phases, wp, xp, vehicle, margins)
     if env == "contour":
         return _contour_task(world, wp, xp, vehicle, margins)
+    if ctg is None and env == "urban" and g.planner == "obstacle-milp":
+        return _obstacle_task(world, wp, xp, vehicle, margins)
     if ctg is None:
         raise ValueError(f"the leg to {wp.name} needs its CTG map")
     return _ctg_task(world, wp, xp, vehicle, margins, ctg, sight)
@@ -139,7 +143,7 @@ def _simple_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray,
 
 
 def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
-              margins: tuple[float, float], ctg: CtgMap, sight: bool) -> Task | NoTask | OffWindow:
+              margins: tuple[float, float], ctg: Route, sight: bool) -> Task | NoTask | OffWindow:
     g, c = world.mission.params.guidance, world.mission.params.ctg
     reach = _reach_ft(world, vehicle)
     if sight:
@@ -165,7 +169,37 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
                   corridor=corridor)
 
 
-def sight_corridor(ctg: CtgMap, xp: NDArray, goal_ft: NDArray, clearance_ft: float) -> Corridor | None:
+def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
+                   margins: tuple[float, float]) -> Task:
+    """``guidance.planner: obstacle-milp`` (thesis eqs. 1.41-1.47, the alternative the CTG map
+    replaces): straight for the waypoint, the buildings and zones within the horizon's reach
+    in the MILP as faces grown by the CTG clearance, one binary per face and step."""
+    g, c = world.mission.params.guidance, world.mission.params.ctg
+    target = world.position_ft(wp)
+    lg = straight_local_goal(xp[POS], target, vehicle.speed_limit_fps)
+    bound = approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
+                               vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
+    return GoTask(lg.goal_ft, bound, *margins, wp.type.hover,
+                  obstacles=obstacles_within(world, xp, _reach_ft(world, vehicle), c.clearance_ft))
+
+
+def obstacles_within(world: World, xp: NDArray, reach_ft: float, clearance_ft: float
+                     ) -> tuple[tuple[Face, ...], ...]:
+    """The faces (grown by ``clearance_ft``) of every building and zone whose footprint lies
+    within ``reach_ft`` of the predicted position, horizontally."""
+    m, env = world.mission, world.env
+    here = shapely.Point(float(xp[N]), float(xp[E]))
+    out = []
+    for k, (fp, top) in enumerate(zip(env.footprints, env.tops_ft)):
+        if k >= len(m.buildings) + len(m.no_fly_zones) or fp.distance(here) > reach_ft:
+            continue            # (the operating area's outside is not an obstacle of the thesis)
+        faces = (building_faces(m.buildings[k], float(top) - m.buildings[k].height_ft)
+                 if k < len(m.buildings) else zone_faces(m.no_fly_zones[k - len(m.buildings)]))
+        out.append(tuple(Face(f.normal, f.offset + clearance_ft) for f in faces))
+    return tuple(out)
+
+
+def sight_corridor(ctg: Route, xp: NDArray, goal_ft: NDArray, clearance_ft: float) -> Corridor | None:
     """The free rectangle around the sight line from the predicted position to the goal:
     its half-width the line's distance to the nearest obstacle less the clearance."""
     ab = np.asarray(goal_ft, float)[NE] - xp[NE]

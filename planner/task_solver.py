@@ -14,6 +14,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
+from .milp.baseline import build_baseline
 from .milp.contour import Contour, build_contour
 from .milp.formulation import Settings
 from .milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
@@ -43,6 +44,9 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
                        task.margin_h_ft, task.margin_z_ft, task.stay,
                        hover_input_rate_weight if _settling(task, state0) else 0.0, command,
                        None if c is None else (c.origin_ne_ft, c.direction, c.half_width_ft))
+        if task.obstacles:          # guidance.planner: obstacle-milp (eqs. 1.41-1.47)
+            f = build_baseline(p, [list(o) for o in task.obstacles], settings)
+            return _as_step((extract(f, solve_model(f.model, options)),))
         return _as_step((solve_single_goal(p, settings, options, hint),))
     if isinstance(task, ThroughTask):
         mw = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,

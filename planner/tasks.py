@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .milp.baseline import Face
 from .milp.plan import Plan
 
 
@@ -41,6 +42,7 @@ class GoTask:
     stay: bool
     vz_range_fps: tuple[float, float] | None = None
     corridor: Corridor | None = None
+    obstacles: tuple[tuple[Face, ...], ...] = ()   # the obstacle MILP's (eqs. 1.41-1.47); () none
 
 
 @dataclass(frozen=True)

@@ -144,6 +144,19 @@ def limit_summary(topics: dict[str, list[Any]], lim: lm.Limits, tr: Track) -> di
             "envelope": lm.saturation(topics.get(lt.STATE, []))}
 
 
+def model_sizes(steps: list[dict[str, Any]]) -> dict[str, dict[str, float | None]]:
+    """Median and largest model of the runs' solves: variables, binaries, rows."""
+    solves = [q for s in steps for q in s["solves"]]
+    return {k: {"median": float(np.median([q[k] for q in solves])) if solves else None,
+                "max": float(max(q[k] for q in solves)) if solves else None}
+            for k in ("n_vars", "n_binaries", "n_rows")}
+
+
+def _planner(params: dict[str, Any] | None) -> str | None:
+    g = params.get("guidance") if isinstance(params, dict) else None
+    return str(g.get("planner", "ctg")) if isinstance(g, dict) else None
+
+
 def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: float | None = None,
               interrupted: bool = False, truncated: bool = False,
               params: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -202,10 +215,12 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "incursions": len(incs),
         "incursion_list": incs[:100],
         "solve_time_s": _stats(times),
+        "model_size": model_sizes(steps),
         "wall_time_s": wall_time_s,
         "real_time_factor": (mission_time / wall_time_s) if wall_time_s else None,
         "seed": meta.get("seed"),
         "solver": meta.get("solver"),
+        "planner": _planner(params),
         "versions": {k: meta[k] for k in ("ctgplan", "ortools", "python") if k in meta},
         "truncated": truncated,
     }

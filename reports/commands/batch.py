@@ -281,9 +281,10 @@ def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> l
 
 
 # -- outputs ----------------------------------------------------------------------------------
-CSV_COLUMNS = ("run", "mission", "seed", "set", "outcome", "mission_time_s", "solves", "fallbacks",
-               "incursions", "solve_p95_s", "solve_max_s", "real_time_factor", "max_limit_ratio",
-               "max_time_ratio", "reason")
+CSV_COLUMNS = ("run", "mission", "seed", "set", "planner", "outcome", "mission_time_s", "time_ratio",
+               "min_clearance_buildings_ft", "min_clearance_zones_ft", "solves", "fallbacks",
+               "incursions", "solve_median_s", "solve_p95_s", "solve_max_s", "binaries_max",
+               "vars_max", "real_time_factor", "max_limit_ratio", "max_time_ratio", "reason")
 
 
 def write_outputs(out: Path, rows: list[dict], fails: list[dict], gates: dict) -> None:
@@ -294,9 +295,12 @@ def write_outputs(out: Path, rows: list[dict], fails: list[dict], gates: dict) -
     w.writerow(CSV_COLUMNS)
     for r in rows:
         s, st = r["summary"], r["summary"].get("solve_time_s") or {}
-        w.writerow([r["run"], r["mission"], r["seed"], r["set"], s.get("outcome"),
-                    s.get("mission_time_s"), s.get("solves"), s.get("fallbacks"),
-                    s.get("incursions"), st.get("p95"), st.get("max"),
+        c, size = s.get("min_clearance") or {}, s.get("model_size") or {}
+        w.writerow([r["run"], r["mission"], r["seed"], r["set"], s.get("planner"), s.get("outcome"),
+                    s.get("mission_time_s"), s.get("time_ratio"), c.get("buildings_ft"),
+                    c.get("no_fly_zones_ft"), s.get("solves"), s.get("fallbacks"),
+                    s.get("incursions"), st.get("median"), st.get("p95"), st.get("max"),
+                    (size.get("n_binaries") or {}).get("max"), (size.get("n_vars") or {}).get("max"),
                     s.get("real_time_factor"), s.get("max_limit_ratio"),
                     s.get("max_time_ratio"), s.get("reason", "")])
     write_bytes(out / "summary.csv", table.getvalue())

@@ -233,14 +233,17 @@ tr.warning td{color:#8c510a}tr.total td{font-weight:bold}ul.files{columns:2}"""
 def _comparison(report: Report, out: Path) -> str:
     png = save(rf.comparison(report.runs), out / "comparison.png")
     report.pngs.append(png)
-    rows = "".join(f"<tr><td>{_e(v.data.path)}</td><td>{_e(v.summary['outcome'])}</td>"
+    rows = "".join(f"<tr><td>{_e(v.data.path)}</td><td>{_e(v.summary.get('planner') or '-')}</td>"
+                   f"<td>{_e(v.summary['outcome'])}</td>"
                    f"<td>{_e(_fmt(v.summary['mission_time_s'], ' s'))}</td>"
                    f"<td>{_e(_ratio(v.summary.get('time_ratio')))}</td>"
+                   f"<td>{_e(_fmt(v.summary['min_clearance']['buildings_ft'], ' ft'))}</td>"
                    f"<td>{_e(_fmt(v.summary['solve_time_s']['p95'], ' s'))}</td>"
                    f"<td>{v.summary['fallbacks']}</td><td>{v.summary['incursions']}</td></tr>"
                    for v in report.runs)
-    return ("<h2>Comparison</h2><table><tr><th>log</th><th>outcome</th><th>mission time</th>"
-            "<th>time ratio</th><th>solve p95</th><th>fallbacks</th><th>incursions</th></tr>"
+    return ("<h2>Comparison</h2><table><tr><th>log</th><th>planner</th><th>outcome</th><th>mission time</th>"
+            "<th>time ratio</th><th>min clearance buildings</th><th>solve p95</th><th>fallbacks</th>"
+            "<th>incursions</th></tr>"
             f"{rows}</table><h3>Parameters that differ</h3>{tables.param_diff(report.runs)}"
             + _img(png, "comparison of the runs"))
 

@@ -178,7 +178,8 @@ def _simple() -> dict[str, S]:
         lt.MAP: obj("a CTG map computed", {"t_s": t, "note": note}),
         lt.INCURSION: obj("an incursion", {"t_s": t, "incursion": incursion}),
         lt.OUTCOME: obj("how the run ended (the last message of a finished log)", {
-            "status": text("outcome", ("completed", "aborted", "timed_out", "interrupted", "error")),
+            "status": text("outcome", ("completed", "aborted", "timed_out", "trapped", "interrupted",
+                                       "error")),
             "t_s": t, "reason": text("why it ended so")})}
 
 

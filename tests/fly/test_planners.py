@@ -1,0 +1,112 @@
+"""issue 18: the alternatives the thesis rejects, flown on the same closed loop.
+
+What the tests fix is what the issue asks to be true whatever the numbers: the
+obstacle MILP with a horizon shorter than the way around the U is ended as
+``trapped`` (not left to its time limit), the CTG planner completes the same
+mission, the visibility planner completes the city block, every planner flies
+within the vehicle's limits, and a batch over planners gives one table. How
+they compare (times, clearances, solve times) is measured in ``make bench``
+(tests/bench/comparison.py), not assumed here.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+
+import numpy as np
+import pytest
+import shapely
+
+from ctgplan.cli.app import app
+from ctgplan.missions import load_mission
+from ctgplan.planner.lower_bound import shortest_path_ft
+from ctgplan.planner.task_builder import obstacles_within
+from ctgplan.planner.visibility import build_route
+from ctgplan.terrain.world import World
+
+from .conftest import EXAMPLES, fly, runner
+from .test_physics import TOL
+
+FAST_TRAP = ("--set", "simulation.trapped_after_s=30", "--max-sim-s", "300")
+
+
+def test_the_obstacle_milp_is_trapped_in_the_u_where_the_ctg_planner_completes(flown, tmp_path):
+    f = fly(tmp_path / "milp", "u_trap.yaml", "--planner", "obstacle-milp", *FAST_TRAP)
+    assert f.exit_code == 5, f.output
+    s = f.summary
+    assert s["outcome"] == "trapped" and s["planner"] == "obstacle-milp"
+    assert s["reason"].startswith("no nearer GOAL by 25 ft for 30 s")
+    assert s["mission_time_s"] < 150 and s["incursions"] == 0         # ended early, in the pocket
+    x = f.states()
+    # it stopped inside the U (between the arms, short of the base), facing the goal
+    assert -310 < x[-1, 1] < 310 and 700 < x[-1, 0] < 1160
+    assert s["model_size"]["n_binaries"]["max"] > 3 * 5 * 15          # 3 buildings x 5 faces x 15 steps
+    ctg = flown("u_trap.yaml").summary
+    assert ctg["outcome"] == "completed" and ctg["planner"] == "ctg"
+
+
+def test_the_visibility_planner_completes_the_city_block_within_the_limits(tmp_path):
+    f = fly(tmp_path / "vis", "city_block.yaml", "--planner", "visibility")
+    assert f.exit_code == 0, f.output
+    s = f.summary
+    assert s["outcome"] == "completed" and s["incursions"] == 0 and s["planner"] == "visibility"
+    assert s["ctg_maps"] == 1          # the check before flight only: the legs fly no map
+    assert s["max_limit_ratio"] <= TOL and s["limits"]["plans_max_limit_ratio"] <= TOL
+    assert s["min_clearance"]["buildings_ft"] > 0
+
+
+def test_the_obstacle_milp_completes_the_city_block_within_the_limits(tmp_path):
+    f = fly(tmp_path / "milp", "city_block.yaml", "--planner", "obstacle-milp")
+    assert f.exit_code == 0, f.output
+    s = f.summary
+    assert s["outcome"] == "completed" and s["incursions"] == 0
+    assert s["max_limit_ratio"] <= TOL and s["limits"]["plans_max_limit_ratio"] <= TOL
+    forms = {q["formulation"] for m in f.log.messages("/ctgplan/step") for q in m["solves"]}
+    assert "obstacle_baseline" in forms
+
+
+@pytest.mark.parametrize("mission", ["u_trap.yaml", "city_block.yaml"])
+def test_a_visibility_route_stays_clear_and_is_the_shortest_around_the_grown_obstacles(mission):
+    world = World.from_mission(load_mission(EXAMPLES / mission))
+    c = world.mission.params.ctg.clearance_ft
+    start, goal = world.position_ft(world.mission.start), world.position_ft(world.mission.waypoints[-1])
+    route = build_route(world.env, start, goal, c)
+    path = route.path_to_goal(start)
+    assert np.allclose(path[0], start) and np.allclose(path[-1], goal)
+    line = shapely.LineString(path[:, :2])
+    for core in route.cores:
+        assert not line.intersects(core)
+    grown = [shapely.buffer(fp, c, join_style="mitre") for fp in world.env.footprints]
+    length = float(np.linalg.norm(np.diff(path[:, :2], axis=0), axis=1).sum())
+    assert length == pytest.approx(shortest_path_ft(start, goal, grown), rel=1e-6)
+    assert length >= shortest_path_ft(start, goal, list(world.env.footprints))
+
+
+def test_the_obstacle_milp_sees_the_obstacles_within_its_reach_grown_by_the_clearance():
+    world = World.from_mission(load_mission(EXAMPLES / "u_trap.yaml"))
+    x = np.zeros(9)
+    x[2] = 60.0
+    assert obstacles_within(world, x, 500.0, 20.0) == ()               # the U is 700 ft away
+    got = obstacles_within(world, x, 2000.0, 20.0)
+    assert len(got) == 3 and all(len(o) == 5 for o in got)             # 4 walls and the roof
+    base = got[0]
+    # BASE spans north 1160..1240: its south face, grown by 20 ft, at north 1140
+    south = next(fc for fc in base if np.allclose(fc.normal, [-1, 0, 0]))
+    assert -south.offset == pytest.approx(1160 - 20)
+
+
+def test_a_batch_over_planners_gives_one_table(tmp_path):
+    r = runner.invoke(app, [
+        "batch", str(EXAMPLES / "u_trap.yaml"), "--out", str(tmp_path / "b"), "--jobs", "2", "--no-report",
+        "--set", "ctg:guidance.planner=ctg", "--set", "vis:guidance.planner=visibility"])
+    assert r.exit_code == 0, r.output
+    table = list(csv.DictReader(io.StringIO((tmp_path / "b" / "summary.csv").read_text())))
+    assert [(t["set"], t["planner"], t["outcome"]) for t in table] == [
+        ("ctg", "ctg", "completed"), ("vis", "visibility", "completed")]
+    for t in table:
+        assert float(t["time_ratio"]) >= 1.0 and float(t["min_clearance_buildings_ft"]) > 0
+        assert float(t["solve_p95_s"]) > 0 and int(float(t["binaries_max"])) > 0
+    runs = json.loads((tmp_path / "b" / "summary.json").read_text())["runs"]
+    assert {x["summary"]["planner"] for x in runs} == {"ctg", "visibility"}
