@@ -35,7 +35,7 @@ browser:
 # pytest exits 5 when it collected no test: fail loudly instead of passing.
 # -n auto: one pytest-xdist worker per core (the example flights are flown once and shared).
 test: $(STAMP) browser
-	@$(BIN)/python -m pytest -q -n auto; rc=$$?; \
+	@$(BIN)/python -m pytest -q -n auto --dist worksteal; rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make test: no tests were collected" >&2; exit 1; fi; exit $$rc
 
 # What to run while working: everything but the closed-loop flights, batches and reports.

@@ -24,7 +24,7 @@ class ExitCode(IntEnum):
     INPUT = 2               # invalid input or output: a file, option, name; --out locked or full
     PLANNING = 3            # planning or terrain failure: window too large, goal blocked, no coverage
     REFUSED = 4             # refused by the checks before flight (validate; fly without --force)
-    FLIGHT_FAILED = 5       # a flight aborted or timed out
+    FLIGHT_FAILED = 5       # a flight aborted, timed out or trapped
     GATE = 6                # batch: a gate failed
     DEGRADED = 7            # a flight completed, with fallbacks or incursions
     INTERRUPTED = 130       # Ctrl-C (128 + SIGINT)

@@ -3,7 +3,7 @@
 What the tests fix is what the issue asks to be true whatever the numbers: the
 obstacle MILP with a horizon shorter than the way around the U is ended as
 ``trapped`` (not left to its time limit), the CTG planner completes the same
-mission, the visibility planner completes the city block, every planner flies
+mission, the visibility planner and the obstacle MILP complete the city block
 within the vehicle's limits, and a batch over planners gives one table. How
 they compare (times, clearances, solve times) is measured in ``make bench``
 (tests/bench/comparison.py), not assumed here.
@@ -24,12 +24,13 @@ from ctgplan.missions import load_mission
 from ctgplan.planner.lower_bound import shortest_path_ft
 from ctgplan.planner.task_builder import obstacles_within
 from ctgplan.planner.visibility import build_route
+from ctgplan.reports.log.reader import read_log
 from ctgplan.terrain.world import World
 
 from .conftest import EXAMPLES, fly, runner
 from .test_physics import TOL
 
-FAST_TRAP = ("--set", "simulation.trapped_after_s=30", "--max-sim-s", "300")
+FAST_TRAP = ("--set", "simulation.trapped_after_s=20", "--max-sim-s", "300")
 
 
 def test_the_obstacle_milp_is_trapped_in_the_u_where_the_ctg_planner_completes(flown, tmp_path):
@@ -37,7 +38,7 @@ def test_the_obstacle_milp_is_trapped_in_the_u_where_the_ctg_planner_completes(f
     assert f.exit_code == 5, f.output
     s = f.summary
     assert s["outcome"] == "trapped" and s["planner"] == "obstacle-milp"
-    assert s["reason"].startswith("no nearer GOAL by 25 ft for 30 s")
+    assert s["reason"].startswith("no nearer GOAL by 25 ft for 20 s")
     assert s["mission_time_s"] < 150 and s["incursions"] == 0         # ended early, in the pocket
     x = f.states()
     # it stopped inside the U (between the arms, short of the base), facing the goal
@@ -45,26 +46,6 @@ def test_the_obstacle_milp_is_trapped_in_the_u_where_the_ctg_planner_completes(f
     assert s["model_size"]["n_binaries"]["max"] > 3 * 5 * 15          # 3 buildings x 5 faces x 15 steps
     ctg = flown("u_trap.yaml").summary
     assert ctg["outcome"] == "completed" and ctg["planner"] == "ctg"
-
-
-def test_the_visibility_planner_completes_the_city_block_within_the_limits(tmp_path):
-    f = fly(tmp_path / "vis", "city_block.yaml", "--planner", "visibility")
-    assert f.exit_code == 0, f.output
-    s = f.summary
-    assert s["outcome"] == "completed" and s["incursions"] == 0 and s["planner"] == "visibility"
-    assert s["ctg_maps"] == 1          # the check before flight only: the legs fly no map
-    assert s["max_limit_ratio"] <= TOL and s["limits"]["plans_max_limit_ratio"] <= TOL
-    assert s["min_clearance"]["buildings_ft"] > 0
-
-
-def test_the_obstacle_milp_completes_the_city_block_within_the_limits(tmp_path):
-    f = fly(tmp_path / "milp", "city_block.yaml", "--planner", "obstacle-milp")
-    assert f.exit_code == 0, f.output
-    s = f.summary
-    assert s["outcome"] == "completed" and s["incursions"] == 0
-    assert s["max_limit_ratio"] <= TOL and s["limits"]["plans_max_limit_ratio"] <= TOL
-    forms = {q["formulation"] for m in f.log.messages("/ctgplan/step") for q in m["solves"]}
-    assert "obstacle_baseline" in forms
 
 
 @pytest.mark.parametrize("mission", ["u_trap.yaml", "city_block.yaml"])
@@ -97,16 +78,28 @@ def test_the_obstacle_milp_sees_the_obstacles_within_its_reach_grown_by_the_clea
     assert -south.offset == pytest.approx(1160 - 20)
 
 
-def test_a_batch_over_planners_gives_one_table(tmp_path):
+def test_a_batch_over_planners_gives_one_table_and_every_planner_flies_within_the_limits(flown, tmp_path):
+    """The city block with the three planners: one row each; the visibility planner and the
+    obstacle MILP complete it, with no incursion, inside the vehicle's limits."""
     r = runner.invoke(app, [
-        "batch", str(EXAMPLES / "u_trap.yaml"), "--out", str(tmp_path / "b"), "--jobs", "2", "--no-report",
-        "--set", "ctg:guidance.planner=ctg", "--set", "vis:guidance.planner=visibility"])
+        "batch", str(EXAMPLES / "city_block.yaml"), "--out", str(tmp_path / "b"), "--jobs", "2",
+        "--no-report", "--set", "ctg:guidance.planner=ctg", "--set", "milp:guidance.planner=obstacle-milp",
+        "--set", "vis:guidance.planner=visibility"])
     assert r.exit_code == 0, r.output
     table = list(csv.DictReader(io.StringIO((tmp_path / "b" / "summary.csv").read_text())))
     assert [(t["set"], t["planner"], t["outcome"]) for t in table] == [
-        ("ctg", "ctg", "completed"), ("vis", "visibility", "completed")]
+        ("ctg", "ctg", "completed"), ("milp", "obstacle-milp", "completed"), ("vis", "visibility", "completed")]
     for t in table:
         assert float(t["time_ratio"]) >= 1.0 and float(t["min_clearance_buildings_ft"]) > 0
         assert float(t["solve_p95_s"]) > 0 and int(float(t["binaries_max"])) > 0
-    runs = json.loads((tmp_path / "b" / "summary.json").read_text())["runs"]
-    assert {x["summary"]["planner"] for x in runs} == {"ctg", "visibility"}
+    runs = {x["summary"]["planner"]: x for x in json.loads((tmp_path / "b" / "summary.json").read_text())["runs"]}
+    assert runs["ctg"]["summary"]["mission_time_s"] == flown("city_block.yaml").summary["mission_time_s"]
+    for planner, x in runs.items():
+        s = x["summary"]
+        assert s["incursions"] == 0, planner
+        assert s["max_limit_ratio"] <= TOL and s["limits"]["plans_max_limit_ratio"] <= TOL, planner
+    assert runs["visibility"]["summary"]["ctg_maps"] == 1      # the check before flight: no map flown
+    # the obstacle MILP's model has its faces: 5 buildings x 5 faces x 15 steps at most
+    assert 15 * 5 < runs["obstacle-milp"]["summary"]["model_size"]["n_binaries"]["max"] <= 16 + 15 * 25
+    log = read_log(tmp_path / "b" / runs["obstacle-milp"]["run"] / "run.mcap")
+    assert "obstacle_baseline" in {q["formulation"] for m in log.messages("/ctgplan/step") for q in m["solves"]}
