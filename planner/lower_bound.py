@@ -99,7 +99,7 @@ def shortest_path_ft(a: NDArray, b: NDArray, obstacles: list[shapely.Polygon]) -
         return straight
     near = shapely.distance(parts, pa) + shapely.distance(parts, pb)
     order = np.argsort(near, kind="stable")
-    corners = [_convex_corners(parts[k]) for k in order]
+    corners = [convex_corners(parts[k]) for k in order]
     budget = np.cumsum([len(c) for c in corners]) <= MAX_GRAPH_CORNERS
     limit = straight * 1.25 + 1.0
     while True:
@@ -111,7 +111,7 @@ def shortest_path_ft(a: NDArray, b: NDArray, obstacles: list[shapely.Polygon]) -
         limit = max(path, limit * 1.5)
 
 
-def _convex_corners(poly: shapely.Polygon) -> NDArray:
+def convex_corners(poly: shapely.Polygon) -> NDArray:
     """The vertices of the exterior ring where it turns outward (counter-clockwise ring)."""
     ring = np.asarray(shapely.orient_polygons(poly).exterior.coords)[:-1]
     prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)

@@ -25,6 +25,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from ..missions.errors import CtgplanError
 from ..terrain.obstacles import Environment
+from .lower_bound import convex_corners
 
 MAX_CORNERS = 1_500         # beyond this the graph (corners^2 segments) is refused
 WINDOW_PAD_FT = 3_000.0     # obstacles this far beyond the box of start and goal are left out
@@ -83,12 +84,6 @@ class VisibilityRoute:
             else float("inf")
 
 
-def _convex_corners(poly: shapely.Polygon) -> NDArray:
-    ring = np.asarray(shapely.orient_polygons(poly).exterior.coords)[:-1]
-    u, v = ring - np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0) - ring
-    return ring[u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0] > 0]
-
-
 def build_route(env: Environment, from_ft: NDArray, goal_ft: NDArray, clearance_ft: float) -> VisibilityRoute:
     """The visibility graph toward ``goal_ft`` around the obstacles near the leg."""
     a, g = np.asarray(from_ft, float), np.asarray(goal_ft, float)
@@ -105,7 +100,7 @@ def build_route(env: Environment, from_ft: NDArray, goal_ft: NDArray, clearance_
         raise CtgplanError(f"the goal at north {g[0]:.0f} ft, east {g[1]:.0f} ft lies inside an "
                            "obstacle grown by the clearance: no visibility route")
     cores = tuple(s.buffer(-1e-3) for s in shells)
-    corners = np.vstack([_convex_corners(s) for s in shells]) if shells else np.zeros((0, 2))
+    corners = np.vstack([convex_corners(s) for s in shells]) if shells else np.zeros((0, 2))
     if len(corners):                      # corners inside another obstacle are no way through
         inside = np.zeros(len(corners), bool)
         inside[shapely.STRtree(shapely.points(corners)).query(list(cores), predicate="contains")[1]] = True

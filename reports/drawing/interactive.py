@@ -59,21 +59,30 @@ def _polygons(geoms) -> tuple[list, list]:
     return xs, ys
 
 
+def _popups(v: RunView) -> tuple[list, list[str]]:
+    """Footprints and labels of the buildings and zones that events add."""
+    geoms, names = [], []
+    for e in v.mission.events if v.mission is not None else ():
+        if isinstance(e.action, AddBuilding):
+            geoms.append(building_footprint(e.action.building))
+            names.append(f"{e.action.building.name} at {e.at_s:g} s")
+        elif isinstance(e.action, AddNoFlyZone):
+            geoms.append(zone_footprint(e.action.zone))
+            names.append(f"{e.action.zone.name} at {e.at_s:g} s")
+    return geoms, names
+
+
 def _obstacles(p, v: RunView) -> None:
     m = v.mission
     if m is None:
         return
+    popups, popup_names = _popups(v)
     for geoms, names, colour, alpha, label in (
             ([building_footprint(b) for b in m.buildings], [b.name for b in m.buildings], "#636363",
              0.6, "buildings"),
             ([zone_footprint(z) for z in m.no_fly_zones], [z.name for z in m.no_fly_zones], "#d7191c",
              0.25, "no-fly zones"),
-            ([building_footprint(e.action.building) if isinstance(e.action, AddBuilding)
-              else zone_footprint(e.action.zone) for e in m.events
-              if isinstance(e.action, (AddBuilding, AddNoFlyZone))],
-             [f"{e.action.building.name if isinstance(e.action, AddBuilding) else e.action.zone.name}"
-              f" at {e.at_s:g} s" for e in m.events if isinstance(e.action, (AddBuilding, AddNoFlyZone))],
-             "#e66101", 0.2, "pop-ups")):
+            (popups, popup_names, "#e66101", 0.2, "pop-ups")):
         if not geoms:
             continue
         xs, ys = _polygons(geoms)
@@ -119,6 +128,7 @@ def plan_view(v: RunView) -> Any:
         p.text("east", "north", text="name", source=src, x_offset=6, y_offset=-6, text_font_size="9pt",
                text_color="#b2182b")
         p.add_tools(HoverTool(renderers=[r], tooltips=[("waypoint", "@name")]))
+    # (ImperialLength may say furlongs; CustomDimensional is not in BokehJS's core bundle)
     p.add_layout(ScaleBar(range=p.x_range, unit="ft", dimensional=ImperialLength(), location="bottom_left",
                           bar_length=0.2))
     p.add_layout(Arrow(end=NormalHead(size=10), x_start=40, y_start=40, x_end=40, y_end=90,

@@ -132,6 +132,7 @@ def _chromium() -> str | None:
 
 
 PROBE = """<script>window.__errors=[];addEventListener('error',e=>__errors.push(String(e.message)));
+addEventListener('unhandledrejection',e=>__errors.push('unhandled rejection: '+String(e.reason)));
 const __ce=console.error;console.error=(...a)=>{__errors.push(a.join(' '));__ce(...a)};</script>"""
 CHECK = """<script>addEventListener('load',()=>setTimeout(()=>{
 const bad=[...document.images].filter(i=>!i.complete||i.naturalWidth==0).length;
