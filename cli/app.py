@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from . import batch, ctg_map, export, fly, import_plan, layout, report, validate
+from . import batch, ctg_map, export, fly, import_plan, layout, report, sysid, validate
 from .context import RunContext, configure_logging
 
 app = typer.Typer(
@@ -64,6 +64,7 @@ app.command("batch")(batch.batch)
 app.command("import-plan")(import_plan.import_plan)
 app.command("export")(export.export)
 app.command("layout")(layout.layout)
+app.add_typer(sysid.app, name="sysid")
 
 
 def main() -> None:
