@@ -34,6 +34,7 @@ from ..terrain.world import World
 from .monitor import clearances
 from .records import Outcome, Samples
 from .truth import TruthModel, Wind, integrate
+from .vehicle import N_STATES, POS, VNE, VU, E, N, U
 
 SIGNALS = ("step", "doublet", "chirp")
 AXES = ("h", "z")
@@ -107,8 +108,8 @@ def command(seq: Sequence, k: int, x: NDArray, alt_ref_ft: float, v: VehiclePara
     """Step ``k``'s command from state ``x``: the excitation on top of the holds, within the
     hover limits (so the envelope never has to hold it)."""
     u = seq.commands_fps2[k].copy()
-    u[:2] += HOLD_GAIN_PER_S * (seq.v_ref_fps[k] - x[3:5])
-    u[2] += -HOLD_GAIN_PER_S * x[5] + ALT_GAIN_PER_S2 * (alt_ref_ft - x[2])
+    u[:2] += HOLD_GAIN_PER_S * (seq.v_ref_fps[k] - x[VNE])
+    u[2] += -HOLD_GAIN_PER_S * x[VU] + ALT_GAIN_PER_S2 * (alt_ref_ft - x[U])
     h = float(np.hypot(u[0], u[1]))
     if h > v.max_accel_h_hover_fps2:
         u[:2] *= v.max_accel_h_hover_fps2 / h
@@ -279,11 +280,11 @@ def fly_sequence(world: World, seq: Sequence, seed: int = 0, hover_agl_ft: float
     envelope, wind and gusts of the mission's parameters, seeded), with clearances."""
     p = world.mission.params
     truth, wind = TruthModel.from_params(p), Wind(p, seed)
-    x = np.zeros(9)
-    x[:3] = world.position_ft(world.mission.start)
-    ground = float(world.terrain.height_ft(x[0], x[1]))
-    x[2] = ground + hover_agl_ft
-    alt_ref = float(x[2])
+    x = np.zeros(N_STATES)
+    x[POS] = world.position_ft(world.mission.start)
+    ground = float(world.terrain.height_ft(x[N], x[E]))
+    x[U] = ground + hover_agl_ft
+    alt_ref = float(x[U])
     for k, t in enumerate(seq.t_s):
         u = command(seq, k, x, alt_ref, p.vehicle)
         flown = integrate(truth, wind, x, u, float(t), seq.step_s)
