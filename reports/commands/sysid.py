@@ -83,7 +83,7 @@ def sysid_test(mission_file: Path, out: Path, signal: str = "doublet", axes: tup
 
 
 @dataclass(frozen=True)
-class Samples:
+class FlightData:
     t_s: np.ndarray
     commands_fps2: np.ndarray
     accel_fps2: np.ndarray
@@ -93,7 +93,7 @@ class Samples:
     speed_z_fps: np.ndarray
 
 
-def _from_log(path: Path) -> Samples:
+def _from_log(path: Path) -> FlightData:
     data = read_log(path)
     states = data.messages(lt.STATE)
     if not states:
@@ -106,7 +106,7 @@ def _from_log(path: Path) -> Samples:
         vlim = float(json.loads(data.attachments[lt.PARAMS_ATTACHMENT])["vehicle"]["vlim_fps"])
     except (KeyError, ValueError, TypeError):
         vlim = PARAMETER_SETS["renegade"].vehicle.vlim_fps
-    return Samples(t, u, x[:, 6:9], np.hypot(x[:, 3], x[:, 4]), held, vlim, x[:, 5])
+    return FlightData(t, u, x[:, 6:9], np.hypot(x[:, 3], x[:, 4]), held, vlim, x[:, 5])
 
 
 def _column(table: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray | None:
@@ -117,7 +117,7 @@ def _column(table: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray |
     return table[metric] * FT_PER_M if metric in table else None
 
 
-def _from_csv(path: Path, vlim_fps: float) -> Samples:
+def _from_csv(path: Path, vlim_fps: float) -> FlightData:
     if path.stat().st_size > MAX_CSV_BYTES:
         raise InputError(f"{path}: larger than {MAX_CSV_BYTES >> 20} MB")
     text = path.read_text(encoding="utf-8")
@@ -146,7 +146,7 @@ def _from_csv(path: Path, vlim_fps: float) -> Samples:
     speed = np.hypot(vel[:, 0], vel[:, 1]) if vel is not None else np.zeros(len(t))
     vz = vel[:, 2] if vel is not None else np.zeros(len(t))
     held = table.get("held", np.zeros(len(t))) != 0
-    return Samples(t, u, a, speed, held, vlim_fps, vz)
+    return FlightData(t, u, a, speed, held, vlim_fps, vz)
 
 
 def _triple(table: dict[str, np.ndarray], pattern: str, path: Path) -> np.ndarray | None:
@@ -174,7 +174,7 @@ def sysid_fit(data: Path, out: Path, report: Path | None = None, axes: tuple[str
     s = _from_csv(data, vlim_fps or PARAMETER_SETS["renegade"].vehicle.vlim_fps) \
         if data.suffix.lower() == ".csv" else _from_log(data)
     if vlim_fps is not None:
-        s = Samples(s.t_s, s.commands_fps2, s.accel_fps2, s.speed_h_fps, s.held, vlim_fps, s.speed_z_fps)
+        s = FlightData(s.t_s, s.commands_fps2, s.accel_fps2, s.speed_h_fps, s.held, vlim_fps, s.speed_z_fps)
     try:
         fit = fit_lags(s.t_s, s.commands_fps2, s.accel_fps2, s.speed_h_fps, s.vlim_fps, s.held, axes)
     except ValueError as exc:
