@@ -35,8 +35,10 @@ def _fit_figure(fit: Fit, t_s: np.ndarray, name: str) -> Figure:
 def _residual_figure(fit: Fit, t_s: np.ndarray) -> Figure:
     fig = Figure(figsize=(10, 3.0))
     ax = fig.add_subplot()
+    names = {"h": ("north", "east"), "z": ("up",)}
     for axis, res in fit.residual_fps2.items():
-        ax.plot(t_s[1:], res.ravel()[:len(t_s) - 1], lw=0.6, label=AXIS_LABELS[axis])
+        for name, row in zip(names[axis], res):
+            ax.plot(t_s[1:], row, lw=0.6, label=name)
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("ft/s²")

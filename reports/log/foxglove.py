@@ -44,12 +44,13 @@ def stamp(t_s: float) -> Timestamp:
     return Timestamp(seconds=sec, nanos=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
 
 
-def _m(ft: float) -> float:
+def to_m(ft: float) -> float:
+    """Feet to the metres of Foxglove's schemas."""
     return float(ft) / FT_PER_M
 
 
 def enu_pose(north_ft: float, east_ft: float, up_ft: float, yaw_rad: float = 0.0) -> Pose:
-    return Pose(position=Vector3(x=_m(east_ft), y=_m(north_ft), z=_m(up_ft)),
+    return Pose(position=Vector3(x=to_m(east_ft), y=to_m(north_ft), z=to_m(up_ft)),
                 orientation=Quaternion(x=0.0, y=0.0, z=math.sin(yaw_rad / 2), w=math.cos(yaw_rad / 2)))
 
 
@@ -60,8 +61,8 @@ def location_fixes(mission: Mission, t_s: np.ndarray, states: np.ndarray) -> lis
     out = []
     for t, la, lo, s in zip(t_s, np.atleast_1d(lat), np.atleast_1d(lon), states):
         fix = LocationFix(timestamp=stamp(float(t)), frame_id=VEHICLE_FRAME, latitude=float(la),
-                          longitude=float(lo), altitude=_m(s[2]),
-                          velocity=Vector3(x=_m(s[4]), y=_m(s[3]), z=_m(s[5])))
+                          longitude=float(lo), altitude=to_m(s[2]),
+                          velocity=Vector3(x=to_m(s[4]), y=to_m(s[3]), z=to_m(s[5])))
         if math.hypot(s[3], s[4]) > 1.0:
             fix.heading = math.atan2(s[4], s[3])
         out.append(fix)
@@ -100,7 +101,7 @@ def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
             yaw = math.radians(90.0 - b.heading_deg)    # heading from north -> ENU angle from east
             ent.cubes.append(CubePrimitive(
                 pose=enu_pose(b.north_ft, b.east_ft, base + b.height_ft / 2, yaw),
-                size=Vector3(x=_m(b.length_ft), y=_m(b.width_ft), z=_m(b.height_ft)), color=grey))
+                size=Vector3(x=to_m(b.length_ft), y=to_m(b.width_ft), z=to_m(b.height_ft)), color=grey))
         if named:
             ent.texts.append(label(b.name, b.north_ft, b.east_ft, base + b.height_ft + 15.0))
         entities.append(ent)
@@ -112,7 +113,7 @@ def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
         else:
             ent.cylinders.append(CylinderPrimitive(
                 pose=enu_pose(z.north_ft, z.east_ft, base + height / 2),
-                size=Vector3(x=_m(2 * z.radius_ft), y=_m(2 * z.radius_ft), z=_m(height)),
+                size=Vector3(x=to_m(2 * z.radius_ft), y=to_m(2 * z.radius_ft), z=to_m(height)),
                 bottom_scale=1.0, top_scale=1.0, color=red))
         if named:
             ent.texts.append(label(z.name, z.north_ft, z.east_ft, base + 300.0))
@@ -137,7 +138,7 @@ def prism(geom, base_ft: float, top_ft: float, color: Color) -> TriangleListPrim
     pts: list[Point3] = []
 
     def p(n: float, e: float, z: float) -> Point3:
-        return Point3(x=_m(e), y=_m(n), z=_m(z))
+        return Point3(x=to_m(e), y=to_m(n), z=to_m(z))
 
     polys = list(geom.geoms) if hasattr(geom, "geoms") else [geom]
     for poly in polys:

@@ -37,7 +37,7 @@ from ...terrain.dem import FlatTerrain
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ...terrain.world import World
 from ..files.features import mission_features
-from .foxglove import FRAME, _m, enu_pose, stamp
+from .foxglove import FRAME, enu_pose, stamp, to_m
 
 MAX_POSTS = 128          # terrain mesh: at most this many posts per side (~32k triangles)
 MAX_CELLS = 200          # CTG grid: at most this many cells per side
@@ -61,7 +61,7 @@ def track_update(t_s: float, index: int, points_ft: np.ndarray) -> SceneUpdate:
     """One step of the flown track: a line strip through ``points_ft`` (n, 3)."""
     line = LinePrimitive(type=LinePrimitive.Type.LINE_STRIP, pose=enu_pose(0.0, 0.0, 0.0),
                          thickness=3.0, scale_invariant=True, color=TRACK_COLOR,
-                         points=[Point3(x=_m(e), y=_m(n), z=_m(u)) for n, e, u in points_ft])
+                         points=[Point3(x=to_m(e), y=to_m(n), z=to_m(u)) for n, e, u in points_ft])
     ent = SceneEntity(timestamp=stamp(t_s), frame_id=FRAME, id=f"track/{index}", lines=[line])
     return SceneUpdate(entities=[ent])
 
@@ -95,7 +95,7 @@ def terrain_update(world: World, box: tuple[float, float, float, float] | None =
     colors = _ramp(flat_z) if not flat else np.tile([0.75, 0.75, 0.72, 1.0], (k * k, 1))
     mesh = TriangleListPrimitive(
         pose=enu_pose(0.0, 0.0, 0.0),
-        points=[Point3(x=_m(e), y=_m(n), z=_m(h)) for n, e, h in zip(nn.ravel(), ee.ravel(), flat_z)],
+        points=[Point3(x=to_m(e), y=to_m(n), z=to_m(h)) for n, e, h in zip(nn.ravel(), ee.ravel(), flat_z)],
         colors=[Color(r=r, g=g, b=bl, a=al) for r, g, bl, al in colors],
         indices=[int(i) for i in tris])
     ent = SceneEntity(timestamp=stamp(0.0), frame_id=FRAME, id="terrain", triangles=[mesh])
@@ -117,7 +117,7 @@ def ctg_grid(t_s: float, ctg: CtgMap) -> Grid:
     cell = w.fine_ft * step
     origin = enu_pose(w.north0_ft - cell / 2, w.east0_ft - cell / 2, float(np.min(w.z_ft)))
     return Grid(timestamp=stamp(t_s), frame_id=FRAME, pose=origin, column_count=cols,
-                cell_size=Vector2(x=_m(cell), y=_m(cell)), row_stride=cols * nl * 4, cell_stride=nl * 4,
+                cell_size=Vector2(x=to_m(cell), y=to_m(cell)), row_stride=cols * nl * 4, cell_stride=nl * 4,
                 fields=fields, data=data)
 
 
