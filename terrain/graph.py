@@ -23,7 +23,8 @@ self-loops of zero time, which no shortest path uses; the fixed number of
 slots per row lets the CSR arrays be written layer by layer in place, with no
 sort and no copy. The slot loop is a small numba kernel: in numpy it took
 about 3x the search time on a 3-million-node window, compiled it takes a
-sixth of it (figures in docs/benchmarks.md).
+sixth of it (figures in docs/benchmarks.md); small windows use the numpy
+loop (same arrays), as loading the kernel costs more than they take.
 """
 
 from __future__ import annotations
@@ -38,6 +39,9 @@ from .lattice import Decomposition
 
 OFFSETS = np.array([o for o in itertools.product((-1, 0, 1), repeat=3) if any(o)])  # (26, 3)
 N_SLOTS = len(OFFSETS)
+# below this many nodes the numpy slot loop beats loading the compiled one (numba's import
+# and disk cache, about a second per process): tests/bench/speed.py
+NUMPY_MAX_NODES = 200_000
 
 
 def arc_time_s(pa: NDArray, pb: NDArray, speed_fps: NDArray, climb_fps: float) -> NDArray:
@@ -79,9 +83,11 @@ def build_graph(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: flo
     lists ``goal_tails`` with ``goal_times``. Returns the matrix and the number
     of real (non-empty) arcs.
     """
-    from ._slots import fill_slots
-
     r, m = dec.window.refine, len(idx)
+    if m <= NUMPY_MAX_NODES:
+        from ._slots import fill_slots_numpy as fill_slots
+    else:
+        from ._slots import fill_slots
     pad = ((1, 1), (r, r), (r, r))
     ids = np.pad(node_ids(dec.active), pad, constant_values=-1)
     free = np.pad(dec.free, pad, constant_values=False)

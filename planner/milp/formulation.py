@@ -353,6 +353,20 @@ def arrival_weights(h: int, k: float) -> NDArray:
     return k * (h + 1 - np.arange(h + 1))
 
 
+# Formulations whose models SCIP solves faster with its primal heuristics off (the LP and
+# branching find the optimum; the heuristics' sub-MIPs cost more than they save), measured on
+# the models a flight records (tests/bench/speed.py, interleaved, every solve optimal both ways):
+# single goal 0.80x the solve time (city block and Jacksboro), terrain fit 0.67x. Contour
+# models are slower without them (kept on). As-written builds keep them: with the thesis's
+# K = 10,000 a binary at SCIP's integrality tolerance (1e-6) frees a slope change of 0.01, and
+# the heuristics' solutions were what kept such fits honest (tests/planner/test_fast_exact.py).
+PRIMAL_HEURISTICS = {"single_goal": False, "terrain_fit": False}
+
+
+def primal_heuristics(name: str, s: Settings) -> bool:
+    return PRIMAL_HEURISTICS.get(name, True) or not s.fast
+
+
 def scaled(mb: ModelBuilder, scale: float) -> MilpModel:
     """The frozen model with its objective multiplied by ``scale``."""
     model = mb.freeze()
@@ -390,5 +404,6 @@ def finish_build(b: Build, name: str, timebin: NDArray, vehicle: VehicleModel, s
     mb.offset += float(w.sum())
     mb.minimize(timebin, -w)
     scale = 1.0 / s.big_m if s.fast else 1.0
-    return Formulation(name, scaled(mb, scale), scale, s.horizon, s.fast,
+    model = replace(scaled(mb, scale), primal_heuristics=primal_heuristics(name, s))
+    return Formulation(name, model, scale, s.horizon, s.fast,
                        time.perf_counter() - b.t0, vehicle, np.asarray(state0, float), moded_steps)

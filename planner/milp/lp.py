@@ -37,6 +37,9 @@ class MilpModel:
     var_blocks: Mapping[str, tuple[int, tuple[int, ...]]]
     row_blocks: Mapping[str, tuple[int, int]]
     row_eqs: Mapping[str, str] = field(default_factory=dict)   # row block -> thesis equation
+    # whether the solver's primal heuristics run (SCIP); off where measured to cost more
+    # than they find (tests/bench/speed.py)
+    primal_heuristics: bool = True
 
     @property
     def n_vars(self) -> int:
@@ -171,7 +174,7 @@ class ModelBuilder:
         self._obj_cols.append(cols.ravel())
         self._obj_coefs.append(coefs.ravel())
 
-    def freeze(self) -> MilpModel:
+    def freeze(self, primal_heuristics: bool = True) -> MilpModel:
         n = self._n
         rows, cols, vals, lo, hi = [], [], [], [], []
         start = 0
@@ -199,4 +202,4 @@ class ModelBuilder:
                          np.concatenate(self._ub) if n else np.zeros(0),
                          np.concatenate(self._int) if n else np.zeros(0, bool), c,
                          float(self.offset), dict(self._vars), dict(self._row_blocks),
-                         dict(self._row_eqs))
+                         dict(self._row_eqs), primal_heuristics)

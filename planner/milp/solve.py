@@ -72,7 +72,21 @@ class SolveResult:
 PRESOLVE_MIN_BINARIES = 48
 
 
-def _specific_parameters(o: SolverOptions, presolve: bool = True) -> str:
+# SCIP 9's primal heuristics (every plug-in of the default build; an unknown name would make
+# the solve INVALID_SOLVER_PARAMETERS, so tests/planner catch a renamed one). Formulations whose
+# models the LP and branching solve fast switch them off (MilpModel.primal_heuristics).
+SCIP_HEURISTICS = (
+    "actconsdiving adaptivediving alns bound clique coefdiving completesol conflictdiving "
+    "crossover dins distributiondiving dps dualval farkasdiving feaspump fixandinfer fracdiving "
+    "gins guideddiving indicator indicatordiving intdiving intshifting linesearchdiving "
+    "localbranching locks lpface mpec multistart mutation nlpdiving objpscostdiving octane ofins "
+    "oneopt padm proximity pscostdiving randrounding rens reoptsols repair rins rootsoldiving "
+    "rounding scheduler shiftandpropagate shifting simplerounding subnlp trivial "
+    "trivialnegation trustregion trysol twoopt undercover vbounds veclendiving zeroobj "
+    "zirounding").split()
+
+
+def _specific_parameters(o: SolverOptions, presolve: bool = True, heuristics: bool = True) -> str:
     if o.solver == "scip":
         return "\n".join([f"limits/gap = {o.relative_gap!r}", f"limits/absgap = {o.absolute_gap!r}",
                           f"limits/nodes = {o.node_limit}", f"randomization/randomseedshift = {o.seed}",
@@ -83,7 +97,8 @@ def _specific_parameters(o: SolverOptions, presolve: bool = True) -> str:
                           # Ctrl-C belongs to ctgplan (finish the log, exit 130): SCIP would
                           # swallow it and just end the solve in progress
                           "misc/catchctrlc = FALSE"]
-                         + ([] if presolve else ["presolving/maxrounds = 0"]))
+                         + ([] if presolve else ["presolving/maxrounds = 0"])
+                         + ([] if heuristics else [f"heuristics/{n}/freq = -1" for n in SCIP_HEURISTICS]))
     if o.solver == "highs":
         return "\n".join([f"mip_rel_gap={o.relative_gap!r}", f"mip_abs_gap={o.absolute_gap!r}",
                           f"mip_max_nodes={o.node_limit}", f"threads={o.threads}",
@@ -126,17 +141,21 @@ def status_name(message: str) -> str:
     return message.split(":")[0] if message else ""
 
 
-def _model_builder(model: MilpModel):
-    from ortools.linear_solver.python import model_builder as mb
+def _helper(model: MilpModel):
+    """The model in OR-Tools' C++ model-builder helper, straight from the sparse arrays.
 
-    m = mb.Model()
-    h = m.helper
+    The helper is used without ``model_builder.py`` on top: that module imports
+    pandas (0.6 s at start-up) and returns solutions as pandas Series.
+    """
+    from ortools.linear_solver.python import model_builder_helper as mbh
+
+    h = mbh.ModelBuilderHelper()
     bounds = (model.lb, model.ub, model.c, model.row_lo, model.row_hi)
     h.fill_model_from_sparse_data(*bounds, sp.csr_matrix(model.a))  # type: ignore[arg-type]
     for j in np.flatnonzero(model.is_int):
         h.set_var_integrality(int(j), True)
     h.set_objective_offset(model.offset)
-    return m
+    return h
 
 
 @contextmanager
@@ -164,42 +183,44 @@ def _native_output_silenced() -> Iterator[None]:
 
 
 def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | None):
-    from ortools.linear_solver.python import model_builder as mb
+    from ortools.linear_solver.python import model_builder_helper as mbh
 
-    m = _model_builder(model)
-    backend = "sat" if o.solver == "cp-sat" else o.solver
-    solver = mb.Solver(backend)
+    h = _helper(model)
+    solver = mbh.ModelSolverHelper("sat" if o.solver == "cp-sat" else o.solver)
     if not solver.solver_is_supported():
         return SolveStatus.ABNORMAL, None, np.nan, f"{o.solver} is not available", False
     solver.set_time_limit_in_seconds(o.time_limit_s)
     solver.set_solver_specific_parameters(
-        _specific_parameters(o, presolve=model.n_binaries >= PRESOLVE_MIN_BINARIES))
+        _specific_parameters(o, presolve=model.n_binaries >= PRESOLVE_MIN_BINARIES,
+                             heuristics=model.primal_heuristics))
     # HiGHS crashes (segfault) on hints through OR-Tools 9.15's model builder: never give it one
     hinted = hint is not None and o.solver != "highs"
     if hinted:
         for j, value in enumerate(np.asarray(hint, float)):
-            m.add_hint(m.var_from_index(j), float(value))
+            h.add_hint(j, float(value))
     with _native_output_silenced():
-        st = solver.solve(m)
-    status = {mb.SolveStatus.OPTIMAL: SolveStatus.OPTIMAL,
-              mb.SolveStatus.FEASIBLE: SolveStatus.FEASIBLE,
-              mb.SolveStatus.INFEASIBLE: SolveStatus.INFEASIBLE,
-              mb.SolveStatus.NOT_SOLVED: SolveStatus.NO_SOLUTION,
-              mb.SolveStatus.UNKNOWN_STATUS: SolveStatus.NO_SOLUTION}.get(st, SolveStatus.ABNORMAL)
-    msg = "" if status != SolveStatus.ABNORMAL else f"{st.name}: {solver.status_string}"
-    if o.solver == "cp-sat" and st == mb.SolveStatus.MODEL_INVALID and not model.is_int.all():
+        solver.solve(h)
+    st = solver.status()
+    status = {mbh.SolveStatus.OPTIMAL: SolveStatus.OPTIMAL,
+              mbh.SolveStatus.FEASIBLE: SolveStatus.FEASIBLE,
+              mbh.SolveStatus.INFEASIBLE: SolveStatus.INFEASIBLE,
+              mbh.SolveStatus.NOT_SOLVED: SolveStatus.NO_SOLUTION,
+              mbh.SolveStatus.UNKNOWN_STATUS: SolveStatus.NO_SOLUTION}.get(st, SolveStatus.ABNORMAL)
+    msg = "" if status != SolveStatus.ABNORMAL else f"{st.name}: {solver.status_string()}"
+    if o.solver == "cp-sat" and st == mbh.SolveStatus.MODEL_INVALID and not model.is_int.all():
         msg = ("MODEL_INVALID: CP-SAT takes integer variables only and this model has "
                f"{int((~model.is_int).sum())} continuous ones; use scip, highs or cbc")
     if status.has_solution:
-        x = solver.values(m.get_variables()).to_numpy(dtype=float)
-        return status, x, float(solver.objective_value), msg, hinted
+        x = np.asarray(solver.variable_values(), float).ravel()
+        return status, x, float(solver.objective_value()), msg, hinted
     return status, None, np.nan, msg, hinted
 
 
 def _solve_cbc(model: MilpModel, o: SolverOptions):
     from ortools.linear_solver import pywraplp  # type: ignore[attr-defined]
+    from ortools.linear_solver.python import model_builder_helper as mbh
 
-    proto = _model_builder(model).export_to_proto()
+    proto = mbh.to_mpmodel_proto(_helper(model))
     solver = pywraplp.Solver.CreateSolver("CBC")
     if solver is None:
         return SolveStatus.ABNORMAL, None, np.nan, "cbc is not available", False

@@ -254,6 +254,20 @@ def test_every_solver_gives_a_typed_result():
     assert bad.status == SolveStatus.ABNORMAL and "unknown solver" in bad.message
 
 
+def test_primal_heuristics_off_is_a_valid_scip_setting_with_the_same_optimum():
+    # every name in SCIP_HEURISTICS must be a SCIP parameter: an unknown one would turn every
+    # solve into INVALID_SOLVER_PARAMETERS (ABNORMAL); the optimum is the same either way
+    from dataclasses import replace
+    p = SingleGoal(DISTINCT, start(10, (30, 0)), np.array([300.0, 100.0, 20.0]))
+    f = build_single_goal(p, Settings(horizon=12))
+    assert f.model.primal_heuristics is False            # the fast single goal turns them off
+    on = solve_model(replace(f.model, primal_heuristics=True))
+    off = solve_model(f.model)
+    assert on.status == off.status == SolveStatus.OPTIMAL
+    assert off.objective == pytest.approx(on.objective, rel=1e-7, abs=1e-6)
+    assert build_single_goal(p, Settings(horizon=12, fast=False)).model.primal_heuristics
+
+
 def test_infeasible_and_no_solution_are_statuses_not_exceptions():
     from dataclasses import replace
     p = SingleGoal(VEH, start(), np.array([40.0, 0.0, 10.0]))

@@ -177,3 +177,22 @@ def test_no_arc_enters_an_obstacle_and_costs_obey_bellman_and_the_speed_bound(bu
     assert (ctg.cost_s[finite] >= h / p.fast_speed_fps - 1e-9).all()
     dz = np.abs(ctg.xyz_ft[finite, 2] - goal[2])
     assert (ctg.cost_s[finite] >= dz / p.climb_speed_fps - 1e-9).all()
+
+
+@pytest.mark.parametrize("refine", [1, 2, 3])
+def test_numpy_and_compiled_slot_loops_build_the_same_graph(refine, monkeypatch):
+    # small windows take the numpy loop, large ones the numba kernel: same arrays, bit for bit
+    from ctgplan.terrain import graph as graph_module
+
+    env = Environment(FLAT, (Building("W", 500, 500, 40, 600, 300, 20), Building("L", 250, 250, 30, 80, 80, 0)),
+                      (NoFlyZone("Z", 200, 800, 80),))
+    maps = {}
+    for limit in (10**9, 0):
+        monkeypatch.setattr(graph_module, "NUMPY_MAX_NODES", limit)
+        maps[limit] = build_ctg_map(env, [0, 500, 50], [1000, 500, 50],
+                                    params(margin=300, refine=refine))
+    a, b = maps[10**9].graph, maps[0].graph
+    assert a.nnz == b.nnz and maps[0].n_nodes > 1000
+    for name in ("indptr", "indices", "data"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    np.testing.assert_array_equal(maps[10**9].cost_s, maps[0].cost_s)
