@@ -73,6 +73,11 @@ class CtgCache:
     def drop(self, world: World, name: str) -> None:
         self._maps.pop(self.key(world, name), None)
 
+    def retire(self, names: set[str]) -> None:
+        """Drop the maps toward ``names`` (legs flown): nothing queries them again."""
+        for k in [k for k in self._maps if k[0] in names]:
+            del self._maps[k]
+
     def invalidate(self, footprints: tuple[shapely.Polygon, ...]) -> list[str]:
         """Drop the maps whose window touches any of ``footprints``; their waypoints."""
         gone = [k for k, (_, box) in self._maps.items()

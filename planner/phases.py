@@ -76,6 +76,12 @@ class Phases:
         wps = world.mission.waypoints
         return wps[self.p.index] if self.p.phase == "leg" and self.p.index < len(wps) else None
 
+    def behind(self, world: World) -> set[str]:
+        """Names of the waypoints already flown and not flown to again later."""
+        names = [w.name for w in world.mission.waypoints]
+        i = {"takeoff": 0, "leg": self.p.index}.get(self.p.phase, len(names))
+        return set(names[:i]) - set(names[i:])
+
     def describe(self, world: World, x: NDArray) -> str:
         """Where the mission stands at state ``x``, for a message (a time-out's reason)."""
         wps = world.mission.waypoints

@@ -38,7 +38,7 @@ from .phases import Phases
 from .records import SolveRecord, StepRecord
 from .task_builder import OffWindow, build_task, leg_map, map_requests, no_route
 from .task_solver import solve_task
-from .tasks import GoTask, NoTask, StepPlan, Task, task_goal, task_kind
+from .tasks import ContourTask, GoTask, NoTask, StepPlan, Task, task_goal, task_kind
 from .truth import TruthModel
 from .vehicle import POS, VEL, VehicleModel
 from .visibility import VisibilityRoute, build_route
@@ -154,6 +154,7 @@ class PlanningStep:
 
     def _task(self, world: World, phases: Phases, xp: NDArray) -> Task | NoTask:
         phases.hold_point(xp, world.mission.params.guidance.rest_speed_fps)
+        self.cache.retire(phases.behind(world))          # finished legs' maps: memory back
         for req in map_requests(world, phases, xp):
             if not self.cache.has(world, req.waypoint) and not self._mapless(world, req.waypoint):
                 self.cache.get(world, req.waypoint, req.from_ft, req.reason)
@@ -180,7 +181,7 @@ class PlanningStep:
     def _hint(self, world: World, task: Task | NoTask, k: int) -> NDArray | None:
         """The last good plan's commands from this step on, the last one repeated."""
         if not (world.mission.params.milp.warm_start and self.last_good is not None
-                and isinstance(task, GoTask)):
+                and isinstance(task, GoTask | ContourTask)):
             return None
         j, inputs = self.last_good
         shift = k - j + 1

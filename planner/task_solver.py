@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .milp.baseline import build_baseline
-from .milp.contour import Contour, build_contour
+from .milp.contour import Contour, build_contour, complete_contour
 from .milp.formulation import Settings
 from .milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
 from .milp.plan import Plan, extract
@@ -53,7 +53,7 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
                            task.margin_h_ft, task.margin_z_ft)
         f = build_multi_waypoint(mw, settings)
         return _as_step((extract(f, solve_model(f.model, options)),))
-    return _solve_contour(task, vehicle2, state0, settings, options)
+    return _solve_contour(task, vehicle2, state0, settings, options, hint)
 
 
 def _settling(task: GoTask, state0: NDArray) -> bool:
@@ -72,7 +72,10 @@ def _as_step(plans: tuple[Plan, ...]) -> StepPlan:
 
 
 def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
-                   settings: Settings, options: SolverOptions) -> StepPlan:
+                   settings: Settings, options: SolverOptions, hint: NDArray | None = None
+                   ) -> StepPlan:
+    """The terrain fit, then the contour MILP; ``hint`` (H, 3) commands (the last plan's,
+    shifted) are taken into the plane and completed into a warm start."""
     fit_f = build_terrain_fit(TerrainFit(task.w_ft, task.ground_ft, task.max_segments), settings)
     fit = extract(fit_f, solve_model(fit_f.model, options))
     if not fit.ok or fit.x is None:
@@ -87,7 +90,10 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
                 max_speed_h_fps=task.max_speed_fps, margin_w_ft=task.margin_w_ft,
                 margin_z_ft=task.margin_z_ft, stay=task.stay, center_weight=task.center_weight)
     f = build_contour(p, settings)
-    plan = extract(f, solve_model(f.model, options))
+    start = None
+    if hint is not None and len(hint) == settings.horizon:
+        start = complete_contour(p, settings, f, np.column_stack([hint[:, NE] @ d, hint[:, U]]))
+    plan = extract(f, solve_model(f.model, options, start))
     if not plan.ok or plan.states is None or plan.inputs is None:
         return StepPlan((fit, plan), None, None,
                         f"contour: {plan.status} {plan.message}".strip())

@@ -117,21 +117,21 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     u = np.asarray(inputs, float)
     if s.derived_big_m:
         u = np.clip(u, -input_bound(veh, p.state0), input_bound(veh, p.state0))
-    states, hov, u = _simulate(veh, p.state0, u, s)
-    _put(m, x, "state", states)
-    _put(m, x, "input", u)
-    _put(m, x, "uabs", np.abs(u))
+    states, hov, u = simulate_hint(veh, p.state0, u, s)
+    put_block(m, x, "state", states)
+    put_block(m, x, "input", u)
+    put_block(m, x, "uabs", np.abs(u))
     if "durate" in m.var_blocks and p.prev_input is not None:
-        _put(m, x, "durate", np.abs(np.diff(np.vstack([p.prev_input, u]), axis=0)))
+        put_block(m, x, "durate", np.abs(np.diff(np.vstack([p.prev_input, u]), axis=0)))
     vmax = veh.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
     fill_vehicle_aux(veh, s, f, x, states, hov, vmax)
     c = s.polygon_sides
     d_h = np.maximum(polygon_norm(p.goal_ft[0] - states[:, 0], p.goal_ft[1] - states[:, 1], c), 0)
     d_z = np.abs(p.goal_ft[2] - states[:, 2])
-    _put(m, x, "XYerr", d_h)
-    _put(m, x, "Zerr", d_z)
+    put_block(m, x, "XYerr", d_h)
+    put_block(m, x, "Zerr", d_z)
     if "crerr" in m.var_blocks and p.corridor is not None:
-        _put(m, x, "crerr", corridor_excess(p.corridor, states) + 1e-9)
+        put_block(m, x, "crerr", corridor_excess(p.corridor, states) + 1e-9)
     # within the solvers' feasibility tolerance: the re-simulated states of a plan that
     # arrives may sit 1e-7 ft off the goal
     at = (d_h <= p.margin_h_ft + 1e-6) & (d_z <= p.margin_z_ft + 1e-6)
@@ -141,7 +141,7 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
         tb[stays] = 1.0
     elif at.any():
         tb[int(np.argmax(at))] = 1.0
-    _put(m, x, "TimeBin", tb)
+    put_block(m, x, "TimeBin", tb)
     return x
 
 
@@ -166,19 +166,19 @@ def fill_vehicle_aux(veh: VehicleModel, s: Settings, f: Formulation, x: NDArray,
         hs = hov[steps] & (polygon_norm(vn[steps], ve[steps], c) < veh.vlim_fps - 1e-6)
         if m.var_blocks["HovBin"][1][0] == len(states) and not np.array_equal(veh.hover.a, veh.cruise.a):
             hs = hov[steps]      # the modes also choose the dynamics: keep the simulated ones
-        _put(m, x, "HovBin", hs.astype(float))
+        put_block(m, x, "HovBin", hs.astype(float))
         sn, cs = polygon(c)
         proj = np.multiply.outer(vn[steps], sn) + np.multiply.outer(ve[steps], cs)
         cir = np.ones(proj.shape)
         cir[np.arange(len(steps)), np.argmin(proj, axis=1)] = np.where(hs, 1.0, 0.0)
-        _put(m, x, "CirBin", cir)
+        put_block(m, x, "CirBin", cir)
         limit[steps] = np.where(hs, hover_lim, cruise_lim)
-        _put(m, x, "maxah", limit[steps])
+        put_block(m, x, "maxah", limit[steps])
     v_h, vz_lo, vz_hi = speed_bounds(veh, states[0], vmax, s)
-    _put(m, x, "vherr", np.maximum(polygon_norm(vn, ve, c) - scale * v_h, 0))
-    _put(m, x, "vzerr", np.maximum.reduce([vz - vz_hi, vz_lo - vz, np.zeros(len(vz))]))
-    _put(m, x, "aherr", np.maximum(polygon_norm(an, ae, c) - limit, 0))
-    _put(m, x, "azerr", np.maximum.reduce([az - veh.max_accel_z_fps2, veh.min_accel_z_fps2 - az,
+    put_block(m, x, "vherr", np.maximum(polygon_norm(vn, ve, c) - scale * v_h, 0))
+    put_block(m, x, "vzerr", np.maximum.reduce([vz - vz_hi, vz_lo - vz, np.zeros(len(vz))]))
+    put_block(m, x, "aherr", np.maximum(polygon_norm(an, ae, c) - limit, 0))
+    put_block(m, x, "azerr", np.maximum.reduce([az - veh.max_accel_z_fps2, veh.min_accel_z_fps2 - az,
                                            np.zeros(len(az))]))
 
 
@@ -251,7 +251,7 @@ def _hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list
     return [t for t in np.flatnonzero(slow & over).tolist() if t != 0 and t not in steps]
 
 
-def _simulate(veh: VehicleModel, x0: NDArray, u: NDArray, s: Settings
+def simulate_hint(veh: VehicleModel, x0: NDArray, u: NDArray, s: Settings
               ) -> tuple[NDArray, NDArray, NDArray]:
     """States, modes and inputs of a hint; with physical limits each input is cut so that
     the acceleration it leads to stays inside the hard limits (the hint stays feasible)."""
@@ -301,5 +301,5 @@ def _cut_h(a: NDArray, limit: float, c: int) -> None:
         a[:-1] *= limit / norm * (1 - 1e-9)
 
 
-def _put(m, x: NDArray, name: str, values: NDArray) -> None:
+def put_block(m, x: NDArray, name: str, values: NDArray) -> None:
     x[m.indices(name)] = values

@@ -21,7 +21,7 @@ import numpy as np
 
 from ctgplan.planner.milp import plan as plan_module
 from ctgplan.planner.milp.lp import MilpModel
-from ctgplan.planner.milp.solve import SolverOptions, SolveResult, solve_model
+from ctgplan.planner.milp.solve import SolveResult, SolverOptions, solve_model
 from ctgplan.reports.commands.fly import FlyOptions, fly_mission
 
 
@@ -66,9 +66,11 @@ def record(mission: Path, every: int = 1) -> list[Recorded]:
 
 
 def ab(models: list[Recorded], a: Callable[[Recorded], MilpModel],
-       b: Callable[[Recorded], MilpModel], repeat: int = 2) -> dict:
-    """Solve every model under variant ``a`` and ``b`` (interleaved, ``repeat`` times each):
-    per formulation, total and p95 of the per-model minimum, statuses, objective agreement."""
+       b: Callable[[Recorded], MilpModel], repeat: int = 2,
+       hints: tuple[bool, bool] = (True, True)) -> dict:
+    """Solve every model under variant ``a`` and ``b`` (interleaved, ``repeat`` times each),
+    with the recorded warm start or without (``hints``): per formulation, total and p95 of
+    the per-model minimum, statuses, objective agreement."""
     out: dict = {}
     for kind in sorted({m.formulation for m in models}):
         group = [m for m in models if m.formulation == kind]
@@ -79,9 +81,9 @@ def ab(models: list[Recorded], a: Callable[[Recorded], MilpModel],
             best = {"a": np.inf, "b": np.inf}
             results: dict[str, SolveResult] = {}
             for _ in range(repeat):
-                for key, variant in (("a", a), ("b", b)):
+                for key, variant, hinted in (("a", a, hints[0]), ("b", b, hints[1])):
                     t0 = time.perf_counter()
-                    r = solve_model(variant(m), m.options, m.hint)
+                    r = solve_model(variant(m), m.options, m.hint if hinted else None)
                     best[key] = min(best[key], time.perf_counter() - t0)
                     results[key] = r
             for key in ("a", "b"):
@@ -99,6 +101,10 @@ def ab(models: list[Recorded], a: Callable[[Recorded], MilpModel],
             "ratio_b_over_a": float(sum(times["b"]) / max(sum(times["a"]), 1e-12)),
             "statuses": statuses, "max_rel_objective_diff": worst}
     return out
+
+
+def as_recorded(m: Recorded) -> MilpModel:
+    return m.model
 
 
 def with_heuristics(on: bool) -> Callable[[Recorded], MilpModel]:

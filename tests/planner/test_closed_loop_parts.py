@@ -216,3 +216,27 @@ def test_maps_checked_before_flight_are_flown_and_a_bare_flight_maps_during_the_
     assert sorted(n.waypoint for n in seeded) == sorted(
         w.name for w in world.mission.waypoints if w.type.uses_ctg)
     assert cache.get(world, first, None, "unused") is ref
+
+
+def test_a_finished_legs_map_leaves_the_cache_and_the_next_ones_stay():
+    from ctgplan.planner.closed_loop import Flight
+    from ctgplan.planner.records import StepRecord, TransitionRecord
+    from ctgplan.planner.validate import validate
+
+    world = World.from_mission(load_mission(EXAMPLES / "city_tour.yaml"))
+    names = [w.name for w in world.mission.waypoints if w.type.uses_ctg]
+    cache = CtgCache()
+    validate(world, cache=cache)
+    assert all(cache.has(world, n) for n in names)
+    records = Flight(world, cache=cache).records()
+    for r in records:
+        if isinstance(r, TransitionRecord) and r.transition.kind == "arrival":
+            break
+    for r in records:                      # on to the next planning step's record
+        if isinstance(r, StepRecord):
+            break
+    # one step after the first arrival: that leg's map is gone, the legs ahead keep theirs
+    assert not cache.has(world, names[0])
+    assert all(cache.has(world, n) for n in names[1:] if n != names[0])
+    phases = Phases(world)
+    assert phases.behind(world) == set()

@@ -397,3 +397,29 @@ def test_a_corridor_keeps_the_plan_near_the_sight_line_and_its_hint_is_feasible(
     hint = complete_single_goal(p, s, f, tight.inputs)
     assert f.model.violations(hint, 1e-5) == []
     assert f.model.objective(hint) / f.scale <= tight.objective * (1 + 1e-6) + 1e-3
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(vw=st.floats(0, 60), dz=st.floats(-80, 80), stay=st.booleans(), center=st.booleans(),
+       seed=st.integers(0, 10**6))
+def test_contour_warm_start_is_a_feasible_assignment_and_keeps_the_optimum(vw, dz, stay, center, seed):
+    # any input sequence completes to an assignment every row and bound accepts (the
+    # hint is then a true incumbent); the hinted solve has the cold one's optimum
+    from ctgplan.planner.milp.contour import complete_contour
+
+    rng = np.random.default_rng(seed)
+    veh2 = VehicleModel.from_params(VehicleParams(), MilpParams(), axes=2)
+    w = np.linspace(0, 1200, 7)
+    zf = np.cumsum(rng.uniform(-60, 60, 7)) + 500
+    x0 = np.array([0.0, zf[0] + 150 + dz, vw, rng.uniform(-5, 5), 0, 0])
+    p = Contour(veh2, x0, np.array([900.0, np.interp(900, w, zf) + 150]), w, zf, 150, 25, 15,
+                margin_w_ft=10, margin_z_ft=10, stay=stay, center_weight=1.0 if center else 0.0)
+    s = Settings(horizon=12)
+    f = build_contour(p, s)
+    for inputs in (rng.uniform(-8, 8, (12, 2)), np.zeros((12, 2))):
+        x = complete_contour(p, s, f, inputs)
+        assert f.model.violations(x, tol=1e-5) == []
+    cold = solve_model(f.model)
+    warm = solve_model(f.model, hint=complete_contour(p, s, f, rng.uniform(-3, 3, (12, 2))))
+    assert cold.status == warm.status == SolveStatus.OPTIMAL and warm.hinted
+    assert warm.objective == pytest.approx(cold.objective, rel=1e-6, abs=1e-4)
