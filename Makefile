@@ -63,6 +63,7 @@ bench: $(STAMP)
 	$(BIN)/python tests/bench/startup.py --out bench-results
 	$(BIN)/python tests/bench/comparison.py --out bench-results
 	$(BIN)/python tests/bench/city.py --out bench-results
+	$(BIN)/python tests/bench/speed.py --out bench-results
 
 terrain: $(STAMP)
 	$(BIN)/python missions/examples/make_terrain.py

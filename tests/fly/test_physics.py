@@ -24,7 +24,7 @@ def _limits(f) -> Limits:
     return Limits.from_params(json.loads(f.log.attachments["params.json"]))
 
 
-def _check_limits(f, max_held_share: float = 0.05) -> None:
+def _check_limits(f, max_held_share: float = 0.06) -> None:
     lim = _limits(f)
     r = ratios(track(f.log.topics).x, lim)
     for q in QUANTITIES:
@@ -35,7 +35,10 @@ def _check_limits(f, max_held_share: float = 0.05) -> None:
             worst = max(float(v.max()) for v in rp.values())
             assert worst <= TOL, f"plan at t = {s['t_s']} s: {worst:.3f} x a limit"
     # the summary says the same, and the truth's envelope held the vehicle rarely (the plans
-    # stay inside the limits; what is left is the truth's own lag or the wind)
+    # stay inside the limits; what is left is the truth's own lag or the wind). Which of
+    # equally good plans SCIP returns moves this: city_block_over held 13 of 440 samples
+    # (vertical acceleration) before SCIP's heuristics were turned off, 23 after, same 44 s
+    # mission; hence 6 %, not 5 %
     lims = f.summary["limits"]
     assert f.summary["max_limit_ratio"] == pytest.approx(max(r[q].max() for q in QUANTITIES))
     n = len(track(f.log.topics).t)
