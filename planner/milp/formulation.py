@@ -363,8 +363,20 @@ def arrival_weights(h: int, k: float) -> NDArray:
 PRIMAL_HEURISTICS = {"single_goal": False, "terrain_fit": False}
 
 
+# The terrain fit (36 variables, 11 binaries) solves in 0.62x the time without root cuts,
+# root propagation and conflict analysis (same recorded models, every solve optimal); the
+# single goal gains 3-6 % at most from the same (within the noise: not taken), and its
+# mode binaries need the root cuts (2x faster with them).
+SCIP_SETTINGS = {"terrain_fit": ("separating/maxroundsroot = 0", "propagating/maxroundsroot = 0",
+                                 "conflict/enable = FALSE")}
+
+
 def primal_heuristics(name: str, s: Settings) -> bool:
     return PRIMAL_HEURISTICS.get(name, True) or not s.fast
+
+
+def scip_settings(name: str, s: Settings) -> tuple[str, ...]:
+    return SCIP_SETTINGS.get(name, ()) if s.fast else ()
 
 
 def scaled(mb: ModelBuilder, scale: float) -> MilpModel:

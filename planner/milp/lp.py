@@ -40,6 +40,8 @@ class MilpModel:
     # whether the solver's primal heuristics run (SCIP); off where measured to cost more
     # than they find (tests/bench/speed.py)
     primal_heuristics: bool = True
+    # further SCIP parameter lines ("name = value") the formulation measured to pay
+    scip_settings: tuple[str, ...] = ()
 
     @property
     def n_vars(self) -> int:
@@ -174,7 +176,8 @@ class ModelBuilder:
         self._obj_cols.append(cols.ravel())
         self._obj_coefs.append(coefs.ravel())
 
-    def freeze(self, primal_heuristics: bool = True) -> MilpModel:
+    def freeze(self, primal_heuristics: bool = True, scip_settings: tuple[str, ...] = ()
+               ) -> MilpModel:
         n = self._n
         rows, cols, vals, lo, hi = [], [], [], [], []
         start = 0
@@ -202,4 +205,4 @@ class ModelBuilder:
                          np.concatenate(self._ub) if n else np.zeros(0),
                          np.concatenate(self._int) if n else np.zeros(0, bool), c,
                          float(self.offset), dict(self._vars), dict(self._row_blocks),
-                         dict(self._row_eqs), primal_heuristics)
+                         dict(self._row_eqs), primal_heuristics, scip_settings)

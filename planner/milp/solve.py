@@ -192,7 +192,8 @@ def _solve_model_builder(model: MilpModel, o: SolverOptions, hint: NDArray | Non
     solver.set_time_limit_in_seconds(o.time_limit_s)
     solver.set_solver_specific_parameters(
         _specific_parameters(o, presolve=model.n_binaries >= PRESOLVE_MIN_BINARIES,
-                             heuristics=model.primal_heuristics))
+                             heuristics=model.primal_heuristics)
+        + ("".join(f"\n{line}" for line in model.scip_settings) if o.solver == "scip" else ""))
     # HiGHS crashes (segfault) on hints through OR-Tools 9.15's model builder: never give it one
     hinted = hint is not None and o.solver != "highs"
     if hinted:

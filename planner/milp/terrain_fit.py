@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 from ...missions.errors import ModelError
 from .blocks import BigM, add_indicator_rows
-from .formulation import Formulation, Settings, primal_heuristics
+from .formulation import Formulation, Settings, primal_heuristics, scip_settings
 from .lp import INF, ModelBuilder
 
 
@@ -99,7 +99,7 @@ def build_terrain_fit(p: TerrainFit, s: Settings = Settings()) -> Formulation:
         mb.rows("segments", abin[None, :], 1.0, -INF, p.max_segments - 1, eq="3.27")  # eq. (3.27)
     mb.minimize(z, 1.0)                                                          # eq. (3.29)
     mb.offset -= float(zi.sum())
-    model = mb.freeze(primal_heuristics=primal_heuristics("terrain_fit", s))
+    model = mb.freeze(primal_heuristics("terrain_fit", s), scip_settings("terrain_fit", s))
     return Formulation("terrain_fit", model, 1.0, 0, s.fast, time.perf_counter() - t0)
 
 

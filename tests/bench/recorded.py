@@ -107,5 +107,9 @@ def as_recorded(m: Recorded) -> MilpModel:
     return m.model
 
 
+def without_scip_settings(m: Recorded) -> MilpModel:
+    return replace(m.model, scip_settings=())
+
+
 def with_heuristics(on: bool) -> Callable[[Recorded], MilpModel]:
     return lambda m: replace(m.model, primal_heuristics=on)

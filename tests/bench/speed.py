@@ -190,31 +190,34 @@ def bench_slot_loops(repeat: int) -> dict:
     return out
 
 
-def bench_heuristics(quick: bool) -> dict:
-    from recorded import ab, record, with_heuristics
+def bench_recorded_levers(quick: bool) -> dict:
+    """A/B on the models flights record: city block (every model), Jacksboro (every third)."""
+    from recorded import ab, as_recorded, record, with_heuristics, without_scip_settings
 
-    out = {}
-    for name, every in (("city_block", 1), ("jacksboro", 3)):
-        if quick and name == "jacksboro":
-            continue
-        models = record(EXAMPLES / f"{name}.yaml", every)
-        out[name] = ab(models, with_heuristics(True), with_heuristics(False))
-        for kind, r in out[name].items():
-            print(f"heuristics off / on, {name} {kind} ({r['models']} models): "
-                  f"x{r['ratio_b_over_a']:.2f} total, statuses {r['statuses']['b']}", flush=True)
-    return {"a": "heuristics on", "b": "heuristics off", "missions": out}
-
-
-def bench_contour_hints() -> dict:
-    """Contour models of Jacksboro solved cold (A) and from the shifted last plan (B)."""
-    from recorded import ab, as_recorded, record
-
-    models = [m for m in record(EXAMPLES / "jacksboro.yaml", 3) if m.formulation == "contour"]
-    out = ab(models, as_recorded, as_recorded, hints=(False, True))["contour"]
-    out["hinted"] = sum(m.hint is not None for m in models)
-    print(f"contour warm start / cold, Jacksboro ({out['models']} models, {out['hinted']} hinted): "
-          f"x{out['ratio_b_over_a']:.2f} total, statuses {out['statuses']['b']}", flush=True)
-    return {"a": "cold", "b": "warm start (last plan shifted, completed)", **out}
+    flights = {"city_block": record(EXAMPLES / "city_block.yaml", 1)}
+    if not quick:
+        flights["jacksboro"] = record(EXAMPLES / "jacksboro.yaml", 3)
+    out: dict = {"primal_heuristics": {"a": "heuristics on", "b": "heuristics off", "missions": {}}}
+    for name, models in flights.items():
+        r = out["primal_heuristics"]["missions"][name] = ab(models, with_heuristics(True),
+                                                           with_heuristics(False))
+        for kind, v in r.items():
+            print(f"heuristics off / on, {name} {kind} ({v['models']} models): "
+                  f"x{v['ratio_b_over_a']:.2f} total, statuses {v['statuses']['b']}", flush=True)
+    if "jacksboro" in flights:
+        fits = [m for m in flights["jacksboro"] if m.formulation == "terrain_fit"]
+        v = ab(fits, without_scip_settings, as_recorded)["terrain_fit"]
+        out["terrain_fit_scip_settings"] = {"a": "SCIP defaults (root cuts, propagation, "
+                                                 "conflicts)", "b": "formulation.SCIP_SETTINGS", **v}
+        print(f"terrain fit without root cuts, propagation, conflicts / with ({v['models']} "
+              f"models): x{v['ratio_b_over_a']:.2f}, statuses {v['statuses']['b']}", flush=True)
+        contours = [m for m in flights["jacksboro"] if m.formulation == "contour"]
+        v = ab(contours, as_recorded, as_recorded, hints=(False, True))["contour"]
+        v["hinted"] = sum(m.hint is not None for m in contours)
+        out["contour_warm_start"] = {"a": "cold", "b": "warm start (last plan shifted, completed)", **v}
+        print(f"contour warm start / cold, Jacksboro ({v['models']} models, {v['hinted']} "
+              f"hinted): x{v['ratio_b_over_a']:.2f}, statuses {v['statuses']['b']}", flush=True)
+    return out
 
 
 def machine() -> dict:
@@ -249,8 +252,7 @@ def main(argv: list[str] | None = None) -> int:
     if "help" in args.only:
         result["help"] = bench_help(10)
     if "levers" in args.only:
-        result["levers"] = {"primal_heuristics": bench_heuristics(args.quick),
-                            "contour_warm_start": bench_contour_hints(),
+        result["levers"] = {**bench_recorded_levers(args.quick),
                             "slot_loop_first_map": bench_slot_loops(args.repeat)}
     args.out.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2) + "\n")
