@@ -72,7 +72,10 @@ def build_contour(p: Contour, s: Settings = Settings()) -> Formulation:
     mb.rows("werr-lower", np.stack([w, werr], 1), [-1.0, -1.0], -INF, -gw, eq="3.35")  # eq. (3.35)
     zplus = mb.var("zplus", h + 1, 0.0)
     zminus = mb.var("zminus", h + 1, 0.0)
-    _add_segments(mb, p, w, z, zplus, zminus, big_m, h)                          # eqs. 3.36-3.46
+    if big_m.k is None:     # fast build: the same reference, located without big-M
+        _add_segments_incremental(mb, p, w, z, zplus, zminus, h)
+    else:
+        _add_segments(mb, p, w, z, zplus, zminus, big_m, h)                      # eqs. 3.36-3.46
     mb.minimize(werr, 1.0)                                                       # eq. (3.47)
     mb.minimize(zminus, k * h if p.c1 is None else p.c1)
     mb.minimize(zplus, k * h if p.c2 is None else p.c2)
@@ -100,10 +103,17 @@ def complete_contour(p: Contour, s: Settings, f: Formulation, inputs: NDArray) -
     gw, gz = float(p.goal_wz[0]), float(p.goal_wz[1])
     put_block(m, x, "werr", np.abs(w - gw))
     wi, zi = np.asarray(p.w_ft, float), np.asarray(p.z_ft, float) + p.height_ft
-    piece = np.searchsorted(wi, w, side="right")        # 0 before, npt after, i + 1 on i
-    wbin = np.zeros((len(w), len(wi) + 1))
-    wbin[np.arange(len(w)), piece] = 1.0
-    put_block(m, x, "wBin", wbin)
+    if "wBin" in m.var_blocks:                           # as written: the piece's binary
+        piece = np.searchsorted(wi, w, side="right")    # 0 before, npt after, i + 1 on i
+        wbin = np.zeros((len(w), len(wi) + 1))
+        wbin[np.arange(len(w)), piece] = 1.0
+        put_block(m, x, "wBin", wbin)
+    else:                                                # fast: how far into each piece
+        col = m.indices("state")[:, 0]
+        knots, _ = reference_knots(p, float(m.lb[col].min()), float(m.ub[col].max()))
+        put_block(m, x, "wDelta", np.clip(w[:, None] - knots[None, :-1], 0.0, np.diff(knots)))
+        if "wInc" in m.var_blocks:
+            put_block(m, x, "wInc", (w[:, None] >= knots[None, 1:-1]).astype(float))
     ref = np.interp(w, wi, zi)                           # flat beyond the ends, as the rows
     put_block(m, x, "zplus", np.maximum(z - ref - p.margin_plus_ft, 0.0))
     put_block(m, x, "zminus", np.maximum(ref - z - p.margin_minus_ft, 0.0))
@@ -131,6 +141,62 @@ def _add_center(mb: ModelBuilder, p: Contour, z: NDArray, h: int) -> None:
     mb.rows("center-upper", np.stack([z, zdev], 1), [1.0, -1.0], -INF, ref)
     mb.rows("center-lower", np.stack([z, zdev], 1), [-1.0, -1.0], -INF, -ref)
     mb.minimize(zdev[1:], p.center_weight)
+
+
+def reference_knots(p: Contour, w_lo: float, w_hi: float) -> tuple[NDArray, NDArray]:
+    """Abscissae and heights of the reference r(w) (fitted terrain + h) over [w_lo, w_hi]:
+    the model's points, flat beyond the first and the last one, zero-length pieces dropped."""
+    wi, zi = np.asarray(p.w_ft, float), np.asarray(p.z_ft, float) + p.height_ft
+    knots = np.concatenate([[min(w_lo, wi[0])], wi, [max(w_hi, wi[-1])]])
+    heights = np.concatenate([[zi[0]], zi, [zi[-1]]])
+    keep = np.concatenate([[True], np.diff(knots) > 1e-9])
+    return knots[keep], heights[keep]
+
+
+def _add_segments_incremental(mb: ModelBuilder, p: Contour, w: NDArray, z: NDArray,
+                              zplus: NDArray, zminus: NDArray, h: int) -> None:
+    """Excess and shortage against r(w_t) by the incremental method (the fast build).
+
+    The reference is the same piecewise-linear function as in eqs. 3.36-3.46
+    (flat before the first point and after the last); instead of one location
+    binary per piece with big-M rows on z, w_t = w_0 + sum_i d[t, i] with
+    d[t, i] in [0, L_i], piece i + 1 started only once piece i is full
+    (wInc[t, i] = 1), and r(w_t) = r_0 + sum_i slope_i d[t, i] enters the excess
+    and shortage rows directly. The two model the same set of (w, z, zplus,
+    zminus), so the optimum is the thesis's; the LP relaxation of this one is
+    the tighter (the incremental method is locally ideal), which is what makes it
+    fast. Pieces a step cannot reach are fixed (full or empty) from the bounds.
+    """
+    lb, ub = mb.bounds()
+    knots, heights = reference_knots(p, float(lb[w].min()), float(ub[w].max()))
+    length = np.diff(knots)
+    slope = np.diff(heights) / length
+    n = len(length)
+    w_lo, w_hi = lb[w][:, None], ub[w][:, None]
+    d_lo = np.clip(w_lo - knots[None, :-1], 0.0, length[None, :])
+    d_hi = np.clip(w_hi - knots[None, :-1], 0.0, length[None, :])
+    d = mb.var("wDelta", (h + 1, n), d_lo, d_hi)
+    ones = np.ones((h + 1, 1))
+    mb.rows("w-pieces", np.concatenate([w[:, None], d], 1),
+            np.concatenate([ones, -np.ones((h + 1, n))], 1), knots[0], knots[0],
+            eq="3.40")                                       # eq. (3.40): one place on r(w)
+    if n > 1:
+        full_lo = (w_lo > knots[None, 1:-1] + 1e-9).astype(float)  # past the boundary: full
+        full_hi = (w_hi >= knots[None, 1:-1] - 1e-9).astype(float)  # short of it: empty
+        y = mb.var("wInc", (h + 1, n - 1), full_lo, full_hi, integer=True)
+        mb.rows("w-piece-full", np.stack([d[:, :-1], y], 2).reshape(-1, 2),
+                np.stack([np.ones((h + 1, n - 1)), -np.broadcast_to(length[:-1], (h + 1, n - 1))],
+                         2).reshape(-1, 2), 0.0)
+        mb.rows("w-piece-next", np.stack([d[:, 1:], y], 2).reshape(-1, 2),
+                np.stack([np.ones((h + 1, n - 1)), -np.broadcast_to(length[1:], (h + 1, n - 1))],
+                         2).reshape(-1, 2), -INF, 0.0)
+    # z - r(w) - zplus <= margin_plus and r(w) - z - zminus <= margin_minus
+    cols_p = np.concatenate([z[:, None], d, zplus[:, None]], 1)
+    coefs_p = np.concatenate([ones, -np.broadcast_to(slope, (h + 1, n)), -ones], 1)
+    mb.rows("excess", cols_p, coefs_p, -INF, p.margin_plus_ft + heights[0], eq="3.43")  # eq. (3.43)
+    cols_m = np.concatenate([z[:, None], d, zminus[:, None]], 1)
+    coefs_m = np.concatenate([-ones, np.broadcast_to(slope, (h + 1, n)), -ones], 1)
+    mb.rows("shortage", cols_m, coefs_m, -INF, p.margin_minus_ft - heights[0], eq="3.44")  # eq. (3.44)
 
 
 def _add_segments(mb: ModelBuilder, p: Contour, w: NDArray, z: NDArray, zplus: NDArray,

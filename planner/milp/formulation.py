@@ -367,8 +367,11 @@ PRIMAL_HEURISTICS = {"single_goal": False, "terrain_fit": False}
 # root propagation and conflict analysis (same recorded models, every solve optimal); the
 # single goal gains 3-6 % at most from the same (within the noise: not taken), and its
 # mode binaries need the root cuts (2x faster with them).
+# The fast contour build (the incremental reference, contour.py) without presolve: 0.91x
+# on Jacksboro's recorded contour problems.
 SCIP_SETTINGS = {"terrain_fit": ("separating/maxroundsroot = 0", "propagating/maxroundsroot = 0",
-                                 "conflict/enable = FALSE")}
+                                 "conflict/enable = FALSE"),
+                 "contour": ("presolving/maxrounds = 0",)}
 
 
 def primal_heuristics(name: str, s: Settings) -> bool:
@@ -416,6 +419,7 @@ def finish_build(b: Build, name: str, timebin: NDArray, vehicle: VehicleModel, s
     mb.offset += float(w.sum())
     mb.minimize(timebin, -w)
     scale = 1.0 / s.big_m if s.fast else 1.0
-    model = replace(scaled(mb, scale), primal_heuristics=primal_heuristics(name, s))
+    model = replace(scaled(mb, scale), primal_heuristics=primal_heuristics(name, s),
+                    scip_settings=scip_settings(name, s))
     return Formulation(name, model, scale, s.horizon, s.fast,
                        time.perf_counter() - b.t0, vehicle, np.asarray(state0, float), moded_steps)

@@ -112,6 +112,22 @@ def test_contour_fast_is_exact_from_outside_the_limits(over, vz_over, bound, see
     agree(build_contour(c, Settings(horizon=6)), build_contour(c, Settings(horizon=6, fast=False)))
 
 
+@PROPERTY
+@given(dz=st.floats(-60, 120), w0=st.floats(-40, 150), vw=st.floats(-10, 30),
+       seed=st.integers(0, 2**16))
+def test_contour_incremental_reference_is_exact_off_the_band_and_off_the_ends(dz, w0, vw, seed):
+    # the fast build locates the reference by the incremental method, the as-written one by
+    # eqs. 3.36-3.46: the same optimum from far above or below the band (slack in every
+    # step) and from before the first or beyond the last model point (the flat ends)
+    rng = np.random.default_rng(seed)
+    w = np.r_[0.0, np.cumsum(rng.uniform(10, 40, 4))]
+    z = np.cumsum(rng.uniform(-15, 15, len(w)))
+    x0 = np.array([w0, float(np.interp(w0, w, z)) + 20 + dz, vw, 0, 0, 0])
+    c = Contour(VEH2, x0, np.array([w[-1] * 0.8, z[-1] + 20]), w, z, 20, 2, 1,
+                margin_w_ft=1, margin_z_ft=2)
+    agree(build_contour(c, Settings(horizon=6)), build_contour(c, Settings(horizon=6, fast=False)))
+
+
 def reference_fit(w: np.ndarray, zi: np.ndarray, max_segments: int) -> float:
     """Exact terrain-fit optimum: every set of slope-change points, each an LP (scipy/HiGHS)."""
     n, dw = len(w), np.diff(w)

@@ -78,9 +78,15 @@ def test_a_violated_row_names_its_thesis_equation(f):
     eqs = set(m.row_eqs.values())
     expected = {"single_goal": {"2.1", "2.10", "2.12", "2.13", "2.17", "2.18", "2.24", "2.29", "2.32"},
                 "multi_waypoint": {"3.1", "3.4", "3.7", "3.8", "3.9", "3.10", "3.11", "3.13", "3.18"},
-                "contour": {"3.30", "3.31", "3.32", "3.33", "3.34", "3.36", "3.40", "3.41", "3.45"},
+                # the fast build's incremental reference: one place on r(w), excess, shortage
+                "contour": {"3.30", "3.31", "3.32", "3.33", "3.34", "3.40", "3.43", "3.44"},
                 "terrain_fit": {"3.22", "3.23", "3.24", "3.25", "3.26", "3.27"}}[f.name]
     assert expected <= eqs, expected - eqs
+    if f.name == "contour":         # as written: the thesis's location rows, every one
+        c = Contour(_vehicle(2), np.zeros(6), np.array([400.0, 120.0]), np.array([0.0, 200, 400]),
+                    np.array([0.0, 30, 20]), 100.0, 20.0, 20.0)
+        written = set(build_contour(c, Settings(horizon=6, fast=False)).model.row_eqs.values())
+        assert {f"3.{i}" for i in range(36, 47)} <= written
 
 
 def test_the_equation_table_is_generated_from_the_code_and_covers_the_thesis():
