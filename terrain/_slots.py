@@ -7,6 +7,26 @@ from numba import njit
 
 
 @njit(cache=True, nogil=True)
+def _slot(n: int, o: int, ids: np.ndarray, free: np.ndarray, near: np.ndarray, base: np.ndarray,
+          coarse: np.ndarray, step: np.ndarray, planar: np.ndarray, layer: np.ndarray,
+          refine: int, t_fine: np.ndarray, t_coarse: np.ndarray) -> tuple[int, float]:  # pragma: no cover
+    """(tail, time) of slot ``o`` of node ``n``; (-1, 0) when the slot is empty. The rules
+    of graph.py, written once for the matrix (:func:`fill_slots`) and the implicit search."""
+    b = base[n]
+    k = ids[b + step[o]]
+    if k >= 0:
+        return k, t_fine[o, near[k]]
+    if refine > 1 and coarse[n] and planar[o] != 0:
+        for q in range(1, refine):
+            if not (free[b + q * planar[o]] and free[b + layer[o] + q * planar[o]]):
+                return -1, 0.0
+        k = ids[b + layer[o] + refine * planar[o]]
+        if k >= 0:
+            return k, t_coarse[o, near[k]]
+    return -1, 0.0
+
+
+@njit(cache=True, nogil=True)
 def fill_slots(ids: np.ndarray, free: np.ndarray, near: np.ndarray, base: np.ndarray,
                coarse: np.ndarray, step: np.ndarray, planar: np.ndarray, layer: np.ndarray,
                refine: int, t_fine: np.ndarray, t_coarse: np.ndarray, indices: np.ndarray,
@@ -17,36 +37,110 @@ def fill_slots(ids: np.ndarray, free: np.ndarray, near: np.ndarray, base: np.nda
     index; ``step``, ``planar``, ``layer`` (26,) the flat stride of each slot,
     of its horizontal part and of its vertical part; ``t_fine``/``t_coarse``
     (26, 2) slot times by the tail's speed class ``near``. Returns the number
-    of non-empty slots. See graph.py for the rules.
+    of non-empty slots (an empty one is a self-loop of zero time). See graph.py.
     """
     m = base.shape[0]
     n_slots = step.shape[0]
     arcs = 0
     for n in range(m):
-        b = base[n]
         for o in range(n_slots):
-            k = ids[b + step[o]]
-            t = 0.0
-            if k >= 0:
-                t = t_fine[o, near[k]]
-            elif refine > 1 and coarse[n] and planar[o] != 0:
-                ok = True
-                for q in range(1, refine):
-                    if not (free[b + q * planar[o]] and free[b + layer[o] + q * planar[o]]):
-                        ok = False
-                        break
-                if ok:
-                    k = ids[b + layer[o] + refine * planar[o]]
-                    if k >= 0:
-                        t = t_coarse[o, near[k]]
+            k, t = _slot(n, o, ids, free, near, base, coarse, step, planar, layer, refine,
+                         t_fine, t_coarse)
             if k < 0:
-                k = n
-                t = 0.0
+                k, t = n, 0.0
             else:
                 arcs += 1
             indices[n * n_slots + o] = k
             data[n * n_slots + o] = t
     return arcs
+
+
+@njit(cache=True, nogil=True)
+def _sift_up(hk: np.ndarray, hn: np.ndarray, pos: np.ndarray, i: int) -> None:  # pragma: no cover
+    while i > 0:
+        parent = (i - 1) // 2
+        if hk[parent] <= hk[i]:
+            break
+        hk[parent], hk[i] = hk[i], hk[parent]
+        hn[parent], hn[i] = hn[i], hn[parent]
+        pos[hn[i]] = i
+        pos[hn[parent]] = parent
+        i = parent
+
+
+@njit(cache=True, nogil=True)
+def _pop(hk: np.ndarray, hn: np.ndarray, pos: np.ndarray, size: int) -> int:  # pragma: no cover
+    top = hn[0]
+    pos[top] = -2                                   # settled
+    size -= 1
+    if size > 0:
+        hk[0], hn[0] = hk[size], hn[size]
+        pos[hn[0]] = 0
+        i = 0
+        while True:
+            left, right, least = 2 * i + 1, 2 * i + 2, i
+            if left < size and hk[left] < hk[least]:
+                least = left
+            if right < size and hk[right] < hk[least]:
+                least = right
+            if least == i:
+                break
+            hk[least], hk[i] = hk[i], hk[least]
+            hn[least], hn[i] = hn[i], hn[least]
+            pos[hn[i]] = i
+            pos[hn[least]] = least
+            i = least
+    return top
+
+
+@njit(cache=True, nogil=True)
+def implicit_search(ids: np.ndarray, free: np.ndarray, near: np.ndarray, base: np.ndarray,
+                    coarse: np.ndarray, step: np.ndarray, planar: np.ndarray, layer: np.ndarray,
+                    refine: int, t_fine: np.ndarray, t_coarse: np.ndarray,
+                    goal_tails: np.ndarray, goal_times: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, int]:  # pragma: no cover - compiled
+    """What ``csgraph.dijkstra`` returns from the goal on the matrix :func:`fill_slots`
+    builds, without the matrix: (dist (M+1,), predecessors (M+1,), arcs scanned).
+
+    Node M is the goal; a node's arcs are generated when it is settled (binary heap
+    with decrease-key). Predecessors are -9999 where none (csgraph's convention).
+    Ties between equal times may pick another, equally short, predecessor.
+    """
+    m = base.shape[0]
+    n_slots = step.shape[0]
+    dist = np.full(m + 1, np.inf)
+    pred = np.full(m + 1, -9999, np.int32)
+    hk = np.empty(m + 1)
+    hn = np.empty(m + 1, np.int32)
+    pos = np.full(m + 1, -1, np.int32)              # -1 unseen, -2 settled, else heap slot
+    hk[0], hn[0], pos[m], size = 0.0, m, 0, 1
+    dist[m] = 0.0
+    arcs = 0
+    while size > 0:
+        n = _pop(hk, hn, pos, size)
+        size -= 1
+        dn = dist[n]
+        count = len(goal_tails) if n == m else n_slots
+        for o in range(count):
+            if n == m:
+                k, t = goal_tails[o], goal_times[o]
+            else:
+                k, t = _slot(n, o, ids, free, near, base, coarse, step, planar, layer, refine,
+                             t_fine, t_coarse)
+                if k < 0:
+                    continue
+            arcs += 1
+            if pos[k] == -2 or dn + t >= dist[k]:
+                continue
+            dist[k] = dn + t
+            pred[k] = n
+            if pos[k] == -1:
+                hk[size], hn[size], pos[k] = dist[k], k, size
+                size += 1
+            else:
+                hk[pos[k]] = dist[k]
+            _sift_up(hk, hn, pos, pos[k])
+    return dist, pred, arcs
 
 
 def fill_slots_numpy(ids: np.ndarray, free: np.ndarray, near: np.ndarray, base: np.ndarray,

@@ -25,7 +25,8 @@ from scipy.spatial import cKDTree
 
 from ..missions.errors import GoalBlockedError, GoalUnreachableError, TerrainCoverageError
 from ..missions.params import CtgParams
-from .graph import arc_time_s, build_graph
+from . import graph as graph_module
+from .graph import arc_time_s, build_graph, implicit_search
 from .lattice import Decomposition, decompose_on_ground, horizontal_window, layer_altitudes
 from .obstacles import Environment, as_points
 
@@ -41,8 +42,10 @@ class CtgMap:
     ``next_node`` (M,) the next node on the way (M means the goal itself, -1
     unreachable), ``graph`` the (M+1, M+1) transposed arc-time matrix whose last
     row and column are the goal (empty arc slots are zero-time self-loops), ``n_arcs`` its number of real arcs.
-    ``graph`` is None in a map kept for flight (:meth:`without_graph`): the queries
-    read the search's results only.
+    ``graph`` is None in a map kept for flight (:meth:`without_graph`) and in one of
+    ``graph.IMPLICIT_MIN_NODES`` nodes or more (searched without the matrix, its
+    ``n_arcs`` then the arcs of the nodes that reach the goal): the queries read
+    the search's results only.
     """
 
     decomposition: Decomposition
@@ -245,9 +248,13 @@ def solve(dec: Decomposition, env: Environment, goal: NDArray, params: CtgParams
             "by obstacles or too close to the ground for the node clearance")
     t_goal = arc_time_s(xyz[links], np.repeat(goal[None], len(links), 0), speed[links],
                         params.climb_speed_fps)
-    graph, n_arcs = build_graph(dec, idx, params.slow_speed_fps, params.fast_speed_fps,
-                                params.climb_speed_fps, links, t_goal)
-    dist, pred = csgraph.dijkstra(graph, directed=True, indices=m, return_predecessors=True)
+    speeds = (params.slow_speed_fps, params.fast_speed_fps, params.climb_speed_fps)
+    graph: sp.csr_array | None = None
+    if m >= graph_module.IMPLICIT_MIN_NODES:
+        dist, pred, n_arcs = implicit_search(dec, idx, *speeds, links, t_goal)
+    else:
+        graph, n_arcs = build_graph(dec, idx, *speeds, links, t_goal)
+        dist, pred = csgraph.dijkstra(graph, directed=True, indices=m, return_predecessors=True)
     nxt = np.where(pred[:m] < 0, -1, pred[:m])
     return CtgMap(dec, env, params, goal, idx, xyz, speed, dist[:m], nxt, graph, n_arcs, radius)
 

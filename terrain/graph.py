@@ -30,6 +30,7 @@ loop (same arrays), as loading the kernel costs more than they take.
 from __future__ import annotations
 
 import itertools
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sp
@@ -42,6 +43,9 @@ N_SLOTS = len(OFFSETS)
 # below this many nodes the numpy slot loop beats loading the compiled one (numba's import
 # and disk cache, about a second per process): tests/bench/speed.py
 NUMPY_MAX_NODES = 200_000
+# from this many nodes on the search generates the arcs as it goes instead of building the
+# matrix (26 slots x 12 bytes a node): a 20,000 ft window of 3.2 M nodes needs 1.0 GB less
+IMPLICIT_MIN_NODES = 1_000_000
 
 
 def arc_time_s(pa: NDArray, pb: NDArray, speed_fps: NDArray, climb_fps: float) -> NDArray:
@@ -74,6 +78,23 @@ def node_ids(active: NDArray) -> NDArray:
     return ids
 
 
+def slot_inputs(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: float,
+                climb_fps: float) -> tuple[Any, ...]:
+    """The arguments the slot rules read (``_slots._slot``): padded lattice, strides, times."""
+    r = dec.window.refine
+    pad = ((1, 1), (r, r), (r, r))
+    ids = np.pad(node_ids(dec.active), pad, constant_values=-1)
+    free = np.pad(dec.free, pad, constant_values=False)
+    strides = np.array([ids.shape[1] * ids.shape[2], ids.shape[2], 1])
+    base = (idx + np.array([1, r, r])) @ strides
+    coarse = (idx[:, 1] % r == 0) & (idx[:, 2] % r == 0)
+    speeds = np.array([fast_fps, slow_fps])
+    return (ids.ravel(), free.ravel(), dec.near[dec.active].astype(np.int8), base, coarse,
+            OFFSETS @ strides, OFFSETS[:, 1] * strides[1] + OFFSETS[:, 2], OFFSETS[:, 0] * strides[0],
+            r, slot_times(dec, dec.window.fine_ft, speeds, climb_fps),
+            slot_times(dec, dec.window.coarse_ft, speeds, climb_fps))
+
+
 def build_graph(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: float,
                 climb_fps: float, goal_tails: NDArray, goal_times: NDArray
                 ) -> tuple[sp.csr_array, int]:
@@ -83,28 +104,18 @@ def build_graph(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: flo
     lists ``goal_tails`` with ``goal_times``. Returns the matrix and the number
     of real (non-empty) arcs.
     """
-    r, m = dec.window.refine, len(idx)
+    m = len(idx)
     if m <= NUMPY_MAX_NODES:
         from ._slots import fill_slots_numpy as fill_slots
     else:
         from ._slots import fill_slots
-    pad = ((1, 1), (r, r), (r, r))
-    ids = np.pad(node_ids(dec.active), pad, constant_values=-1)
-    free = np.pad(dec.free, pad, constant_values=False)
-    strides = np.array([ids.shape[1] * ids.shape[2], ids.shape[2], 1])
-    base = (idx + np.array([1, r, r])) @ strides
-    coarse = (idx[:, 1] % r == 0) & (idx[:, 2] % r == 0)
-    speeds = np.array([fast_fps, slow_fps])
     n_goal = len(goal_tails)
     if m * N_SLOTS + n_goal >= 2**31:
         raise ValueError("CTG graph too large for 32-bit sparse indices")
     indices = np.empty(m * N_SLOTS + n_goal, np.int32)
     data = np.empty(m * N_SLOTS + n_goal, np.float64)
-    n_arcs = fill_slots(ids.ravel(), free.ravel(), dec.near[dec.active].astype(np.int8), base,
-                        coarse, OFFSETS @ strides, OFFSETS[:, 1] * strides[1] + OFFSETS[:, 2],
-                        OFFSETS[:, 0] * strides[0], r,
-                        slot_times(dec, dec.window.fine_ft, speeds, climb_fps),
-                        slot_times(dec, dec.window.coarse_ft, speeds, climb_fps), indices, data)
+    args: tuple[Any, ...] = (*slot_inputs(dec, idx, slow_fps, fast_fps, climb_fps), indices, data)
+    n_arcs = fill_slots(*args)
     indices[m * N_SLOTS:] = goal_tails
     data[m * N_SLOTS:] = goal_times
     indptr = np.empty(m + 2, np.int32)      # int32 like indices: scipy then copies nothing
@@ -112,3 +123,16 @@ def build_graph(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: flo
     indptr[m + 1] = m * N_SLOTS + n_goal
     graph = sp.csr_array((data, indices, indptr), shape=(m + 1, m + 1), copy=False)
     return graph, n_arcs + n_goal
+
+
+def implicit_search(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: float,
+                    climb_fps: float, goal_tails: NDArray, goal_times: NDArray
+                    ) -> tuple[NDArray, NDArray, int]:
+    """(dist, predecessors, arcs) of the search from the goal on the graph
+    :func:`build_graph` would build, generated arc by arc as nodes settle: no matrix
+    (about 300 bytes a node for large windows), for windows of IMPLICIT_MIN_NODES or more."""
+    from ._slots import implicit_search as search
+
+    args: tuple[Any, ...] = (*slot_inputs(dec, idx, slow_fps, fast_fps, climb_fps),
+                             np.asarray(goal_tails, np.int64), np.asarray(goal_times, np.float64))
+    return search(*args)

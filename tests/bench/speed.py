@@ -116,6 +116,8 @@ _CTG_CHILD = """
 import json, sys, time
 sys.path.insert(0, {here!r})
 from run import square_window
+from ctgplan.terrain import graph
+graph.IMPLICIT_MIN_NODES = {implicit!r}
 from ctgplan.terrain.ctg import build_ctg_map
 from ctgplan.terrain.dem import FlatTerrain
 from ctgplan.terrain.obstacles import Environment
@@ -126,10 +128,34 @@ print(json.dumps({{"wall_s": time.perf_counter() - t0, "nodes": m.n_nodes, "arcs
 """
 
 
+def ctg_child(side_ft: float, layers: int, implicit: int) -> tuple[dict, float]:
+    """One map in a fresh process: (its figures, peak RSS MB)."""
+    code = _CTG_CHILD.format(here=str(HERE), side=side_ft, layers=layers, implicit=implicit)
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
+    stdout = proc.stdout.read() if proc.stdout else ""
+    _, _, usage = os.wait4(proc.pid, 0)
+    return json.loads(stdout.strip().splitlines()[-1]), usage.ru_maxrss / 1024.0
+
+
+def bench_ctg_search(repeat: int, side_ft: float = 20000.0, layers: int = 20) -> dict:
+    """The 20,000 ft window searched with the arc matrix (csgraph) and without (implicit), A/B."""
+    out: dict = {"matrix": {"wall": [], "peak": []}, "implicit": {"wall": [], "peak": []}}
+    for _ in range(repeat):
+        for key, limit in (("matrix", 10**12), ("implicit", 0)):
+            info, peak = ctg_child(side_ft, layers, limit)
+            out[key]["wall"].append(info["wall_s"])
+            out[key]["peak"].append(peak)
+    res = {k: {"map_wall_s": spread(v["wall"]), "peak_rss_mb": spread(v["peak"])} for k, v in out.items()}
+    for k, v in res.items():
+        print(f"CTG search {k}: {v['map_wall_s']['min']:.2f} s, peak {v['peak_rss_mb']['min']:.0f} MB",
+              flush=True)
+    return res
+
+
 def bench_ctg_window(repeat: int, side_ft: float = 20000.0, layers: int = 20) -> dict:
     walls, peaks, info = [], [], {}
     for _ in range(repeat):
-        code = _CTG_CHILD.format(here=str(HERE), side=side_ft, layers=layers)
+        code = _CTG_CHILD.format(here=str(HERE), side=side_ft, layers=layers, implicit=1_000_000)
         t0 = time.perf_counter()
         proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
         stdout = proc.stdout.read() if proc.stdout else ""
@@ -254,6 +280,8 @@ def main(argv: list[str] | None = None) -> int:
     if "levers" in args.only:
         result["levers"] = {**bench_recorded_levers(args.quick),
                             "slot_loop_first_map": bench_slot_loops(args.repeat)}
+        if not args.quick:
+            result["levers"]["ctg_search_20000ft"] = bench_ctg_search(args.repeat)
     args.out.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(result, indent=2) + "\n")
     print(f"wrote {path}")

@@ -196,3 +196,33 @@ def test_numpy_and_compiled_slot_loops_build_the_same_graph(refine, monkeypatch)
     for name in ("indptr", "indices", "data"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     np.testing.assert_array_equal(maps[10**9].cost_s, maps[0].cost_s)
+
+
+@pytest.mark.parametrize("refine", [1, 2])
+def test_the_implicit_search_finds_the_matrix_searchs_times_and_optimal_successors(refine, monkeypatch):
+    # large windows are searched without the arc matrix (arcs generated as nodes settle):
+    # the same time to the goal at every node, and every successor on a shortest path
+    # (ties may pick another of equal time); checked on the matrix of the other path
+    from ctgplan.terrain import graph as graph_module
+
+    env = Environment(FLAT, (Building("W", 500, 500, 40, 600, 300, 20), Building("L", 250, 250, 30, 80, 80, 0)),
+                      (NoFlyZone("Z", 200, 800, 80),))
+    maps = {}
+    for limit in (10**9, 0):
+        monkeypatch.setattr(graph_module, "IMPLICIT_MIN_NODES", limit)
+        maps[limit] = build_ctg_map(env, [0, 500, 50], [1000, 500, 50], params(margin=300, refine=refine))
+    matrix, implicit = maps[10**9], maps[0]
+    assert implicit.graph is None and implicit.n_nodes == matrix.n_nodes > 1000
+    np.testing.assert_allclose(implicit.cost_s, matrix.cost_s, rtol=0, atol=1e-9)
+    k = np.flatnonzero(implicit.next_node >= 0)
+    assert np.array_equal(k, np.flatnonzero(matrix.next_node >= 0))
+    nxt = implicit.next_node[k]
+    t = np.asarray(matrix.graph[nxt, k]).ravel()
+    cost = np.append(matrix.cost_s, 0.0)
+    np.testing.assert_allclose(cost[k], cost[nxt] + t, atol=1e-9)
+    assert (nxt != k).all()
+    # its arc count: the arcs of the rows it settled (the nodes that reach the goal, and the goal)
+    g = matrix.graph
+    rows = np.repeat(np.arange(g.shape[0]), np.diff(g.indptr))
+    settled = np.append(np.isfinite(matrix.cost_s), True)
+    assert implicit.n_arcs == int(((g.indices != rows) & settled[rows]).sum())
