@@ -4,7 +4,8 @@ A map is keyed by its waypoint, the waypoint's position, the environment kind
 and the CTG parameters, so a moved waypoint or new parameters give a new map.
 An obstacle that appears or disappears drops only the maps whose window it
 touches: "the CTG map is recomputed only when the environment of the current
-window changed" (thesis: compare the lists and decide).
+window changed" (thesis: compare the lists and decide). A leg flown gives its
+map back (:meth:`CtgCache.retire`): nothing queries it again.
 """
 
 from __future__ import annotations
