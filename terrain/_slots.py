@@ -1,4 +1,5 @@
-"""The arc-slot kernel of ``graph.py``, compiled with numba (cached on disk)."""
+"""The arc-slot kernels of ``graph.py``: the matrix fill and the matrix-free search (numba,
+cached on disk), and the numpy fill for small windows."""
 
 from __future__ import annotations
 

@@ -28,9 +28,9 @@ from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
 from .blocks import BigM, add_arrival, add_indicator_rows, add_stay
-from .formulation import Formulation, Settings, add_vehicle, finish_build, input_bound, start_build
+from .formulation import Formulation, Settings, add_vehicle, finish_build, start_build
 from .lp import INF, ModelBuilder
-from .single_goal import fill_vehicle_aux, put_block, simulate_hint
+from .single_goal import arrival_bins, complete_vehicle, put_block
 
 
 @dataclass(frozen=True)
@@ -88,17 +88,8 @@ def complete_contour(p: Contour, s: Settings, f: Formulation, inputs: NDArray) -
     """A full, feasible assignment of ``f``'s variables for the given (w, z) inputs (a warm
     start): the states simulated, the piece each step lies over, excess and shortage
     against it, the arrival binaries; as ``complete_single_goal`` for the single goal."""
-    veh, m = p.vehicle, f.model
-    x = np.zeros(m.n_vars)
-    u = np.asarray(inputs, float)
-    if s.derived_big_m:
-        u = np.clip(u, -input_bound(veh, p.state0), input_bound(veh, p.state0))
-    states, hov, u = simulate_hint(veh, p.state0, u, s)
-    put_block(m, x, "state", states)
-    put_block(m, x, "input", u)
-    put_block(m, x, "uabs", np.abs(u))
-    vmax = veh.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
-    fill_vehicle_aux(veh, s, f, x, states, hov, vmax)
+    m = f.model
+    x, states, _ = complete_vehicle(p.vehicle, s, f, p.state0, inputs, p.max_speed_h_fps)
     w, z = states[:, 0], states[:, 1]
     gw, gz = float(p.goal_wz[0]), float(p.goal_wz[1])
     put_block(m, x, "werr", np.abs(w - gw))
@@ -118,25 +109,22 @@ def complete_contour(p: Contour, s: Settings, f: Formulation, inputs: NDArray) -
     put_block(m, x, "zplus", np.maximum(z - ref - p.margin_plus_ft, 0.0))
     put_block(m, x, "zminus", np.maximum(ref - z - p.margin_minus_ft, 0.0))
     if "zdev" in m.var_blocks:
-        w_pred = np.clip(p.state0[0] + max(float(p.state0[2]), 0.0) * veh.dt_s
-                         * np.arange(len(w)), None, gw)
-        put_block(m, x, "zdev", np.abs(z - (np.interp(w_pred, p.w_ft, p.z_ft) + p.height_ft)))
+        put_block(m, x, "zdev", np.abs(z - center_reference(p, len(w) - 1)))
     at = (np.abs(w - gw) <= p.margin_w_ft + 1e-6) & (np.abs(z - gz) <= p.margin_z_ft + 1e-6)
-    tb = np.zeros(len(at))
-    if p.stay:
-        tb[np.flip(np.logical_and.accumulate(np.flip(at)))] = 1.0
-    elif at.any():
-        tb[int(np.argmax(at))] = 1.0
-    put_block(m, x, "TimeBin", tb)
+    put_block(m, x, "TimeBin", arrival_bins(at, p.stay))
     return x
+
+
+def center_reference(p: Contour, h: int) -> NDArray:
+    """(h + 1,) the commanded height r(w_t) at the distance the start speed reaches."""
+    w_pred = np.clip(float(p.state0[0]) + max(float(p.state0[2]), 0.0) * p.vehicle.dt_s
+                     * np.arange(h + 1), None, float(p.goal_wz[0]))
+    return np.interp(w_pred, p.w_ft, p.z_ft) + p.height_ft
 
 
 def _add_center(mb: ModelBuilder, p: Contour, z: NDArray, h: int) -> None:
     """zdev[t] >= |z[t] - r(w_t)|, w_t at the start speed, with weight center_weight."""
-    w0, vw0 = float(p.state0[0]), float(p.state0[2])
-    dt = p.vehicle.dt_s
-    w_pred = np.clip(w0 + max(vw0, 0.0) * dt * np.arange(h + 1), None, float(p.goal_wz[0]))
-    ref = np.interp(w_pred, p.w_ft, p.z_ft) + p.height_ft
+    ref = center_reference(p, h)
     zdev = mb.var("zdev", h + 1, 0.0)
     mb.rows("center-upper", np.stack([z, zdev], 1), [1.0, -1.0], -INF, ref)
     mb.rows("center-lower", np.stack([z, zdev], 1), [-1.0, -1.0], -INF, -ref)

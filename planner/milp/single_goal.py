@@ -112,19 +112,10 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     The states are simulated from ``p.state0`` in the modes the MILP would
     choose; every auxiliary variable takes the value the constraints imply.
     """
-    veh, m = p.vehicle, f.model
-    x = np.zeros(m.n_vars)
-    u = np.asarray(inputs, float)
-    if s.derived_big_m:
-        u = np.clip(u, -input_bound(veh, p.state0), input_bound(veh, p.state0))
-    states, hov, u = simulate_hint(veh, p.state0, u, s)
-    put_block(m, x, "state", states)
-    put_block(m, x, "input", u)
-    put_block(m, x, "uabs", np.abs(u))
+    m = f.model
+    x, states, u = complete_vehicle(p.vehicle, s, f, p.state0, inputs, p.max_speed_h_fps)
     if "durate" in m.var_blocks and p.prev_input is not None:
         put_block(m, x, "durate", np.abs(np.diff(np.vstack([p.prev_input, u]), axis=0)))
-    vmax = veh.max_speed_h_fps if p.max_speed_h_fps is None else p.max_speed_h_fps
-    fill_vehicle_aux(veh, s, f, x, states, hov, vmax)
     c = s.polygon_sides
     d_h = np.maximum(polygon_norm(p.goal_ft[0] - states[:, 0], p.goal_ft[1] - states[:, 1], c), 0)
     d_z = np.abs(p.goal_ft[2] - states[:, 2])
@@ -135,14 +126,38 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     # within the solvers' feasibility tolerance: the re-simulated states of a plan that
     # arrives may sit 1e-7 ft off the goal
     at = (d_h <= p.margin_h_ft + 1e-6) & (d_z <= p.margin_z_ft + 1e-6)
+    put_block(m, x, "TimeBin", arrival_bins(at, p.stay))
+    return x
+
+
+def complete_vehicle(veh: VehicleModel, s: Settings, f: Formulation, state0: NDArray,
+                     inputs: NDArray, max_speed_h_fps: float | None
+                     ) -> tuple[NDArray, NDArray, NDArray]:
+    """The part of a warm start every formulation shares: (assignment with the vehicle's
+    blocks filled, states, inputs as simulated), the inputs cut to what the model allows."""
+    m = f.model
+    x = np.zeros(m.n_vars)
+    u = np.asarray(inputs, float)
+    if s.derived_big_m:
+        u = np.clip(u, -input_bound(veh, state0), input_bound(veh, state0))
+    states, hov, u = simulate_hint(veh, state0, u, s)
+    put_block(m, x, "state", states)
+    put_block(m, x, "input", u)
+    put_block(m, x, "uabs", np.abs(u))
+    vmax = veh.max_speed_h_fps if max_speed_h_fps is None else max_speed_h_fps
+    fill_vehicle_aux(veh, s, f, x, states, hov, vmax)
+    return x, states, u
+
+
+def arrival_bins(at: NDArray, stay: bool) -> NDArray:
+    """TimeBin for the steps ``at`` the goal: the first one, or with ``stay`` every step
+    from which the plan stays there to the end (eq. 1.19)."""
     tb = np.zeros(len(at))
-    if p.stay:
-        stays = np.flip(np.logical_and.accumulate(np.flip(at)))
-        tb[stays] = 1.0
+    if stay:
+        tb[np.flip(np.logical_and.accumulate(np.flip(at)))] = 1.0
     elif at.any():
         tb[int(np.argmax(at))] = 1.0
-    put_block(m, x, "TimeBin", tb)
-    return x
+    return tb
 
 
 def fill_vehicle_aux(veh: VehicleModel, s: Settings, f: Formulation, x: NDArray,
