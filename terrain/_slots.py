@@ -57,15 +57,21 @@ def fill_slots(ids: np.ndarray, free: np.ndarray, near: np.ndarray, base: np.nda
 
 
 @njit(cache=True, nogil=True)
+def _swap(hk: np.ndarray, hn: np.ndarray, pos: np.ndarray, i: int, j: int) -> None:  # pragma: no cover
+    """Exchange heap slots i and j, keeping each node's slot in ``pos``."""
+    hk[i], hk[j] = hk[j], hk[i]
+    hn[i], hn[j] = hn[j], hn[i]
+    pos[hn[i]] = i
+    pos[hn[j]] = j
+
+
+@njit(cache=True, nogil=True)
 def _sift_up(hk: np.ndarray, hn: np.ndarray, pos: np.ndarray, i: int) -> None:  # pragma: no cover
     while i > 0:
         parent = (i - 1) // 2
         if hk[parent] <= hk[i]:
             break
-        hk[parent], hk[i] = hk[i], hk[parent]
-        hn[parent], hn[i] = hn[i], hn[parent]
-        pos[hn[i]] = i
-        pos[hn[parent]] = parent
+        _swap(hk, hn, pos, parent, i)
         i = parent
 
 
@@ -86,10 +92,7 @@ def _pop(hk: np.ndarray, hn: np.ndarray, pos: np.ndarray, size: int) -> int:  # 
                 least = right
             if least == i:
                 break
-            hk[least], hk[i] = hk[i], hk[least]
-            hn[least], hn[i] = hn[i], hn[least]
-            pos[hn[i]] = i
-            pos[hn[least]] = least
+            _swap(hk, hn, pos, least, i)
             i = least
     return top
 

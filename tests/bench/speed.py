@@ -153,18 +153,12 @@ def bench_ctg_search(repeat: int, side_ft: float = 20000.0, layers: int = 20) ->
 
 
 def bench_ctg_window(repeat: int, side_ft: float = 20000.0, layers: int = 20) -> dict:
+    """The map with the default search (matrix-free from 1 M nodes), in fresh processes."""
     walls, peaks, info = [], [], {}
     for _ in range(repeat):
-        code = _CTG_CHILD.format(here=str(HERE), side=side_ft, layers=layers, implicit=1_000_000)
-        t0 = time.perf_counter()
-        proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-        stdout = proc.stdout.read() if proc.stdout else ""
-        _, _, usage = os.wait4(proc.pid, 0)
-        total = time.perf_counter() - t0
-        info = json.loads(stdout.strip().splitlines()[-1])
+        info, peak = ctg_child(side_ft, layers, 1_000_000)
         walls.append(info["wall_s"])
-        peaks.append(usage.ru_maxrss / 1024.0)
-        info["process_wall_s"] = total
+        peaks.append(peak)
     out = {"side_ft": side_ft, "layers": layers, "spacing_ft": 50.0, "nodes": info["nodes"],
            "arcs": info["arcs"], "map_wall_s": spread(walls), "peak_rss_mb": spread(peaks),
            "target_s": 3.0, "target_mb": 1024.0,

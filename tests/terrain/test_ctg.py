@@ -179,18 +179,24 @@ def test_no_arc_enters_an_obstacle_and_costs_obey_bellman_and_the_speed_bound(bu
     assert (ctg.cost_s[finite] >= dz / p.climb_speed_fps - 1e-9).all()
 
 
-@pytest.mark.parametrize("refine", [1, 2, 3])
-def test_numpy_and_compiled_slot_loops_build_the_same_graph(refine, monkeypatch):
-    # small windows take the numpy loop, large ones the numba kernel: same arrays, bit for bit
+def _both_ways(monkeypatch, threshold: str, refine: int) -> dict:
+    """The same map with the graph module's ``threshold`` at 10**9 and at 0 (both code paths),
+    over a window with a building to fly over, one to go round and a no-fly zone."""
     from ctgplan.terrain import graph as graph_module
 
     env = Environment(FLAT, (Building("W", 500, 500, 40, 600, 300, 20), Building("L", 250, 250, 30, 80, 80, 0)),
                       (NoFlyZone("Z", 200, 800, 80),))
     maps = {}
     for limit in (10**9, 0):
-        monkeypatch.setattr(graph_module, "NUMPY_MAX_NODES", limit)
-        maps[limit] = build_ctg_map(env, [0, 500, 50], [1000, 500, 50],
-                                    params(margin=300, refine=refine))
+        monkeypatch.setattr(graph_module, threshold, limit)
+        maps[limit] = build_ctg_map(env, [0, 500, 50], [1000, 500, 50], params(margin=300, refine=refine))
+    return maps
+
+
+@pytest.mark.parametrize("refine", [1, 2, 3])
+def test_numpy_and_compiled_slot_loops_build_the_same_graph(refine, monkeypatch):
+    # small windows take the numpy loop, large ones the numba kernel: same arrays, bit for bit
+    maps = _both_ways(monkeypatch, "NUMPY_MAX_NODES", refine)
     a, b = maps[10**9].graph, maps[0].graph
     assert a.nnz == b.nnz and maps[0].n_nodes > 1000
     for name in ("indptr", "indices", "data"):
@@ -203,14 +209,7 @@ def test_the_implicit_search_finds_the_matrix_searchs_times_and_optimal_successo
     # large windows are searched without the arc matrix (arcs generated as nodes settle):
     # the same time to the goal at every node, and every successor on a shortest path
     # (ties may pick another of equal time); checked on the matrix of the other path
-    from ctgplan.terrain import graph as graph_module
-
-    env = Environment(FLAT, (Building("W", 500, 500, 40, 600, 300, 20), Building("L", 250, 250, 30, 80, 80, 0)),
-                      (NoFlyZone("Z", 200, 800, 80),))
-    maps = {}
-    for limit in (10**9, 0):
-        monkeypatch.setattr(graph_module, "IMPLICIT_MIN_NODES", limit)
-        maps[limit] = build_ctg_map(env, [0, 500, 50], [1000, 500, 50], params(margin=300, refine=refine))
+    maps = _both_ways(monkeypatch, "IMPLICIT_MIN_NODES", refine)
     matrix, implicit = maps[10**9], maps[0]
     assert implicit.graph is None and implicit.n_nodes == matrix.n_nodes > 1000
     np.testing.assert_allclose(implicit.cost_s, matrix.cost_s, rtol=0, atol=1e-9)
