@@ -14,7 +14,7 @@ from collections.abc import Mapping
 from types import MappingProxyType
 from typing import Annotated, Any, Literal
 
-from pydantic import ConfigDict, Field, TypeAdapter, ValidationError
+from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError
 from pydantic.dataclasses import dataclass
 
 from .geodesy import FT_PER_M
@@ -209,6 +209,11 @@ class LandingParams:
     fast_climb_back_fps: Fps = 3.0
 
 
+def _corridor_kind(value: Any) -> Any:
+    """``guidance.sight_corridor``'s booleans (its first form): true is ``line``."""
+    return {True: "line", False: "off"}.get(value, value) if isinstance(value, bool) else value
+
+
 @dataclass(frozen=True, config=_CONFIG)
 class GuidanceParams:
     """The mission sequencer and the local waypoint (thesis §2.4.1, §4.3.2).
@@ -239,20 +244,27 @@ class GuidanceParams:
     contour_margin_use: the share of the band's margin the speed bound lets a
         climb or descent spend (1: ride to the band's edge; less keeps room for
         the lag and the crests between terrain samples).
-    local_goal: how CTG legs choose the MILP's goal: ``disc`` (the thesis,
-        §2.4.1: where the CTG route leaves the largest obstacle-free disc around
-        the vehicle, speed from the table) or ``sight`` (the farthest point of the
-        route within the horizon's reach whose straight way is clear, speed
-        bounded by stopping there at ``sight_brake_accel_fps2`` after the
-        command lag). ``sight`` flies calm-air urban legs 20-30 % faster but
-        ignores disturbances the MILP cannot see: with wind it hit a building.
+    local_goal: how CTG legs choose the MILP's goal: ``sight`` (the default, beyond
+        the thesis: the farthest point of the route within the horizon's reach
+        whose straight way is clear, speed bounded by stopping at
+        ``sight_brake_accel_fps2`` after the command lag, the plan kept in the
+        free region of ``sight_corridor``), ``disc`` (the thesis, §2.4.1: where
+        the CTG route leaves the largest obstacle-free disc around the vehicle,
+        speed from the table; 1.2-1.7x slower on the urban examples) or ``auto``:
+        ``sight`` while the one-step prediction error (the larger of ft and ft/s,
+        a peak decaying by 0.8 per step) stays at most ``sight_max_error``, the
+        free disc otherwise (wind, a lag mismatch).
     sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach).
-    sight_corridor: with ``sight``, keep the plan inside the free rectangle around
-        the sight line (its half-width the line's distance to the nearest obstacle
-        less the CTG clearance; soft, priced as a speed excess).
-        ``auto``: ``sight`` while the one-step prediction error (the larger of
-        ft and ft/s, a peak decaying by 0.8 per step) stays at most
-        ``sight_max_error``, the free disc otherwise (wind, a lag mismatch).
+    sight_straight_tolerance_ft: ``sight`` stops not at its goal but where the route
+        past it leaves the sight line's extension by more than this (0: at the
+        goal); a route that only changes height there needs no stop.
+    sight_corridor: where ``sight`` keeps the plan (soft, priced as a speed excess):
+        ``region`` (default): the convex free polygon around the sight line (a
+        half-plane per nearby obstacle, the CTG clearance kept;
+        ``planner.free_region``); ``line`` (``true``): the free band around the
+        line (its half-width the line's distance to the nearest obstacle less
+        the clearance); ``off`` (``false``): nowhere (in wind ``sight`` alone hit
+        a building).
     max_consecutive_failures: abort after this many failed solves in a row.
     planner: what flies the urban legs (types 1, 6): ``ctg`` (the thesis: the local
         waypoint on the global cost-to-go map), or the alternatives the thesis
@@ -288,10 +300,12 @@ class GuidanceParams:
     contour_min_speed_fps: Fps = 10.0
     contour_center_weight: Weight = 1.0
     contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
-    local_goal: Literal["disc", "sight", "auto"] = "disc"
+    local_goal: Literal["disc", "sight", "auto"] = "sight"
     sight_brake_accel_fps2: Fps2 = 6.0
     sight_max_error: Annotated[float, Field(ge=0, le=1_000.0)] = 0.5
-    sight_corridor: bool = False
+    sight_straight_tolerance_ft: Annotated[float, Field(ge=0, le=1_000.0)] = 25.0
+    sight_corridor: Annotated[Literal["off", "line", "region"],
+                              BeforeValidator(_corridor_kind)] = "region"
     max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
     hover_input_rate_weight: Weight = 1.0
     planner: Literal["ctg", "obstacle-milp", "visibility"] = "ctg"

@@ -87,13 +87,16 @@ def along(path: NDArray, s_ft: NDArray) -> NDArray:
 def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_ft: float,
                      speed_limit: Callable[[float], float], clearance_ft: float,
                      terrain_clearance_ft: float, brake_accel_fps2: float, lag_s: float = 0.0,
-                     step_ft: float = 25.0) -> LocalGoal | None:
+                     step_ft: float = 25.0, straight_tolerance_ft: float = 0.0) -> LocalGoal | None:
     """The farthest point of the CTG route (within reach) seen from the vehicle with clearance.
 
     Along the route, every ``step_ft``, up to the first point whose straight way
     from the vehicle is blocked; the speed bound is the table at that distance,
     capped by the speed from which the vehicle can stop there (the route may
-    turn beyond it).
+    turn beyond it) or, with ``straight_tolerance_ft`` > 0, where the route past
+    it first leaves the sight line's extension by more than that
+    (:func:`straight_beyond_ft`: a route that only changes height there, as at a
+    layer change of the CTG map, needs no stop).
     """
     p = np.asarray(position_ft, float)
     path = ctg.path_to_goal(p)
@@ -108,9 +111,33 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     goal = pts[max(k - 1, 0)]
     final = k == len(pts) and s[-1] >= total
     dist = float(np.linalg.norm(goal - p))
-    bound = min(speed_limit(dist), stopping_speed_fps(dist, brake_accel_fps2, lag_s)) \
+    run_on = straight_beyond_ft(path, p, goal, float(s[max(k - 1, 0)]), straight_tolerance_ft) \
+        if straight_tolerance_ft > 0 else 0.0
+    bound = min(speed_limit(dist), stopping_speed_fps(dist + run_on, brake_accel_fps2, lag_s)) \
         if not final else speed_limit(dist)
     return LocalGoal(goal, bound, dist, np.nan, final, total)     # final: goal is path[-1]
+
+
+def straight_beyond_ft(path: NDArray, p: NDArray, goal: NDArray, s_goal_ft: float,
+                       tolerance_ft: float) -> float:
+    """How far the route runs on past ``goal`` (at arc length ``s_goal_ft``) within
+    ``tolerance_ft`` of the sight line's horizontal extension and ahead of ``goal``, ft
+    (sampled every 10 ft)."""
+    d = (goal - p)[:2]
+    length = float(np.linalg.norm(d))
+    if length < 1e-6:
+        return 0.0
+    d = d / length
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s_goal_ft = min(s_goal_ft, float(cum[-1]))
+    s = np.arange(s_goal_ft, cum[-1] + 10.0, 10.0)
+    q = along(path, np.minimum(s, cum[-1]))[:, :2] - goal[:2]
+    off = np.abs(q @ np.array([-d[1], d[0]]))
+    behind = q @ d < -1e-6
+    bad = np.flatnonzero((off > tolerance_ft) | behind)
+    n = int(bad[0]) if len(bad) else len(s)
+    return float(min(s[max(n - 1, 0)], cum[-1]) - s_goal_ft)
 
 
 def _terrain_clearance_ft(env: Environment, p: NDArray, terrain_clearance_ft: float) -> float:

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from ..missions.model import LandingMode, TakeoffMode, Waypoint, WaypointType
 from ..terrain.world import World
+from .free_region import free_region
 from .local_goal import (
     Route,
     approach_speed_fps,
@@ -149,7 +150,8 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     if sight:
         lg = sight_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps, c.clearance_ft,
                               c.terrain_clearance_ft, brake_accel_fps2=g.sight_brake_accel_fps2,
-                              lag_s=vehicle_lag_s(vehicle, vertical=False))
+                              lag_s=vehicle_lag_s(vehicle, vertical=False),
+                              straight_tolerance_ft=g.sight_straight_tolerance_ft)
     else:
         lg = ctg_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps,
                             c.clearance_ft, c.terrain_clearance_ft)
@@ -162,7 +164,11 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     elif wp.type.hover:
         bound = min(bound, approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
                                               vehicle.speed_limit_fps))
-    corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft) if sight and g.sight_corridor else None
+    corridor = None
+    if sight and g.sight_corridor == "line":
+        corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft)
+    elif sight and g.sight_corridor == "region":
+        corridor = free_region(ctg.env, xp[POS], lg.goal_ft, reach, c.clearance_ft)
     if lg.final:
         return GoTask(lg.goal_ft, bound, *margins, wp.type.hover, corridor=corridor)
     return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False,
@@ -209,7 +215,7 @@ def sight_corridor(ctg: Route, xp: NDArray, goal_ft: NDArray, clearance_ft: floa
     free = ctg.env.segment_distance_ft(xp[POS], goal_ft, clearance_ft)
     if not np.isfinite(free):
         return None
-    return Corridor(xp[NE].copy(), ab / length, max(free - clearance_ft, 0.0))
+    return Corridor.band(xp[NE].copy(), ab / length, max(free - clearance_ft, 0.0))
 
 
 def no_route(wp_name: str, xp: NDArray) -> NoTask:

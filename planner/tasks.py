@@ -25,12 +25,20 @@ from .milp.plan import Plan
 
 @dataclass(frozen=True)
 class Corridor:
-    """A horizontal band the plan must stay in (soft): ``half_width_ft`` either side of
-    the line through ``origin_ne_ft`` along the unit ``direction``."""
+    """A convex horizontal region the plan must stay in (soft): the half-planes
+    ``normals_ne[k] . (north, east) <= offsets_ft[k]``."""
 
-    origin_ne_ft: NDArray
-    direction: NDArray
-    half_width_ft: float
+    normals_ne: NDArray           # (k, 2) unit normals, pointing out of the region
+    offsets_ft: NDArray           # (k,)
+
+    @classmethod
+    def band(cls, origin_ne_ft: NDArray, direction: NDArray, half_width_ft: float) -> Corridor:
+        """``half_width_ft`` either side of the line through ``origin_ne_ft`` along the unit
+        ``direction`` (no bound along the line)."""
+        d = np.asarray(direction, float)
+        n = np.array([-d[1], d[0]])
+        o = np.asarray(origin_ne_ft, float)
+        return cls(np.array([n, -n]), np.array([half_width_ft + n @ o, half_width_ft - n @ o]))
 
 
 @dataclass(frozen=True)

@@ -59,6 +59,20 @@ def as_points(points: ArrayLike) -> NDArray:
     return p
 
 
+def convex_pieces(footprint: shapely.Geometry) -> list[shapely.Geometry]:
+    """``footprint`` as convex polygons: itself when convex, else its triangles."""
+    out: list[shapely.Geometry] = []
+    for part in getattr(footprint, "geoms", [footprint]):
+        if part.is_empty:
+            continue
+        hull = part.convex_hull
+        if not part.interiors and abs(hull.area - part.area) <= 1e-9 * max(hull.area, 1.0):
+            out.append(part)
+        else:
+            out.extend(shapely.get_parts(shapely.constrained_delaunay_triangles(part)))
+    return out
+
+
 @dataclass(frozen=True)
 class Environment:
     """Terrain plus obstacles, with vectorized clearance queries.
@@ -117,6 +131,22 @@ class Environment:
                                     join_style="mitre"))
             tree = self._trees[key] = shapely.STRtree(grown)
         return tree
+
+    def convex_parts(self) -> tuple[NDArray, NDArray]:
+        """(convex polygons, the obstacle index of each): every footprint as itself when
+        convex, else as its triangles (polygon buildings, the outside of an operating
+        area); built once per environment."""
+        got = self._trees.get("convex")
+        if got is None:
+            parts: list[shapely.Geometry] = []
+            owner: list[int] = []
+            for k, fp in enumerate(self.footprints):
+                pieces = convex_pieces(fp)
+                parts += pieces
+                owner += [k] * len(pieces)
+            got = self._trees["convex"] = (np.asarray(parts, dtype=object),
+                                           np.asarray(owner, dtype=np.int64))
+        return got
 
     def group_tree(self, zones: bool) -> tuple[NDArray, shapely.STRtree]:
         """(obstacle indices, STRtree of their footprints) of the buildings or the zones,

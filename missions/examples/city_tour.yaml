@@ -1,6 +1,6 @@
 # An urban tour on flat ground: fast take-off, an urban transition waypoint
 # (type 6, passed at speed, the next map computed on the way), a pop-up
-# building dropped across the second leg while the vehicle flies it, an urban
+# building dropped across the second leg as the vehicle passes E1, an urban
 # hover waypoint (type 1) and a fast landing there.
 name: city-tour
 description: Fast take-off, urban waypoints of types 6 and 1, a pop-up building, wind front, stop/launch, fast landing.
@@ -18,9 +18,9 @@ waypoints:
 landing: fast
 events:
   # across the straight way from E1 to E2, dropped once the vehicle is past E1
-  - {at_s: 62, add_building: {name: POP, north_ft: 2050, east_ft: 1250, length_ft: 500, width_ft: 120, height_ft: 400, heading_deg: 135}}
+  - {at_s: 46, add_building: {name: POP, north_ft: 2050, east_ft: 1250, length_ft: 500, width_ft: 120, height_ft: 400, heading_deg: 135}}
   # a wind front (the thesis's parameter re-init), then the operator stops the
   # planner (hover where it is) and launches it again
   - {at_s: 30, set_parameters: {simulation: {wind_speed_fps: 12, wind_from_deg: 90, gust_fps: 3}}}
-  - {at_s: 80, stop_planner: true}
-  - {at_s: 92, launch_planner: true}
+  - {at_s: 60, stop_planner: true}
+  - {at_s: 85, launch_planner: true}

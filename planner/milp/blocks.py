@@ -294,18 +294,20 @@ def add_input_rate(mb: ModelBuilder, name: str, inp: NDArray, prev: NDArray, abs
                 0.0, INF)
 
 
-def add_corridor(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, origin: NDArray,
-                 direction: NDArray, half_width_ft: float, slack: NDArray) -> None:
-    """Steps 1..H within ``half_width_ft`` of the line from ``origin`` along ``direction``
-    (soft: |n . (p - o)| <= w + slack, n the normal, ``slack`` >= 0).
+def add_corridor(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, normals: NDArray,
+                 offsets_ft: NDArray, slack: NDArray) -> None:
+    """Steps 1..H inside the convex region n_k . (north, east) <= b_k of every half-plane k
+    (soft: n_k . p[t] - slack[t] <= b_k, ``slack`` >= 0 the step's worst excess).
 
-    Beyond the thesis, for a local waypoint chosen in sight: the straight way to it
-    is free for ``w`` either side, and a plan that swings wider to turn at speed
-    may not be. No bound along the line: one at the sight goal made every plan
-    stop there (u_trap 47 s against 43 s).
+    Beyond the thesis, for a local waypoint chosen in sight: the region is free
+    space around the sight line (``planner.free_region``), and a plan that swings
+    wide to turn at speed, or cannot stop before the obstacles past its goal, may
+    leave it. A convex region holds the straight way between two planned
+    positions as well as the positions.
     """
-    d = np.asarray(direction, float)
-    nrm = np.array([-d[1], d[0]])
-    cols = np.stack([pn[1:], pe[1:], slack[1:]], 1)
-    mb.rows(f"{name}-left", cols, [nrm[0], nrm[1], -1.0], -INF, half_width_ft + nrm @ origin)
-    mb.rows(f"{name}-right", cols, [-nrm[0], -nrm[1], -1.0], -INF, half_width_ft - nrm @ origin)
+    nrm = np.atleast_2d(np.asarray(normals, float))
+    b = np.asarray(offsets_ft, float).ravel()
+    h = len(pn) - 1
+    cols = np.tile(np.stack([pn[1:], pe[1:], slack[1:]], 1), (len(b), 1))
+    coefs = np.column_stack([np.repeat(nrm[:, 0], h), np.repeat(nrm[:, 1], h), -np.ones(h * len(b))])
+    mb.rows(name, cols, coefs, -INF, np.repeat(b, h))

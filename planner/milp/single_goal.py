@@ -55,18 +55,17 @@ class SingleGoal:
     stay: bool = False
     input_rate_weight: float = 0.0
     prev_input: NDArray | None = None
-    corridor: tuple[NDArray, NDArray, float] | None = None   # origin, direction, half-width
+    corridor: tuple[NDArray, NDArray] | None = None   # half-planes n . (north, east) <= b: (n, b)
 
 
 CORRIDOR_WEIGHT = 100.0         # x K per ft outside the corridor, as a speed excess (eq. 2.33)
 
 
-def corridor_excess(corridor: tuple[NDArray, NDArray, float], states: NDArray) -> NDArray:
-    """Per step, how far the positions lie outside the corridor (0 inside), ft."""
-    origin, d, width = corridor
-    d = np.asarray(d, float)
-    rel = states[:, :2] - np.asarray(origin, float)
-    return np.maximum(np.abs(rel @ np.array([-d[1], d[0]])) - width, 0.0)
+def corridor_excess(corridor: tuple[NDArray, NDArray], states: NDArray) -> NDArray:
+    """Per step, how far the positions lie outside the corridor's worst half-plane (0 inside), ft."""
+    normals, offsets = (np.atleast_2d(np.asarray(corridor[0], float)),
+                        np.asarray(corridor[1], float).ravel())
+    return np.maximum((states[:, :2] @ normals.T - offsets).max(axis=1, initial=0.0), 0.0)
 
 
 def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,

@@ -81,6 +81,8 @@ def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dic
 
     A leg runs from the previous arrival (or the start) to the waypoint's arrival;
     its terrain clearance leaves out take-off and landing (near the ground by design).
+    ``held_s``: the time the operator held the vehicle in the leg (``stop_planner``
+    until ``launch_planner``; ``interrupted`` then).
     Planned arrival: from the first step of the leg whose plan reached the
     waypoint itself (not a local waypoint short of it) within its horizon:
     t + 1 s + its arrival step.
@@ -115,6 +117,9 @@ def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dic
                "incursions": sum(1 for i in incs if t0 < i <= t1),
                "fallbacks": sum(1 for s in steps if s.get("fallback") and t0 <= s["t_s"] < t1)}
         row.update(_leg_bound(bounds, name, t0, t1))
+        held = sel & (tr.phase == "hold")
+        row["held_s"] = float(np.diff(t[sel], prepend=t0)[held[sel]].sum()) if held.any() else 0.0
+        row["interrupted"] = bool(held.any())
         if lim is not None:
             acc = lm.account(t, x, lim, sel)
             row["limits"] = acc
@@ -189,7 +194,9 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
     leg_rows = legs(topics, lim)
     known = [r for r in leg_rows if r["lower_bound_s"] is not None]
     bound_total = sum(r["lower_bound_s"] for r in known)
-    ratios = [r["time_ratio"] for r in known if r["time_ratio"] is not None]
+    # an operator's stop (stop_planner: the vehicle holds until launched) is not the
+    # planner's time: such a leg keeps its ratio but is not the worst leg's
+    ratios = [r["time_ratio"] for r in known if r["time_ratio"] is not None and not r["interrupted"]]
     limits = limit_summary(topics, lim, track(topics)) if lim is not None else None
     summary = {
         "mission": meta.get("mission"),

@@ -153,12 +153,16 @@ def route_points(v: RunView, tolerance_ft: float) -> list[tuple[np.ndarray, str 
     for t1, name in arrivals:
         sel = (v.t >= t0) & (v.t <= t1)
         seg = v.x[sel, :3]
+        end = w.position_ft(known[name]) if name in known else (seg[-1] if len(seg) else None)
         if len(seg) >= 2:
-            line = shapely.LineString(seg)        # x, y, z: simplify keeps z of the kept vertices
+            # simplified between the route's ends (the last waypoint, or the track's start,
+            # and this waypoint), so that every sample of the leg stays within the
+            # tolerance of the route flown through the waypoints themselves
+            ends = [out[-1][0] if out else seg[0], *([] if end is None else [end])]
+            line = shapely.LineString(np.vstack([ends[0], seg, *ends[1:]]))   # simplify keeps z
             kept = np.asarray(shapely.get_coordinates(shapely.simplify(line, tolerance_ft),
                                                       include_z=True))
             out += [(p, None) for p in kept[1:-1]]
-        end = w.position_ft(known[name]) if name in known else (seg[-1] if len(seg) else None)
         if end is not None:
             out.append((np.asarray(end, float), name))
         t0 = t1

@@ -65,15 +65,14 @@ def test_no_leg_is_faster_than_its_lower_bound(flown, mission):
     assert f.summary["lower_bound_s"] == pytest.approx(sum(leg["lower_bound_s"] for leg in legs))
 
 
-@pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml", "city_block_over.yaml"])
-def test_sight_local_goals_fly_calm_urban_legs_within_1_3_of_their_bound(tmp_path, mission):
-    # guidance.local_goal = sight: the farthest point of the CTG route in sight, bounded by
-    # stopping there after the command lag (measured 1.24 / 1.28 / 1.28; the thesis's free
-    # disc: 1.68 / 1.76 / 1.22); the limits and the obstacles hold as with the disc
-    f = fly(tmp_path / "s", mission, "--set", "guidance.local_goal=sight")
+@pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml"])
+def test_the_thesis_free_disc_flies_safely_and_slower(tmp_path, mission):
+    # guidance.local_goal = disc (the thesis's §2.4.1, the default before the sight
+    # line's free region): the same flights, within the limits, 1.6-1.8x their bound
+    f = fly(tmp_path / "d", mission, "--set", "guidance.local_goal=disc")
     assert f.exit_code == 0, f.output
     assert f.summary["incursions"] == 0 and f.summary["outcome"] == "completed"
-    assert all(leg["time_ratio"] <= 1.3 for leg in f.summary["legs"]), f.summary["legs"]
+    assert all(leg["time_ratio"] > 1.5 for leg in f.summary["legs"]), f.summary["legs"]
     _check_limits(f)
 
 
@@ -117,12 +116,21 @@ def test_stopping_speed_covers_the_lag_and_the_braking():
     assert stopping_speed_fps(0.0, 6.0, 1.0) == 0.0
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: time_ratio <= 1.3 on every leg not reached "
-                   "with the thesis's local waypoint (free disc + speed table, the default: "
-                   "1.7x on urban legs); guidance.local_goal=sight reaches it in calm air but "
-                   "not safely in wind (docs/experiments.md, 'The 1.3 time-ratio target')")
-@pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml"])
+@pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml", "city_block_over.yaml",
+                                     "city_tour.yaml", "juan_de_fuca.yaml"])
 def test_legs_within_1_3_of_their_lower_bound(flown, mission):
+    # the default local waypoint (in sight, the plan kept in the sight line's free region):
+    # measured 1.24 / 1.28 / 1.17 / 1.23 / 1.09-1.28; a leg the operator interrupted
+    # (city_tour's stop_planner) is not the planner's time
+    legs = [leg for leg in flown(mission).summary["legs"] if not leg["interrupted"]]
+    assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
+
+
+@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour legs (1.76, 1.58: eq. 3.47 "
+                   "waits over falling ground) and helsinki's legs between 446 blocks (1.75-2.8) "
+                   "stay above 1.3 of their lower bound")
+@pytest.mark.parametrize("mission", ["jacksboro.yaml", "helsinki.yaml"])
+def test_legs_within_1_3_of_their_lower_bound_not_yet(flown, mission):
     assert all(leg["time_ratio"] <= 1.3 for leg in flown(mission).summary["legs"])
 
 

@@ -138,11 +138,16 @@ def test_stop_planner_hovers_in_place_until_launched_and_parameters_change_in_fl
     x, t = f.states(), f.times()
     events = {e["description"]: e["t_s"] for e in f.log.messages("/ctgplan/event")}
     stop, launch = events["stop planner"], events["launch planner"]
-    held = (t >= stop + 8) & (t < launch)
-    assert held.any() and np.hypot(x[held, 3], x[held, 4]).max() < 3.0
-    # it stays near where it was stopped (the braking distance from its speed then)
+    # stopped mid-leg at speed: it brakes at the acceleration limit (after the 1 s lag)
+    # and holds; from the braking time on it hovers, within the braking distance (and
+    # the wind's drift) of where it was stopped
     at_stop = x[np.searchsorted(t, stop)]
-    assert np.hypot(*(x[held, :2] - at_stop[:2]).T).max() < 250.0
+    v = float(np.hypot(at_stop[3], at_stop[4]))
+    a = load_mission(EXAMPLES / "city_tour.yaml").params.vehicle.max_accel_h_hover_fps2
+    assert v > 40.0
+    held = (t >= stop + 1.0 + v / a + 5.0) & (t < launch)
+    assert held.sum() > 20 and np.hypot(x[held, 3], x[held, 4]).max() < 3.0
+    assert np.hypot(*(x[held, :2] - at_stop[:2]).T).max() < v + v * v / (2 * a) + 30.0
     after = (t > launch + 5) & (t < launch + 15)
     assert np.hypot(x[after, 3], x[after, 4]).max() > 10.0
     phases = set(f.phases()[(t > stop) & (t < launch)])

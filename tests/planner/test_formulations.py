@@ -379,7 +379,8 @@ def test_a_corridor_keeps_the_plan_near_the_sight_line_and_its_hint_is_feasible(
     goal = np.array([600.0, 0.0, 100.0])
 
     def plan(width=None):
-        corridor = None if width is None else (np.zeros(2), np.array([1.0, 0.0]), width)
+        corridor = None if width is None else (np.array([[0.0, 1.0], [0.0, -1.0]]),
+                                                   np.array([width, width]))
         p = SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=corridor)
         return p, solve_single_goal(p, s, SolverOptions())
 

@@ -1,0 +1,94 @@
+"""The sight line's free region (``guidance.sight_corridor: region``, planner/free_region.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from ctgplan.missions.model import Building, NoFlyZone
+from ctgplan.planner.free_region import free_region
+from ctgplan.terrain.dem import FlatTerrain
+from ctgplan.terrain.obstacles import Environment, convex_pieces
+
+CLEARANCE_FT = 20.0
+
+
+def _inside(region, pts):
+    return np.all(pts @ region.normals_ne.T <= region.offsets_ft + 1e-6, axis=1)
+
+
+def test_convex_footprints_stay_whole_and_the_others_become_triangles():
+    box = shapely.box(0, 0, 10, 20)
+    assert convex_pieces(box) == [box]
+    ell = shapely.Polygon([(0, 0), (30, 0), (30, 10), (10, 10), (10, 30), (0, 30)])
+    tris = convex_pieces(ell)
+    assert len(tris) == 4 and abs(sum(t.area for t in tris) - ell.area) < 1e-9
+    holed = shapely.box(0, 0, 50, 50).difference(shapely.box(20, 20, 30, 30))
+    assert abs(sum(t.area for t in convex_pieces(holed)) - holed.area) < 1e-9
+
+
+def test_the_region_between_two_walls_is_the_gap_less_the_clearance():
+    # walls 200 ft either side of a line flown north: the region is the band of
+    # +/-180 ft (a half-plane per wall), and the wall across the far end closes it
+    walls = (Building("W", 500.0, -250.0, 1000.0, 100.0, 300.0),
+             Building("E", 500.0, 250.0, 1000.0, 100.0, 300.0),
+             Building("N", 1200.0, 0.0, 100.0, 600.0, 300.0))
+    env = Environment(FlatTerrain(0.0), walls)
+    r = free_region(env, np.array([0.0, 0.0, 100.0]), np.array([800.0, 0.0, 100.0]), 2000.0,
+                    CLEARANCE_FT)
+    assert r is not None and len(r.offsets_ft) == 3
+    assert _inside(r, np.array([[500.0, 179.0], [500.0, -179.0], [1129.0, 0.0]])).all()
+    assert not _inside(r, np.array([[500.0, 181.0], [500.0, -181.0], [1131.0, 0.0]])).any()
+    # obstacles below the line's lower end (less the clearance), or out of reach, are not in it
+    low = free_region(env, np.array([0.0, 0.0, 400.0]), np.array([800.0, 0.0, 330.0]), 2000.0,
+                      CLEARANCE_FT)
+    assert low is None
+    assert free_region(env, np.array([0.0, 0.0, 100.0]), np.array([10.0, 0.0, 100.0]), 50.0,
+                       CLEARANCE_FT) is None
+
+
+@st.composite
+def scenes(draw):
+    n = draw(st.integers(1, 6))
+    rng = np.random.default_rng(draw(st.integers(0, 2**31)))
+    shapes = []
+    for k in range(n):
+        c = rng.uniform(-600, 600, 2)
+        if rng.random() < 0.2:
+            shapes.append(NoFlyZone(f"Z{k}", *c, rng.uniform(30, 150)))
+        elif rng.random() < 0.3:    # a non-convex L outline
+            x, y, w = *c, rng.uniform(40, 150)
+            ring = ((x, y), (x + 2 * w, y), (x + 2 * w, y + w), (x + w, y + w), (x + w, y + 2 * w),
+                    (x, y + 2 * w))
+            shapes.append(Building(f"L{k}", x + w / 2, y + w / 2, 2 * w, 2 * w, 200.0,
+                                   outline=((ring,),)))
+        else:
+            shapes.append(Building(f"B{k}", *c, *rng.uniform(20, 300, 2), 200.0,
+                                   rng.uniform(0, 180)))
+    a, b = rng.uniform(-700, 700, (2, 2))
+    return shapes, np.r_[a, 100.0], np.r_[b, 100.0], rng
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(scenes())
+def test_the_region_holds_the_segment_and_keeps_the_clearance_from_every_obstacle_near(scene):
+    shapes, a, b, rng = scene
+    env = Environment(FlatTerrain(0.0), tuple(s for s in shapes if isinstance(s, Building)),
+                      tuple(s for s in shapes if isinstance(s, NoFlyZone)))
+    seg = shapely.LineString([a[:2], b[:2]])
+    reach = 1500.0
+    r = free_region(env, a, b, reach, CLEARANCE_FT)
+    if r is None:
+        return
+    assert _inside(r, np.linspace(a[:2], b[:2], 50)).all()
+    pts = rng.uniform(-2500, 2500, (4000, 2))
+    pts = pts[_inside(r, pts)]
+    for fp in env.footprints:
+        if fp.distance(shapely.Point(a[:2])) > reach or fp.distance(seg) <= 1e-6:
+            continue        # out of reach, or crossed (a sight line never crosses one)
+        d = shapely.distance(fp, shapely.points(pts))
+        # an obstacle nearer the segment than the clearance bounds the region at the segment
+        need = min(CLEARANCE_FT, fp.distance(seg))
+        assert len(d) == 0 or d.min() >= need - 1e-6
