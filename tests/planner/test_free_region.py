@@ -92,3 +92,19 @@ def test_the_region_holds_the_segment_and_keeps_the_clearance_from_every_obstacl
         # an obstacle nearer the segment than the clearance bounds the region at the segment
         need = min(CLEARANCE_FT, fp.distance(seg))
         assert len(d) == 0 or d.min() >= need - 1e-6
+
+
+def test_the_stop_is_where_the_route_turns_past_the_sight_goal():
+    from ctgplan.planner.local_goal import straight_beyond_ft
+
+    # north 1,000 ft, down a CTG layer (the same line) at 600 ft, then east: seen from the
+    # start up to 500 ft, the route runs on straight for 500 ft more, to the turn
+    path = np.array([[0.0, 0, 60], [600.0, 0, 60], [600.0, 0, 33], [1000.0, 0, 33],
+                     [1000.0, 400, 33]])
+    p, goal = path[0], np.array([500.0, 0, 60])
+    # (the arc length counts the 27 ft of descent; the 25 ft of tolerance lets the first
+    # samples east of the turn count too, no more)
+    assert 527.0 - 10.0 <= straight_beyond_ft(path, p, goal, 500.0, 25.0) <= 527.0 + 25.0
+    # a route that turns right at the sight goal: no run-on
+    bent = np.array([[0.0, 0, 60], [500.0, 0, 60], [500.0, 500, 60]])
+    assert straight_beyond_ft(bent, p, goal, 500.0, 25.0) <= 25.0
