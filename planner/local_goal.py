@@ -87,7 +87,8 @@ def along(path: NDArray, s_ft: NDArray) -> NDArray:
 def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_ft: float,
                      speed_limit: Callable[[float], float], clearance_ft: float,
                      terrain_clearance_ft: float, brake_accel_fps2: float, lag_s: float = 0.0,
-                     step_ft: float = 25.0, straight_tolerance_ft: float = 0.0) -> LocalGoal | None:
+                     step_ft: float = 25.0, straight_tolerance_ft: float = 0.0,
+                     climb: tuple[float, float, float] | None = None) -> LocalGoal | None:
     """The farthest point of the CTG route (within reach) seen from the vehicle with clearance.
 
     Along the route, every ``step_ft``, up to the first point whose straight way
@@ -96,7 +97,9 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     turn beyond it) or, with ``straight_tolerance_ft`` > 0, where the route past
     it first leaves the sight line's extension by more than that
     (:func:`straight_beyond_ft`: a route that only changes height there, as at a
-    layer change of the CTG map, needs no stop).
+    layer change of the CTG map, needs no stop). ``climb`` = (climb rate ft/s,
+    horizontal speed ft/s, vertical lag s): the way checked is the one a plan
+    flies (:func:`flown_way_blocked`), not the straight line.
     """
     p = np.asarray(position_ft, float)
     path = ctg.path_to_goal(p)
@@ -106,7 +109,10 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     s = np.arange(step_ft, min(total, reach_ft) + step_ft, step_ft)
     pts = along(path, np.minimum(s, total))
     tc = _terrain_clearance_ft(env, p, terrain_clearance_ft)
-    blocked = env.segment_blocked(np.repeat(p[None], len(pts), 0), pts, clearance_ft, tc)
+    if climb is None:
+        blocked = env.segment_blocked(np.repeat(p[None], len(pts), 0), pts, clearance_ft, tc)
+    else:
+        blocked = flown_way_blocked(env, p, pts, clearance_ft, tc, *climb)
     k = int(np.argmax(blocked)) if blocked.any() else len(pts)
     goal = pts[max(k - 1, 0)]
     final = k == len(pts) and s[-1] >= total
@@ -116,6 +122,34 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     bound = min(speed_limit(dist), stopping_speed_fps(dist + run_on, brake_accel_fps2, lag_s)) \
         if not final else speed_limit(dist)
     return LocalGoal(goal, bound, dist, np.nan, final, total)     # final: goal is path[-1]
+
+
+def flown_way_blocked(env: Environment, p: NDArray, pts: NDArray, clearance_ft: float,
+                      terrain_clearance_ft: float, climb_fps: float, speed_h_fps: float,
+                      lag_s: float, step_ft: float = 5.0) -> NDArray:
+    """Per point of ``pts``, whether the way a plan flies there from ``p`` is blocked.
+
+    Not the straight line: the MILP weighs the vertical distance to its goal ten
+    times the horizontal (eq. 2.33), so its plan changes height as early as it
+    can. A goal below is taken as reached in height at once (the way flown at the
+    goal's altitude); a goal above as climbed at ``climb_fps`` at most, after
+    the lag, while the plan covers the horizontal distance at ``speed_h_fps``
+    (the climb ending above the goal's column, which is free). On rising
+    ground a straight line clear by the clearance is not: the plan runs ahead
+    of its climb.
+    """
+    d = np.linalg.norm(pts[:, :2] - p[:2], axis=1)
+    n = int(np.ceil(d.max() / step_ft)) + 1 if len(pts) else 2
+    f = np.linspace(0.0, 1.0, max(n, 2))
+    xy = p[None, None, :2] + (pts[:, None, :2] - p[None, None, :2]) * f[None, :, None]
+    dz = (pts[:, 2] - p[2])[:, None]
+    t = f[None, :] * d[:, None] / speed_h_fps
+    z = np.where(dz > 0, p[2] + np.minimum(dz, climb_fps * np.maximum(t - lag_s, 0.0)),
+                 pts[:, None, 2] + 0.0 * t)
+    z[:, 0] = p[2]
+    hit = env.blocked(np.column_stack([xy.reshape(-1, 2), z.reshape(-1)]), clearance_ft,
+                      terrain_clearance_ft)
+    return np.asarray(hit.reshape(len(pts), -1).any(axis=1))
 
 
 def straight_beyond_ft(path: NDArray, p: NDArray, goal: NDArray, s_goal_ft: float,

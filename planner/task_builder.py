@@ -151,7 +151,9 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
         lg = sight_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps, c.clearance_ft,
                               c.terrain_clearance_ft, brake_accel_fps2=g.sight_brake_accel_fps2,
                               lag_s=vehicle_lag_s(vehicle, vertical=False),
-                              straight_tolerance_ft=g.sight_straight_tolerance_ft)
+                              straight_tolerance_ft=g.sight_straight_tolerance_ft,
+                              climb=(vehicle.max_speed_z_fps, vehicle.max_speed_h_fps,
+                                     vehicle_lag_s(vehicle, vertical=True)))
     else:
         lg = ctg_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps,
                             c.clearance_ft, c.terrain_clearance_ft)

@@ -5,6 +5,7 @@ than its lower bound."""
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -145,3 +146,16 @@ def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_pat
     # the airframe at its limits there (a fifth of the samples), and nothing passes them
     _check_limits(f, max_held_share=0.4)
     assert f.summary["limits"]["envelope"]["accel_h"]["samples"] > 0
+
+
+def test_a_terrain_leg_up_a_ridge_keeps_above_the_ground(tmp_path):
+    # the local waypoint in sight on rising ground: its straight line clears the slope,
+    # the plan (ground covered at speed, the climb behind) would not; with the way checked
+    # as flown the leg completes (this flight aborted into the slope with 36 incursions
+    # when the straight line was checked; the disc: 359 s, here 299 s)
+    f = fly(tmp_path / "r", str(Path(__file__).parent / "missions" / "ridge_climb.yaml"))
+    assert f.exit_code == 0, f.output
+    assert f.summary["outcome"] == "completed" and f.summary["incursions"] == 0
+    assert f.summary["fallbacks"] == 0
+    assert f.summary["min_clearance"]["terrain_ft"] > 10.0
+    _check_limits(f)

@@ -108,3 +108,37 @@ def test_the_stop_is_where_the_route_turns_past_the_sight_goal():
     # a route that turns right at the sight goal: no run-on
     bent = np.array([[0.0, 0, 60], [500.0, 0, 60], [500.0, 500, 60]])
     assert straight_beyond_ft(bent, p, goal, 500.0, 25.0) <= 25.0
+
+
+class _Profile:
+    """Ground along north only: ``fn(north)`` ft."""
+
+    def __init__(self, fn):
+        self.fn = fn
+
+    def height_ft(self, north_ft, east_ft, strict=True):
+        return self.fn(np.asarray(north_ft, float)) + 0.0 * np.asarray(east_ft, float)
+
+
+def test_the_sight_check_flies_the_way_a_plan_does_not_the_straight_line():
+    from ctgplan.planner.local_goal import flown_way_blocked
+
+    # a slope of 1 in 2 from 500 ft north on: the straight line from 200 ft to a goal 150 ft
+    # above the slope at 1,500 ft keeps 250 ft above the ground at 1,000 ft; a plan covering
+    # the ground at 131 ft/s and climbing at 9.8 ft/s after a 1 s lag is at 265 ft there,
+    # 15 ft above it: blocked with 100 ft of terrain clearance
+    env = Environment(_Profile(lambda n: np.maximum(n - 500.0, 0.0) * 0.5))
+    p, goal = np.array([0.0, 0.0, 200.0]), np.array([[1500.0, 0.0, 650.0]])
+    assert not env.segment_blocked(p[None], goal, 0.0, 100.0)[0]
+    assert flown_way_blocked(env, p, goal, 0.0, 100.0, 9.8, 131.0, 1.0)[0]
+    # on a slope of 1 in 10 (the goal 150 ft above it, 50 ft above the vehicle) the plan's
+    # climb keeps up: clear
+    gentle = Environment(_Profile(lambda n: np.maximum(n - 500.0, 0.0) * 0.1))
+    assert not flown_way_blocked(gentle, p, np.array([[1500.0, 0.0, 250.0]]), 0.0, 100.0,
+                                 9.8, 131.0, 1.0)[0]
+    # a ridge of 200 ft at 450-550 ft north, a goal at 150 ft beyond it: the straight line
+    # from 330 ft passes 31 ft over the ridge at least; a plan descends first and meets it
+    ridge = Environment(_Profile(lambda n: np.where(np.abs(n - 500.0) <= 50.0, 200.0, 0.0)))
+    p, goal = np.array([0.0, 0.0, 330.0]), np.array([[1000.0, 0.0, 150.0]])
+    assert not ridge.segment_blocked(p[None], goal, 0.0, 20.0)[0]
+    assert flown_way_blocked(ridge, p, goal, 0.0, 20.0, 9.8, 131.0, 1.0)[0]
