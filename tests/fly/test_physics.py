@@ -127,7 +127,7 @@ def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour legs (1.76, 1.58: eq. 3.47 "
+@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour legs (1.79, 1.61: eq. 3.47 "
                    "waits over falling ground) and helsinki's legs between 446 blocks (1.75-2.8) "
                    "stay above 1.3 of their lower bound")
 @pytest.mark.parametrize("mission", ["jacksboro.yaml", "helsinki.yaml"])
