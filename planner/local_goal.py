@@ -112,7 +112,7 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     if climb is None:
         blocked = env.segment_blocked(np.repeat(p[None], len(pts), 0), pts, clearance_ft, tc)
     else:
-        blocked = flown_way_blocked(env, p, pts, clearance_ft, tc, *climb)
+        blocked = flown_way_blocked(env, p, pts, clearance_ft, tc, *climb, first_only=True)
     k = int(np.argmax(blocked)) if blocked.any() else len(pts)
     goal = pts[max(k - 1, 0)]
     final = k == len(pts) and s[-1] >= total
@@ -126,7 +126,8 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
 
 def flown_way_blocked(env: Environment, p: NDArray, pts: NDArray, clearance_ft: float,
                       terrain_clearance_ft: float, climb_fps: float, speed_h_fps: float,
-                      lag_s: float, step_ft: float = 5.0) -> NDArray:
+                      lag_s: float, step_ft: float = 5.0, first_only: bool = False,
+                      chunk: int = 16) -> NDArray:
     """Per point of ``pts``, whether the way a plan flies there from ``p`` is blocked.
 
     Not the straight line: the MILP weighs the vertical distance to its goal ten
@@ -136,11 +137,32 @@ def flown_way_blocked(env: Environment, p: NDArray, pts: NDArray, clearance_ft: 
     the lag, while the plan covers the horizontal distance at ``speed_h_fps``
     (the climb ending above the goal's column, which is free). On rising
     ground a straight line clear by the clearance is not: the plan runs ahead
-    of its climb.
+    of its climb. The ways are sampled at the same fractions, every ``step_ft`` at
+    most along the longest. ``first_only``:
+    the points are checked ``chunk`` at a time, in order, up to the first
+    blocked one; those after it are reported blocked (not checked).
     """
-    d = np.linalg.norm(pts[:, :2] - p[:2], axis=1)
-    n = int(np.ceil(d.max() / step_ft)) + 1 if len(pts) else 2
+    out = np.zeros(len(pts), bool)
+    if not len(pts):
+        return out
+    # one grid of fractions for every way, from the longest (as the straight check samples)
+    n = int(np.ceil(np.linalg.norm(pts[:, :2] - p[:2], axis=1).max() / step_ft)) + 1
     f = np.linspace(0.0, 1.0, max(n, 2))
+    size = chunk if first_only else len(pts)
+    for lo in range(0, len(pts), size):
+        part = slice(lo, lo + size)
+        out[part] = _ways_blocked(env, p, pts[part], f, clearance_ft, terrain_clearance_ft,
+                                  climb_fps, speed_h_fps, lag_s)
+        if first_only and out[part].any():
+            out[lo + size:] = True
+            break
+    return out
+
+
+def _ways_blocked(env: Environment, p: NDArray, pts: NDArray, f: NDArray, clearance_ft: float,
+                  terrain_clearance_ft: float, climb_fps: float, speed_h_fps: float,
+                  lag_s: float) -> NDArray:
+    d = np.linalg.norm(pts[:, :2] - p[:2], axis=1)
     xy = p[None, None, :2] + (pts[:, None, :2] - p[None, None, :2]) * f[None, :, None]
     dz = (pts[:, 2] - p[2])[:, None]
     t = f[None, :] * d[:, None] / speed_h_fps
