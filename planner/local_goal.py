@@ -167,7 +167,7 @@ def _ways_blocked(env: Environment, p: NDArray, pts: NDArray, f: NDArray, cleara
     dz = (pts[:, 2] - p[2])[:, None]
     t = f[None, :] * d[:, None] / speed_h_fps
     z = np.where(dz > 0, p[2] + np.minimum(dz, climb_fps * np.maximum(t - lag_s, 0.0)),
-                 pts[:, None, 2] + 0.0 * t)
+                 pts[:, None, 2])
     z[:, 0] = p[2]
     hit = env.blocked(np.column_stack([xy.reshape(-1, 2), z.reshape(-1)]), clearance_ft,
                       terrain_clearance_ft)

@@ -59,6 +59,9 @@ def as_points(points: ArrayLike) -> NDArray:
     return p
 
 
+FEW_OBSTACLES = 24     # inside_obstacle: up to this many near the points, tested one by one
+
+
 def convex_pieces(footprint: shapely.Geometry) -> list[shapely.Geometry]:
     """``footprint`` as convex polygons: itself when convex, else its triangles."""
     out: list[shapely.Geometry] = []
@@ -181,9 +184,22 @@ class Environment:
         out = np.zeros(len(p), bool)
         if not self.footprints or not len(p):
             return out
-        pi, oi = self._tree(clearance_ft).query(shapely.points(p[:, :2]), predicate="intersects")
-        hit = p[pi, 2] <= self.tops_ft[oi] + clearance_ft
-        out[pi[hit]] = True
+        tree = self._tree(clearance_ft)
+        (n0, e0), (n1, e1) = p[:, :2].min(axis=0), p[:, :2].max(axis=0)
+        near = tree.query(shapely.box(n0, e0, n1, e1))
+        near = near[self.tops_ft[near] + clearance_ft >= p[:, 2].min()]
+        if len(near) > FEW_OBSTACLES:      # many: one query of every point
+            pi, oi = tree.query(shapely.points(p[:, :2]), predicate="intersects")
+            hit = p[pi, 2] <= self.tops_ft[oi] + clearance_ft
+            out[pi[hit]] = True
+            return out
+        for k in near:                     # few: the points inside each one's bounds
+            g = tree.geometries[k]
+            b0, b1, b2, b3 = g.bounds
+            m = ((p[:, 0] >= b0) & (p[:, 0] <= b2) & (p[:, 1] >= b1) & (p[:, 1] <= b3)
+                 & (p[:, 2] <= self.tops_ft[k] + clearance_ft))
+            if m.any():
+                out[m] |= shapely.intersects_xy(g, p[m, 0], p[m, 1])
         return out
 
     def below_terrain(self, points: ArrayLike, clearance_ft: float = 0.0) -> NDArray:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -90,3 +91,27 @@ def test_free_disc_radius_sees_obstacles_and_terrain():
     assert r[0] == pytest.approx(190.0, abs=10)    # building 200 ft west, cliff 200 ft east
     assert r[1] == pytest.approx(600.0)            # above everything but Z (700 ft away)
     assert r[2] == pytest.approx(500.0)            # the cliff at east 500 ft
+
+
+@pytest.mark.parametrize("mission", ["city_block.yaml", "helsinki.yaml", "jacksboro.yaml"])
+def test_inside_obstacle_one_by_one_or_by_one_query_is_the_same(mission):
+    # few obstacles near the points are tested one by one (their bounds, then the exact
+    # footprint), many by one STRtree query of every point: the same answer either way
+    import shapely
+
+    from ctgplan.missions.loader import load_mission
+    from ctgplan.terrain.world import World
+
+    m = load_mission(Path(__file__).resolve().parents[2] / "missions" / "examples" / mission)
+    env = World.from_mission(m).env
+    rng = np.random.default_rng(1)
+    c = np.array([[b.north_ft, b.east_ft] for b in m.buildings]).mean(axis=0)
+    for clearance, spread in ((0.0, 300.0), (20.0, 300.0), (20.0, 3000.0)):
+        q = np.column_stack([c + rng.uniform(-spread, spread, (5000, 2)),
+                             rng.uniform(float(np.nanmin(env.tops_ft)) - 200,
+                                         float(np.nanmax(env.tops_ft[np.isfinite(env.tops_ft)])) + 50,
+                                         5000)])
+        pi, oi = env._tree(clearance).query(shapely.points(q[:, :2]), predicate="intersects")
+        ref = np.zeros(len(q), bool)
+        ref[pi[q[pi, 2] <= env.tops_ft[oi] + clearance]] = True
+        assert ref.any() and np.array_equal(env.inside_obstacle(q, clearance), ref)
