@@ -87,19 +87,19 @@ def along(path: NDArray, s_ft: NDArray) -> NDArray:
 def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_ft: float,
                      speed_limit: Callable[[float], float], clearance_ft: float,
                      terrain_clearance_ft: float, brake_accel_fps2: float, lag_s: float = 0.0,
-                     step_ft: float = 25.0, straight_tolerance_ft: float = 0.0,
-                     climb: tuple[float, float, float] | None = None) -> LocalGoal | None:
+                     step_ft: float = 25.0, straight_tolerance_ft: float = 0.0, *,
+                     climb: tuple[float, float, float]) -> LocalGoal | None:
     """The farthest point of the CTG route (within reach) seen from the vehicle with clearance.
 
-    Along the route, every ``step_ft``, up to the first point whose straight way
-    from the vehicle is blocked; the speed bound is the table at that distance,
+    Along the route, every ``step_ft``, up to the first point whose way from the
+    vehicle (as a plan flies it, see ``climb``) is blocked; the speed bound is the table at that distance,
     capped by the speed from which the vehicle can stop there (the route may
     turn beyond it) or, with ``straight_tolerance_ft`` > 0, where the route past
     it first leaves the sight line's extension by more than that
     (:func:`straight_beyond_ft`: a route that only changes height there, as at a
     layer change of the CTG map, needs no stop). ``climb`` = (climb rate ft/s,
     horizontal speed ft/s, vertical lag s): the way checked is the one a plan
-    flies (:func:`flown_way_blocked`), not the straight line.
+    flies (:func:`flown_way_blocked`), not the straight line to the point.
     """
     p = np.asarray(position_ft, float)
     path = ctg.path_to_goal(p)
@@ -109,10 +109,7 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     s = np.arange(step_ft, min(total, reach_ft) + step_ft, step_ft)
     pts = along(path, np.minimum(s, total))
     tc = _terrain_clearance_ft(env, p, terrain_clearance_ft)
-    if climb is None:
-        blocked = env.segment_blocked(np.repeat(p[None], len(pts), 0), pts, clearance_ft, tc)
-    else:
-        blocked = flown_way_blocked(env, p, pts, clearance_ft, tc, *climb, first_only=True)
+    blocked = flown_way_blocked(env, p, pts, clearance_ft, tc, *climb, first_only=True)
     k = int(np.argmax(blocked)) if blocked.any() else len(pts)
     goal = pts[max(k - 1, 0)]
     final = k == len(pts) and s[-1] >= total
