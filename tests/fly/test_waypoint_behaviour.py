@@ -152,6 +152,11 @@ def test_stop_planner_hovers_in_place_until_launched_and_parameters_change_in_fl
     assert np.hypot(x[after, 3], x[after, 4]).max() > 10.0
     phases = set(f.phases()[(t > stop) & (t < launch)])
     assert phases == {"hold"}
+    # the leg held by the operator says so and is not the worst leg's time ratio
+    legs = {leg["waypoint"]: leg for leg in f.summary["legs"]}
+    assert legs["E2"]["interrupted"] and legs["E2"]["held_s"] == pytest.approx(launch - stop, abs=1.0)
+    assert not legs["E1"]["interrupted"] and legs["E1"]["held_s"] == 0.0
+    assert f.summary["max_time_ratio"] == legs["E1"]["time_ratio"] < legs["E2"]["time_ratio"]
     # the wind front of set_parameters at 30 s: calm before, 12 ft/s from the east after
     wind = np.concatenate([np.column_stack([m["wind_north_fps"], m["wind_east_fps"]])
                            for m in f.log.messages("/ctgplan/state")])
