@@ -65,7 +65,7 @@ def corridor_excess(corridor: tuple[NDArray, NDArray], states: NDArray) -> NDArr
     """Per step, how far the positions lie outside the corridor's worst half-plane (0 inside), ft."""
     normals, offsets = (np.atleast_2d(np.asarray(corridor[0], float)),
                         np.asarray(corridor[1], float).ravel())
-    return np.maximum((states[:, :2] @ normals.T - offsets).max(axis=1, initial=0.0), 0.0)
+    return (states[:, :2] @ normals.T - offsets).max(axis=1, initial=0.0)
 
 
 def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
