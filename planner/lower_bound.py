@@ -146,13 +146,25 @@ def vertical_time_s(dz_ft: float, k: Kinematics, start_rest: bool, end_rest: boo
 
 
 def contour_time_s(s_ft: NDArray, ground_ft: NDArray, height_ft: float, minus_ft: float,
-                   plus_ft: float, k: Kinematics) -> float:
+                   plus_ft: float, k: Kinematics, start_rest: bool = False,
+                   end_rest: bool = False) -> float:
     """Least time along a contour line: the altitude must stay inside the band
     [ground + height - minus, ground + height + plus] at every sample, the vertical
-    speed inside its limits and the horizontal speed below its limit.
+    speed inside its limits and the horizontal speed and acceleration inside theirs.
 
-    Longest path over the samples: t_j - t_i >= max((s_j - s_i) / V, need_ij / vz),
-    need_ij the least altitude change between the bands at i and j.
+    With T_i the time the vehicle passes sample i and b_i its speed there squared:
+    T_j - T_i >= need_ij / vz for every pair (need_ij the least altitude change
+    between the bands at i and j), |b_(i+1) - b_i| <= 2 a ds, b <= V^2, rest at a
+    hover end, and T_(i+1) - T_i >= g(b_i, b_(i+1)), the least time over the
+    segment between those speeds (speed up, hold V, brake), and b_i + b_j <=
+    2 (ds_ij / c_ij)^2 + 2 a ds_ij for a pair of time c_ij (somewhere between them the
+    speed is at most ds_ij / c_ij, and the vehicle can brake to it and speed up from it
+    no faster than a allows). g is convex (the
+    integral of 1 / min(V, sqrt(b_i + 2 a x), sqrt(b_(i+1) + 2 a (ds - x))), one over
+    a concave function), so its tangent planes lie under it and the linear program
+    over any set of them is a relaxation: its optimum is a lower bound however few
+    planes it has. The planes are added where the solution cuts under g, until it
+    no longer does (:func:`_contour_lp`). Only the vertical acceleration is left out.
     """
     s, g = np.asarray(s_ft, float), np.asarray(ground_ft, float)
     ok = np.isfinite(g)
@@ -162,12 +174,114 @@ def contour_time_s(s_ft: NDArray, ground_ft: NDArray, height_ft: float, minus_ft
     lo, hi = g + height_ft - minus_ft, g + height_ft + plus_ft
     up = np.maximum(lo[None, :] - hi[:, None], 0.0) / k.climb_fps       # from i to j climbing
     down = np.maximum(lo[:, None] - hi[None, :], 0.0) / k.descent_fps
-    ds = (s[None, :] - s[:, None]) / k.speed_h_fps
-    w = np.maximum(np.maximum(up, down), ds)
-    t = np.zeros(len(s))
-    for jj in range(1, len(s)):
-        t[jj] = float(np.max(t[:jj] + w[:jj, jj]))
-    return float(t[-1])
+    need = np.triu(np.maximum(up, down), 1)
+    return _contour_lp(s, _binding_pairs(s, need, k.speed_h_fps), k, start_rest, end_rest)
+
+
+def _binding_pairs(s: NDArray, need_s: NDArray, speed: float) -> tuple[NDArray, NDArray, NDArray]:
+    """(i, j, need) of the pairs whose vertical time can bind: more than the way at full
+    speed and more than any pair inside them (a pair inside an interval holds for it)."""
+    n = len(s)
+    inner = np.zeros(n)                     # the largest need inside [i, i + L - 1]
+    rows_i, rows_j = [], []
+    for length in range(1, n):
+        i = np.arange(n - length)
+        c = need_s[i, i + length]
+        sub = np.maximum(inner[:n - length], inner[1:n - length + 1])
+        keep = (c > sub + 1e-9) & (c > (s[i + length] - s[i]) / speed + 1e-9)
+        rows_i.append(i[keep])
+        rows_j.append(i[keep] + length)
+        inner = np.maximum(c, sub)
+    i, j = np.concatenate(rows_i), np.concatenate(rows_j)
+    return i, j, need_s[i, j]
+
+
+def segment_time_s(b1: NDArray, b2: NDArray, ds: NDArray, speed: float, accel: float
+                   ) -> tuple[NDArray, NDArray, NDArray]:
+    """(t, dt/db1, dt/db2): the least time over ``ds`` from speed sqrt(b1) to sqrt(b2)
+    (|b1 - b2| <= 2 a ds) with |v| <= speed and |a| <= accel; b > 0 for the slopes."""
+    v1, v2 = np.sqrt(b1), np.sqrt(b2)
+    peak2 = (b1 + b2) / 2 + accel * ds
+    tri = peak2 <= speed * speed
+    vp = np.sqrt(np.minimum(peak2, speed * speed))
+    t = np.where(tri, (2 * vp - v1 - v2) / accel,
+                 (2 * speed - v1 - v2) / accel + ds / speed
+                 - (2 * speed * speed - b1 - b2) / (2 * accel * speed))
+    top = np.where(tri, 1 / vp, 1 / speed)
+    return t, (top - 1 / v1) / (2 * accel), (top - 1 / v2) / (2 * accel)
+
+
+CONTOUR_LP_ROUNDS = 40
+
+
+def _contour_lp(s: NDArray, pairs: tuple[NDArray, NDArray, NDArray], k: Kinematics,
+                start_rest: bool, end_rest: bool) -> float:
+    """The relaxation of :func:`contour_time_s`, its tangent planes added round by round.
+    Variables: T (n), b (n); minimise T_(n-1)."""
+    n, v, a = len(s), k.speed_h_fps, k.accel_h_fps2
+    ds = np.diff(s)
+    seg = np.arange(n - 1)
+    pi, pj, pc = pairs
+    # fixed rows: the pairs, |b_(i+1) - b_i| <= 2 a ds
+    rows = [(np.r_[pi, pj], np.r_[np.arange(len(pi)), np.arange(len(pi))],
+             np.r_[np.ones(len(pi)), -np.ones(len(pi))], -pc)]
+    # a pair's time c over ds: somewhere between them the speed is at most ds / c, and it
+    # cannot have braked from or sped up to more than that: b_i + b_j <= 2 (ds/c)^2 + 2 a ds
+    span = s[pj] - s[pi]
+    rows.append((np.r_[n + pi, n + pj], np.r_[np.arange(len(pi)), np.arange(len(pi))],
+                 np.ones(2 * len(pi)), 2 * (span / pc) ** 2 + 2 * a * span))
+    for sign in (1.0, -1.0):
+        rows.append((np.r_[n + seg + 1, n + seg], np.r_[seg, seg], np.r_[sign * np.ones(n - 1),
+                     -sign * np.ones(n - 1)], 2 * a * ds))
+    bounds = [(0.0, 0.0)] + [(0.0, None)] * (n - 1) + [(0.0, v * v)] * n
+    if start_rest:
+        bounds[n] = (0.0, 0.0)
+    if end_rest:
+        bounds[2 * n - 1] = (0.0, 0.0)
+    cost = np.zeros(2 * n)
+    cost[n - 1] = 1.0
+    grid = (v * np.array([0.05, 0.25, 0.5, 0.75, 1.0])) ** 2
+    cuts_b1 = np.repeat(grid, n - 1)
+    cuts_b2, cuts_seg = cuts_b1.copy(), np.tile(seg, len(grid))
+    best = float(np.sum(ds)) / v
+    for _ in range(CONTOUR_LP_ROUNDS):
+        res = _solve_lp(cost, rows, _cut_rows(n, cuts_seg, cuts_b1, cuts_b2, ds, v, a), bounds)
+        if res is None:
+            return best
+        best = max(best, float(res[n - 1]))
+        t_seg = np.diff(res[:n])
+        b = np.clip(res[n:], 0.25, v * v)
+        g, _, _ = segment_time_s(b[:-1], b[1:], ds, v, a)
+        short = g - t_seg > 1e-4
+        if not short.any():
+            break
+        cuts_seg = np.r_[cuts_seg, seg[short]]
+        cuts_b1, cuts_b2 = np.r_[cuts_b1, b[:-1][short]], np.r_[cuts_b2, b[1:][short]]
+    return best
+
+
+def _cut_rows(n: int, seg: NDArray, b1: NDArray, b2: NDArray, ds: NDArray, v: float,
+              a: float) -> tuple[NDArray, NDArray, NDArray, NDArray]:
+    """T_(k+1) - T_k >= g(b^) + g1 (b_k - b1^) + g2 (b_(k+1) - b2^), as <= rows."""
+    b2 = np.clip(b2, np.maximum(b1 - 2 * a * ds[seg], 0.25), b1 + 2 * a * ds[seg])
+    g, g1, g2 = segment_time_s(b1, b2, ds[seg], v, a)
+    m = np.arange(len(seg))
+    cols = np.r_[seg, seg + 1, n + seg, n + seg + 1]
+    vals = np.r_[np.ones(len(seg)), -np.ones(len(seg)), g1, g2]
+    return cols, np.r_[m, m, m, m], vals, g1 * b1 + g2 * b2 - g
+
+
+def _solve_lp(cost: NDArray, fixed: list, cuts: tuple, bounds: list) -> NDArray | None:
+    from scipy.optimize import linprog
+    from scipy.sparse import coo_array, vstack
+
+    blocks, rhs = [], []
+    for cols, r, vals, b in [*fixed, cuts]:
+        blocks.append(coo_array((vals, (r, cols)), shape=(len(b), len(cost))))
+        rhs.append(b)
+    res = linprog(cost, A_ub=vstack(blocks).tocsr(), b_ub=np.concatenate(rhs), bounds=bounds,
+                  method="highs")
+    return res.x if res.status == 0 else None
 
 
 def leg_bound(a_ft: NDArray, b_ft: NDArray, k: Kinematics, start_rest: bool, end_rest: bool,
@@ -182,7 +296,7 @@ def leg_bound(a_ft: NDArray, b_ft: NDArray, k: Kinematics, start_rest: bool, end
     th = min_time_s(d, k.speed_h_fps, k.accel_h_fps2, start_rest, end_rest)
     tv = vertical_time_s(float(b[2] - a[2]), k, start_rest, end_rest)
     if contour is not None:
-        tv = max(tv, contour_time_s(*contour, k))
+        tv = max(tv, contour_time_s(*contour, k, start_rest, end_rest))
     return LegBound(max(th, tv) + takeoff_s, path, th, tv, takeoff_s)
 
 

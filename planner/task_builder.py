@@ -40,7 +40,7 @@ from .local_goal import (
 from .milp.baseline import Face, building_faces, zone_faces
 from .phases import Phases
 from .tasks import ContourTask, Corridor, GoTask, NoTask, Task, ThroughTask
-from .vehicle import NE, POS, E, N, U, VehicleModel, vehicle_lag_s
+from .vehicle import NE, POS, VU, E, N, U, VehicleModel, vehicle_lag_s
 
 
 @dataclass(frozen=True)
@@ -293,10 +293,11 @@ def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     """Contour: the speed at which the climb or descent ahead can still be flown.
 
     Every point at distance s ahead on the line (up to contour_slope_lookahead_ft)
-    needs |dz| - margin of altitude change; at the vertical speed limit that
-    takes (|dz| - margin) / vz, so the horizontal speed is at most
-    s * vz / (|dz| - margin). The thesis's table alone lets the vehicle meet a
-    valley or a ridge of the real DEM faster than it can follow it.
+    must be reached inside the band (:func:`_band_times_s`: the earliest time it can,
+    from the altitude and vertical speed now, through the bands before it; plus
+    the command lag), so the horizontal speed is at most s / that. The thesis's table
+    alone lets the vehicle meet a valley or a ridge of the real DEM faster than it can
+    follow it.
     """
     g = world.mission.params.guidance
     d = target[NE] - xp[NE]
@@ -305,16 +306,67 @@ def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
         return np.inf
     s = np.arange(g.contour_sample_ft, span + 1e-9, g.contour_sample_ft)
     pts = xp[NE] + np.outer(s, d / np.linalg.norm(d))
-    dz = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False) + height - xp[U]
+    ground = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
+    if not np.isfinite(ground).all():
+        s, ground = s[np.isfinite(ground)], ground[np.isfinite(ground)]
     use = g.contour_margin_use
-    need = np.where(dz > 0, dz - use * g.contour_margin_plus_ft,
-                    -dz - use * g.contour_margin_minus_ft)
-    vz = np.where(dz > 0, vehicle.max_speed_z_fps, -vehicle.min_speed_z_fps)
-    az = np.where(dz > 0, vehicle.max_accel_z_fps2, -vehicle.min_accel_z_fps2)
-    ok = np.isfinite(need) & (need > 0)
+    lo = ground + height - use * g.contour_margin_minus_ft
+    hi = ground + height + use * g.contour_margin_plus_ft
+    t_need = _band_times_s(lo, hi, float(xp[U]), float(xp[VU]), vehicle)
+    ok = t_need > 0
     if not ok.any():
         return np.inf
-    # the climb takes need / vz plus the time to reach vz at the vertical acceleration
-    # limit (and the lag): the hard limits no longer let a plan catch up beyond them
-    t_need = need[ok] / vz[ok] + vz[ok] / az[ok] + vehicle_lag_s(vehicle)
+    t_need = t_need[ok] + vehicle_lag_s(vehicle)
     return max(float(np.min(s[ok] / t_need)), g.contour_min_speed_fps)
+
+
+CLIMB_RESERVE = 0.9
+"""The contour speed bound plans the climbs and descents ahead at this share of the
+vertical speed limits: at the full limits it leaves no slack for the command lag and
+the terrain fit (Jacksboro's W3 left its band on 0.8 % of its samples, up to 5.4 ft,
+in and out of a narrow valley); at 0.9 on none."""
+
+
+def _band_times_s(lo: NDArray, hi: NDArray, z0: float, vz0: float,
+                  vehicle: VehicleModel) -> NDArray:
+    """The earliest time the altitude can be inside each band [lo_j, hi_j] ahead, the
+    bands before it passed in order: from now (altitude z0, vertical speed vz0) at the
+    vertical speed and acceleration limits, or from an earlier band at the vertical
+    speed limit, plus the time to turn the vertical speed round where the way turns
+    from a descent to a climb or back. Longest path over the bands, in order."""
+    up = CLIMB_RESERVE * vehicle.max_speed_z_fps
+    down = -CLIMB_RESERVE * vehicle.min_speed_z_fps
+    acc_up, acc_down = vehicle.max_accel_z_fps2, -vehicle.min_accel_z_fps2
+    climb0 = lo - z0                    # > 0: band j above the vehicle
+    drop0 = z0 - hi                     # > 0: below it
+    t = np.where(climb0 > 0, vertical_change_s(climb0.clip(0), np.full_like(lo, vz0), up, acc_up),
+                 np.where(drop0 > 0, vertical_change_s(drop0.clip(0), np.full_like(lo, -vz0), down,
+                                                       acc_down), 0.0))
+    way = np.sign(climb0.clip(0) - drop0.clip(0))      # the way band j is reached from now
+    for j in range(1, len(lo)):
+        rise = (lo[j] - hi[:j]).clip(0) / up
+        fall = (lo[:j] - hi[j]).clip(0) / down
+        step = np.maximum(rise, fall)
+        turn = np.where(rise > 0, way[:j] < 0, np.where(fall > 0, way[:j] > 0, False))
+        via = t[:j] + step + turn * np.where(rise > 0, up / acc_up, down / acc_down)
+        k = int(np.argmax(np.where(step > 0, via, -np.inf)))
+        if step[k] > 0 and via[k] > t[j]:
+            t[j] = via[k]
+            way[j] = 1.0 if rise[k] > 0 else -1.0
+    return t
+
+
+def vertical_change_s(need_ft: NDArray, v0_fps: NDArray, vmax_fps: NDArray | float,
+                      accel_fps2: NDArray | float) -> NDArray:
+    """Least time to move ``need_ft`` (>= 0) along one axis from speed ``v0_fps`` (signed,
+    positive toward the need) with |v| <= vmax and |a| <= accel, any end speed: stop first
+    if moving away, then speed up to vmax (or as far as the way allows) and hold it."""
+    v0 = np.minimum(np.asarray(v0_fps, float), vmax_fps)
+    back = np.maximum(-v0, 0.0)
+    t_stop = back / accel_fps2
+    d = np.asarray(need_ft, float) + back * back / (2 * accel_fps2)  # the way back, to cover
+    v = np.maximum(v0, 0.0)
+    d_full = (vmax_fps * vmax_fps - v * v) / (2 * accel_fps2)         # reaching vmax
+    t_full = (vmax_fps - v) / accel_fps2 + np.maximum(d - d_full, 0.0) / vmax_fps
+    t_part = (np.sqrt(v * v + 2 * accel_fps2 * d) - v) / accel_fps2
+    return t_stop + np.where(d >= d_full, t_full, t_part)

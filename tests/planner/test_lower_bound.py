@@ -48,14 +48,57 @@ def test_shortest_path_is_between_the_line_and_any_free_detour(boxes):
         assert d <= np.linalg.norm(np.diff(detour, axis=0), axis=1).sum() + 1e-6
 
 
-def test_contour_band_forces_the_climb():
+def _longest_path_s(s, ground, height, minus, plus, k):
+    """The bound without the horizontal acceleration: the longest path over the samples."""
+    lo, hi = ground + height - minus, ground + height + plus
+    t = np.zeros(len(s))
+    for j in range(1, len(s)):
+        up = np.maximum(lo[j] - hi[:j], 0) / k.climb_fps
+        down = np.maximum(lo[:j] - hi[j], 0) / k.descent_fps
+        t[j] = np.max(t[:j] + np.maximum(np.maximum(up, down), (s[j] - s[:j]) / k.speed_h_fps))
+    return t[-1]
+
+
+def test_contour_bound_on_flat_ground_is_the_straight_flight():
     s = np.arange(0, 1001, 50.0)
-    flat = contour_time_s(s, np.zeros_like(s), 150, 15, 25, K)
-    assert flat == pytest.approx(1000 / 100)
+    flat = np.zeros_like(s)
+    assert contour_time_s(s, flat, 150, 15, 25, K) == pytest.approx(1000 / 100)
+    # rest to rest: 2 sqrt(d / a); the speed between samples is relaxed, so a little under
+    rest = contour_time_s(s, flat, 150, 15, 25, K, True, True)
+    assert 0.99 * 2 * np.sqrt(1000 / 5) <= rest <= 2 * np.sqrt(1000 / 5) + 1e-6
+
+
+def test_contour_band_forces_the_climb_and_the_braking_before_it():
+    s = np.arange(0, 1001, 50.0)
     # a 200 ft cliff between the samples at 450 and 500 ft: at 450 the band is 135-175 ft,
-    # at 500 it is 335-375 ft, so 160 ft of climb at 10 ft/s between them: 4.5 + 16 + 5 s
+    # at 500 it is 335-375 ft, so 160 ft of climb at 10 ft/s between them: 16 s there.
+    # Without the horizontal acceleration: 4.5 + 16 + 5 s. With it the vehicle must
+    # also be slow at the cliff (at most sqrt(2 (50/16)^2 + 2 a 50) ~ 23 ft/s at its
+    # edge), which a flight that brakes to a stop there bounds from above: from 67 ft/s
+    # over 450 ft (13.4 s), 16 s, from rest over 500 ft (14.1 s).
     cliff = np.where(s >= 500, 200.0, 0.0)
-    assert contour_time_s(s, cliff, 150, 15, 25, K) == pytest.approx(25.5)
+    assert _longest_path_s(s, cliff, 150, 15, 25, K) == pytest.approx(25.5)
+    t = contour_time_s(s, cliff, 150, 15, 25, K)
+    assert 25.5 + 5.0 < t <= np.sqrt(2 * 450 / 5) + 16 + np.sqrt(2 * 500 / 5) + 1e-6
+    rest = contour_time_s(s, cliff, 150, 15, 25, K, True, True)
+    assert t < rest <= 2 * np.sqrt(450 / 5) + 16 + 2 * np.sqrt(500 / 5) + 1e-6
+
+
+@settings(max_examples=25, deadline=None)
+@given(st.lists(st.floats(-60, 60), min_size=3, max_size=30), st.booleans(), st.booleans())
+def test_contour_bound_lies_between_the_relaxation_and_a_flight_that_follows_the_band(
+        steps, start_rest, end_rest):
+    s = np.arange(len(steps) + 1) * 50.0
+    ground = np.concatenate([[0.0], np.cumsum(steps)])
+    t = contour_time_s(s, ground, 150, 15, 25, K, start_rest, end_rest)
+    assert t >= _longest_path_s(s, ground, 150, 15, 25, K) - 1e-6
+    # a flight at one speed that follows the ground at the commanded height, speeding
+    # up from and braking to rest at the vertical limits' pace: always feasible
+    slope = np.abs(np.diff(ground)) / np.diff(s)
+    v = min(K.speed_h_fps, float(np.min(K.climb_fps / np.maximum(slope, 1e-9))))
+    length, n = s[-1], int(start_rest) + int(end_rest)
+    if length >= n * v * v / (2 * K.accel_h_fps2):
+        assert t <= length / v + n * v / (2 * K.accel_h_fps2) + 1e-6
 
 
 def test_leg_bound_is_the_slower_of_horizontal_and_vertical_plus_take_off():
