@@ -319,6 +319,7 @@ def mission_leg_bound(world, index: int) -> LegBound:
     takeoff_s = 0.0
     if index == 0:
         a = world.position_ft(m.start)
+        leg_from = a                 # the CTG map's layers are the leg's, from the start
         ground = float(world.terrain.height_ft(m.start.north_ft, m.start.east_ft))
         if m.takeoff.value != "none":
             tp = p.takeoff
@@ -330,7 +331,7 @@ def mission_leg_bound(world, index: int) -> LegBound:
         start_rest, margin_start = True, 0.0
     else:
         prev = m.waypoints[index - 1]
-        a = world.position_ft(prev)
+        a = leg_from = world.position_ft(prev)
         start_rest = prev.type.hover
         margin_start = g.hover_margin_h_ft if start_rest else g.transition_margin_h_ft
     end_rest = wp.type.hover
@@ -339,7 +340,13 @@ def mission_leg_bound(world, index: int) -> LegBound:
     if wp.type.uses_ctg:
         c = p.ctg
         prof = c.profile(wp.type.environment)
-        top = max(a[2], b[2]) + prof.vertical_margin_ft
+        # the map's top layer (terrain.lattice.layer_altitudes; its lowest layer is at most
+        # the lower end's ground plus the terrain clearance), from the leg's start on the
+        # ground: not the take-off's height, which the map's layers do not reach
+        ground_ab = world.terrain.height_ft(np.array([leg_from[0], b[0]]),
+                                            np.array([leg_from[1], b[1]]), strict=False)
+        top = max(max(leg_from[2], b[2]) + prof.vertical_margin_ft,
+                  float(np.nanmin(ground_ab)) + c.terrain_clearance_ft)
         env = world.env
         # grown outlines inside their round corners (chords): never longer than the truth
         obstacles = [shapely.buffer(fp, c.clearance_ft, quad_segs=2)

@@ -108,3 +108,20 @@ def test_leg_bound_is_the_slower_of_horizontal_and_vertical_plus_take_off():
     # 500 ft of climb at 10 ft/s with 5 ft/s^2: 50 s + 2 s
     assert b.vertical_s == pytest.approx(52.0)
     assert b.bound_s == pytest.approx(64.0)
+
+
+def test_a_first_leg_is_bounded_below_the_maps_layers_not_the_take_off_height():
+    # Helsinki: the take-off climbs to 100 ft, above the 60 ft blocks, but the leg's map
+    # ends 30 ft above the start and KLUUVI (70 ft AGL): the bound's way goes between the
+    # blocks (1,336 ft; over the roofs it would be the straight 1,240 ft)
+    from ctgplan.missions.loader import load_mission
+    from ctgplan.planner.lower_bound import mission_leg_bound
+    from ctgplan.terrain.world import World
+
+    from ..conftest import EXAMPLES
+
+    w = World.from_mission(load_mission(EXAMPLES / "helsinki.yaml"))
+    straight = float(np.hypot(100 - -950, 840 - 180))
+    b = mission_leg_bound(w, 0)
+    assert b.path_ft == pytest.approx(1336.3, abs=1.0)
+    assert b.path_ft > straight + 90
