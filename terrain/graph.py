@@ -46,6 +46,7 @@ NUMPY_MAX_NODES = 200_000
 # from this many nodes on the search generates the arcs as it goes instead of building the
 # matrix (26 slots x 12 bytes a node): a 20,000 ft window of 3.2 M nodes needs 1.0 GB less
 IMPLICIT_MIN_NODES = 1_000_000
+BUCKET_SHARE = 0.999        # the matrix-free search's bucket width, of the shortest arc time
 
 
 def arc_time_s(pa: NDArray, pb: NDArray, speed_fps: NDArray, climb_fps: float) -> NDArray:
@@ -130,9 +131,58 @@ def implicit_search(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps:
                     ) -> tuple[NDArray, NDArray, int]:
     """(dist, predecessors, arcs) of the search from the goal on the graph
     :func:`build_graph` would build, generated arc by arc as nodes settle: no matrix
-    (about 300 bytes a node for large windows), for windows of IMPLICIT_MIN_NODES or more."""
-    from ._slots import implicit_search as search
+    (about 300 bytes a node for large windows), for windows of IMPLICIT_MIN_NODES or more.
 
-    args: tuple[Any, ...] = (*slot_inputs(dec, idx, slow_fps, fast_fps, climb_fps),
-                             np.asarray(goal_tails, np.int64), np.asarray(goal_times, np.float64))
-    return search(*args)
+    The search runs over the lattice stored layer-fastest (:func:`column_inputs`: a
+    node's 26 neighbours lie in a few cache lines, not in three layers 160,000 nodes
+    apart) and its answers are put back in the map's node order."""
+    from ._slots import bucket_search
+    from ._slots import implicit_search as heap_search
+
+    perm, inv, inputs = column_inputs(dec, idx, slow_fps, fast_fps, climb_fps)
+    args: tuple[Any, ...] = (*inputs, inv[np.asarray(goal_tails, np.int64)].astype(np.int64),
+                             np.asarray(goal_times, np.float64))
+    t_fine, t_coarse = args[9], args[10]
+    used = OFFSETS[:, 0] == 0 if dec.active.shape[0] == 1 else np.ones(len(OFFSETS), bool)
+    shortest = float(min(t_fine[used].min(), t_coarse[used].min()))
+    if shortest <= 0.0:         # layers at one altitude: arcs of no time, the heap's order
+        dist, pred, arcs = heap_search(*args)
+    else:   # buckets narrower than the shortest arc (room for rounding): Dinitz's exact rule
+        width: tuple[Any, ...] = (BUCKET_SHARE * shortest,)
+        dist, pred, arcs = bucket_search(*args, *width)
+    m = len(idx)
+    back = np.append(inv, m)                        # map order -> search order (goal: m)
+    to_map = np.append(perm, m).astype(np.int32)    # search order -> map order
+    pred = pred[back]
+    return dist[back], np.where(pred >= 0, to_map[np.maximum(pred, 0)], pred), arcs
+
+
+def column_inputs(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: float,
+                  climb_fps: float) -> tuple[NDArray, NDArray, tuple[Any, ...]]:
+    """:func:`slot_inputs` with the lattice stored (north, east, layer), layer fastest, and
+    the nodes numbered in that order: (perm, inv, inputs), node ``perm[n]`` of the map is
+    node n of the search and ``inv`` the inverse. No sort: the transposed lattice read
+    in its own order is the new numbering."""
+    r = dec.window.refine
+    nl, ni, nj = dec.active.shape
+    old = node_ids(dec.active).transpose(1, 2, 0)
+    ids = np.full((ni + 2 * r, nj + 2 * r, nl + 2), -1, np.int32)
+    inner = ids[r:r + ni, r:r + nj, 1:1 + nl]
+    inner[...] = old
+    base = np.flatnonzero(ids >= 0)                 # the nodes, in the new order
+    perm = ids.ravel()[base].astype(np.int64)       # their map numbers
+    ids.ravel()[base] = np.arange(len(base), dtype=np.int32)
+    inv = np.empty(len(idx), np.int64)
+    inv[perm] = np.arange(len(idx))
+    free = np.zeros(ids.shape, bool)
+    free[r:r + ni, r:r + nj, 1:1 + nl] = dec.free.transpose(1, 2, 0)
+    strides = np.array([ids.shape[1] * ids.shape[2], ids.shape[2], 1])   # north, east, layer
+    i, rest = np.divmod(base, strides[0])
+    coarse = ((i - r) % r == 0) & ((rest // strides[1] - r) % r == 0)
+    planar = OFFSETS[:, 1] * strides[0] + OFFSETS[:, 2] * strides[1]
+    layer = OFFSETS[:, 0] * strides[2]
+    speeds = np.array([fast_fps, slow_fps])
+    near = dec.near.transpose(1, 2, 0)[dec.active.transpose(1, 2, 0)].astype(np.int8)
+    return perm, inv, (ids.ravel(), free.ravel(), near, base, coarse, planar + layer, planar,
+                       layer, r, slot_times(dec, dec.window.fine_ft, speeds, climb_fps),
+                       slot_times(dec, dec.window.coarse_ft, speeds, climb_fps))

@@ -225,3 +225,24 @@ def test_the_implicit_search_finds_the_matrix_searchs_times_and_optimal_successo
     rows = np.repeat(np.arange(g.shape[0]), np.diff(g.indptr))
     settled = np.append(np.isfinite(matrix.cost_s), True)
     assert implicit.n_arcs == int(((g.indices != rows) & settled[rows]).sum())
+
+
+@pytest.mark.parametrize("refine", [1, 2])
+def test_the_bucket_search_finds_the_heaps_times_to_the_last_bit(refine, monkeypatch):
+    # the matrix-free search settles nodes bucket by bucket (buckets narrower than the
+    # shortest arc); the binary heap it replaced settles them one by one: the same floats,
+    # the same arcs scanned, successors of equal time
+    from ctgplan.terrain import _slots
+    from ctgplan.terrain import graph as graph_module
+
+    monkeypatch.setattr(graph_module, "IMPLICIT_MIN_NODES", 0)
+    env = Environment(FLAT, (Building("W", 500, 500, 40, 600, 300, 20),), (NoFlyZone("Z", 200, 800, 80),))
+    p = params(margin=300, refine=refine)
+    bucket = build_ctg_map(env, [0, 500, 50], [1000, 500, 50], p)
+    monkeypatch.setattr(_slots, "bucket_search", lambda *a: _slots.implicit_search(*a[:-1]))
+    heap = build_ctg_map(env, [0, 500, 50], [1000, 500, 50], p)
+    assert bucket.n_nodes == heap.n_nodes > 1000
+    np.testing.assert_array_equal(bucket.cost_s, heap.cost_s)
+    assert bucket.n_arcs == heap.n_arcs
+    ok = heap.next_node >= 0
+    np.testing.assert_array_equal(ok, bucket.next_node >= 0)
