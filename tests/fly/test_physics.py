@@ -127,9 +127,10 @@ def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour legs (1.79, 1.61: eq. 3.47 "
-                   "waits over falling ground) and helsinki's legs between 446 blocks (1.75-2.8) "
-                   "stay above 1.3 of their lower bound")
+@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour legs (1.44, 1.39: climbs "
+                   "at 0.9 of the vertical limits, a bound that lets a segment outlast its end "
+                   "speeds) and helsinki's legs between 446 blocks (1.81-2.73: longer ways than "
+                   "the bound's 5-20 ft gaps, corners at full speed in the bound) stay above 1.3")
 @pytest.mark.parametrize("mission", ["jacksboro.yaml", "helsinki.yaml"])
 def test_legs_within_1_3_of_their_lower_bound_not_yet(flown, mission):
     assert all(leg["time_ratio"] <= 1.3 for leg in flown(mission).summary["legs"])
