@@ -19,7 +19,7 @@ so that the planning step (:mod:`.step`) computes them where it can be seen.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -108,16 +108,47 @@ def build_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
                       g.hover_margin_z_ft, True)
     margins = (g.hover_margin_h_ft, g.hover_margin_z_ft) if wp.type.hover else \
         (g.transition_margin_h_ft, g.transition_margin_z_ft)
+    task = _leg_task(world, phases, wp, xp, vehicle, margins, ctg, sight)
+    nxt = phases.next_waypoint(world)
+    if wp.type.hover or nxt is None or nxt.type.environment != "contour" or \
+            not isinstance(task, (GoTask, ThroughTask, ContourTask)):
+        return task
+    return replace(task, max_speed_fps=min(task.max_speed_fps,
+                                           _handover_speed_fps(world, wp, nxt, xp, vehicle)))
+
+
+def _leg_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
+              margins: tuple[float, float], ctg: Route | None, sight: bool
+              ) -> Task | NoTask | OffWindow:
     env = wp.type.environment
     if env == "simple":
         return _simple_task(world, phases, wp, xp, vehicle, margins)
     if env == "contour":
         return _contour_task(world, wp, xp, vehicle, margins)
-    if ctg is None and env == "urban" and g.planner == "obstacle-milp":
+    if ctg is None and env == "urban" and world.mission.params.guidance.planner == "obstacle-milp":
         return _obstacle_task(world, wp, xp, vehicle, margins)
     if ctg is None:
         raise ValueError(f"the leg to {wp.name} needs its CTG map")
     return _ctg_task(world, wp, xp, vehicle, margins, ctg, sight)
+
+
+def _handover_speed_fps(world: World, wp: Waypoint, nxt: Waypoint, xp: NDArray,
+                        vehicle: VehicleModel) -> float:
+    """Toward a transition waypoint whose next leg is a contour leg: the speed from which
+    the vehicle can still brake (at ``guidance.brake_accel_fps2``) to the speed at which
+    that leg's climbs can be flown from the waypoint (:func:`_climb_bound_fps` on the
+    band's lower edge, level there; a descent into the band is not a danger). Without
+    it a transition is passed at full speed into the next leg's ridge, whose bound
+    only starts to act once the vehicle is past the waypoint."""
+    g = world.mission.params.guidance
+    at, target = world.position_ft(wp), world.position_ft(nxt)
+    state = np.zeros(len(xp))
+    state[POS] = at
+    height = float(target[2] - world.terrain.height_ft(nxt.north_ft, nxt.east_ft))
+    v_next = min(_climb_bound_fps(world, state, target, height, vehicle, climbs_only=True),
+                 vehicle.max_speed_h_fps)
+    remaining = float(np.linalg.norm(at[NE] - xp[NE]))
+    return float(np.sqrt(v_next * v_next + 2.0 * g.brake_accel_fps2 * remaining))
 
 
 def _reach_ft(world: World, vehicle: VehicleModel) -> float:
@@ -289,7 +320,7 @@ def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel
 
 
 def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
-                     vehicle: VehicleModel) -> float:
+                     vehicle: VehicleModel, climbs_only: bool = False) -> float:
     """Contour: the speed at which the climb or descent ahead can still be flown.
 
     Every point at distance s ahead on the line (up to contour_slope_lookahead_ft)
@@ -297,7 +328,7 @@ def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     from the altitude and vertical speed now, through the bands before it; plus
     the command lag), so the horizontal speed is at most s / that. The thesis's table
     alone lets the vehicle meet a valley or a ridge of the real DEM faster than it can
-    follow it.
+    follow it. ``climbs_only``: the lower edge alone (the climbs).
     """
     g = world.mission.params.guidance
     d = target[NE] - xp[NE]
@@ -312,6 +343,8 @@ def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     use = g.contour_margin_use
     lo = ground + height - use * g.contour_margin_minus_ft
     hi = ground + height + use * g.contour_margin_plus_ft
+    if climbs_only:             # the band's lower edge alone: being above it is safe
+        hi = np.full_like(hi, np.inf)
     t_need = _band_times_s(lo, hi, float(xp[U]), float(xp[VU]), vehicle)
     ok = t_need > 0
     if not ok.any():

@@ -160,3 +160,17 @@ def test_a_terrain_leg_up_a_ridge_keeps_above_the_ground(tmp_path):
     assert f.summary["fallbacks"] == 0
     assert f.summary["min_clearance"]["terrain_ft"] > 10.0
     _check_limits(f)
+
+
+def test_a_transition_into_a_contour_leg_up_a_ridge_is_passed_at_the_legs_climb_speed(tmp_path):
+    # R05 (terrain transition) is passed toward R06 (contour), which starts up the ridge:
+    # the approach to R05 is bounded by the speed the contour leg's climb allows there, so
+    # the contour leg never falls far under its band (135-175 ft). Without that bound:
+    # 62.5 ft above the ground on R06 here (292 s), 12 ft on the 34 km route; with it
+    # 138.5 ft (281 s)
+    f = fly(tmp_path / "h", str(Path(__file__).parent / "missions" / "ridge_handover.yaml"))
+    assert f.exit_code == 0, f.output
+    assert f.summary["outcome"] == "completed" and f.summary["incursions"] == 0
+    legs = {leg["waypoint"]: leg for leg in f.summary["legs"]}
+    assert legs["R06"]["min_clearance_terrain_ft"] >= 135.0 - 10.0
+    _check_limits(f)
