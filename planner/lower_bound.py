@@ -212,6 +212,7 @@ def segment_time_s(b1: NDArray, b2: NDArray, ds: NDArray, speed: float, accel: f
 
 
 CONTOUR_LP_ROUNDS = 40
+CONTOUR_LP_TOL = 5e-4
 
 
 def _contour_lp(s: NDArray, pairs: tuple[NDArray, NDArray, NDArray], k: Kinematics,
@@ -253,7 +254,9 @@ def _contour_lp(s: NDArray, pairs: tuple[NDArray, NDArray, NDArray], k: Kinemati
         b = np.clip(res[n:], 0.25, v * v)
         g, _, _ = segment_time_s(b[:-1], b[1:], ds, v, a)
         short = g - t_seg > 1e-4
-        if not short.any():
+        # every round's optimum is a bound; stop once the solution cuts under g by less
+        # than 0.05 % of the time in all (the next rounds add about as little)
+        if not short.any() or float(np.sum((g - t_seg).clip(0))) <= CONTOUR_LP_TOL * best:
             break
         cuts_seg = np.r_[cuts_seg, seg[short]]
         cuts_b1, cuts_b2 = np.r_[cuts_b1, b[:-1][short]], np.r_[cuts_b2, b[1:][short]]
