@@ -244,6 +244,10 @@ class GuidanceParams:
     contour_margin_use: the share of the band's margin the speed bound lets a
         climb or descent spend (1: ride to the band's edge; less keeps room for
         the lag and the crests between terrain samples).
+    contour_brake_accel_fps2: the braking that bound counts on before a climb or
+        descent ahead (0: the speed held all the way to it), ft/s^2. Near the
+        acceleration limit it is not safe: at 5 Jacksboro's W4 met its ridge too
+        fast and flew into it.
     local_goal: how CTG legs choose the MILP's goal: ``sight`` (the default, beyond
         the thesis: the farthest point of the route within the horizon's reach
         whose straight way is clear, speed bounded by stopping at
@@ -300,6 +304,7 @@ class GuidanceParams:
     contour_min_speed_fps: Fps = 10.0
     contour_center_weight: Weight = 1.0
     contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
+    contour_brake_accel_fps2: Annotated[float, Field(ge=0.0, le=1_000.0)] = 3.0
     local_goal: Literal["disc", "sight", "auto"] = "sight"
     sight_brake_accel_fps2: Fps2 = 6.0
     sight_max_error: Annotated[float, Field(ge=0, le=1_000.0)] = 0.5

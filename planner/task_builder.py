@@ -326,9 +326,11 @@ def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     Every point at distance s ahead on the line (up to contour_slope_lookahead_ft)
     must be reached inside the band (:func:`_band_times_s`: the earliest time it can,
     from the altitude and vertical speed now, through the bands before it; plus
-    the command lag), so the horizontal speed is at most s / that. The thesis's table
-    alone lets the vehicle meet a valley or a ridge of the real DEM faster than it can
-    follow it. ``climbs_only``: the lower edge alone (the climbs).
+    the command lag), so the horizontal speed now is at most the speed from which,
+    braking at ``guidance.contour_brake_accel_fps2``, the vehicle gets there no
+    sooner (:func:`latest_speed_fps`; s / that time with no braking). The thesis's
+    table alone lets the vehicle meet a valley or a ridge of the real DEM faster
+    than it can follow it. ``climbs_only``: the lower edge alone (the climbs).
     """
     g = world.mission.params.guidance
     d = target[NE] - xp[NE]
@@ -350,7 +352,20 @@ def _climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     if not ok.any():
         return np.inf
     t_need = t_need[ok] + vehicle_lag_s(vehicle)
-    return max(float(np.min(s[ok] / t_need)), g.contour_min_speed_fps)
+    return max(float(np.min(latest_speed_fps(s[ok], t_need, g.contour_brake_accel_fps2))),
+               g.contour_min_speed_fps)
+
+
+def latest_speed_fps(s_ft: NDArray, t_s: NDArray, brake_fps2: float) -> NDArray:
+    """The highest speed now from which a vehicle that brakes at ``brake_fps2`` reaches the
+    point ``s_ft`` ahead no sooner than ``t_s``: s / t + a t / 2 while it is still moving
+    there (t <= sqrt(2 s / a)), else sqrt(2 a s) (it can stop short and wait). With no
+    braking (0), the speed held all the way: s / t."""
+    s, t = np.asarray(s_ft, float), np.asarray(t_s, float)
+    if brake_fps2 <= 0:
+        return s / t
+    a = brake_fps2
+    return np.where(t <= np.sqrt(2 * s / a), s / t + a * t / 2, np.sqrt(2 * a * s))
 
 
 CLIMB_RESERVE = 0.9

@@ -127,7 +127,7 @@ def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour legs (1.44, 1.39: climbs "
+@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour hover leg W4 (1.32: climbs "
                    "at 0.9 of the vertical limits, a bound that lets a segment outlast its end "
                    "speeds) and helsinki's legs between 446 blocks (1.81-2.73: longer ways than "
                    "the bound's 5-20 ft gaps, corners at full speed in the bound) stay above 1.3")

@@ -43,3 +43,16 @@ def test_band_times_through_a_valley_turn_the_vertical_speed_round():
     t = _band_times_s(np.array([80.0, 200.0]), np.array([120.0, 260.0]), 100.0, 0.0, veh)
     assert t[0] == 0.0
     assert t[1] == pytest.approx(vertical_change_s(np.array([100.0]), np.array([0.0]), r, 5.0)[0])
+
+
+def test_latest_speed_brakes_to_meet_the_time_by_hand():
+    from ctgplan.planner.task_builder import latest_speed_fps
+
+    s, t = np.array([100.0, 100.0]), np.array([5.0, 10.0])
+    got = latest_speed_fps(s, t, 3.0)
+    # from 27.5 ft/s braking at 3 ft/s^2: 27.5 t - 1.5 t^2 = 100 at t = 5 s
+    assert got[0] == pytest.approx(27.5)
+    # 10 s is more than the 8.2 s a stop from sqrt(2 a s) takes: stop short, wait
+    assert got[1] == pytest.approx(np.sqrt(600.0))
+    # no braking: the speed held all the way
+    np.testing.assert_allclose(latest_speed_fps(s, t, 0.0), [20.0, 10.0])
