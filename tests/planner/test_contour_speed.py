@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from ctgplan.missions.params import MilpParams, VehicleParams
-from ctgplan.planner.task_builder import CLIMB_RESERVE, _band_times_s, vertical_change_s
+from ctgplan.planner.contour_speed import CLIMB_RESERVE, _band_times_s, vertical_change_s
 from ctgplan.planner.vehicle import VehicleModel
 
 
@@ -46,7 +46,7 @@ def test_band_times_through_a_valley_turn_the_vertical_speed_round():
 
 
 def test_latest_speed_brakes_to_meet_the_time_by_hand():
-    from ctgplan.planner.task_builder import latest_speed_fps
+    from ctgplan.planner.contour_speed import latest_speed_fps
 
     s, t = np.array([100.0, 100.0]), np.array([5.0, 10.0])
     got = latest_speed_fps(s, t, 3.0)
