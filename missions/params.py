@@ -222,7 +222,8 @@ class GuidanceParams:
         (types 0, 1, 2, 4), ft; a hover waypoint is reached inside them at rest.
     rest_speed_fps: "at rest": horizontal and vertical speed below this, ft/s.
     brake_accel_fps2: toward a hover waypoint the speed bound is at most
-        sqrt(2 * brake_accel_fps2 * distance left), ft/s^2.
+        sqrt(2 * brake_accel_fps2 * distance left), ft/s^2 (not on a contour leg
+        nor with ``local_goal: sight``: those brake at ``sight_brake_accel_fps2``).
     transition_margin_h_ft, transition_margin_z_ft: the larger arrival margins
         of transition waypoints (types 3, 5, 6, 7), ft.
     next_map_distance_ft: the next waypoint's CTG map is computed when the
@@ -258,7 +259,9 @@ class GuidanceParams:
         ``sight`` while the one-step prediction error (the larger of ft and ft/s,
         a peak decaying by 0.8 per step) stays at most ``sight_max_error``, the
         free disc otherwise (wind, a lag mismatch).
-    sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach).
+    sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach) and
+        of a contour leg's approach to a hover waypoint (type 4), after the
+        command lag, ft/s^2.
     sight_straight_tolerance_ft: ``sight`` stops not at its goal but where the route
         past it leaves the sight line's extension by more than this (0: at the
         goal); a route that only changes height there needs no stop.

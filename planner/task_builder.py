@@ -311,8 +311,9 @@ def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel
         return NoTask(f"terrain unknown along the contour line to {wp.name}")
     mh, mz = margins if final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
     bound = min(vehicle.speed_limit_fps(w_goal), climb_bound_fps(world, xp, target, height, vehicle))
-    if wp.type.hover:
-        bound = min(bound, approach_speed_fps(dist, g.brake_accel_fps2, vehicle.speed_limit_fps))
+    if wp.type.hover:      # braking into the hover as the sight rule's approach does
+        bound = min(bound, stopping_speed_fps(dist, g.sight_brake_accel_fps2,
+                                              vehicle_lag_s(vehicle, vertical=False)))
     return ContourTask(xp[NE].copy(), d, w_goal, w, ground, height,
                        g.contour_margin_plus_ft, g.contour_margin_minus_ft,
                        g.contour_max_segments, bound, mh, mz,

@@ -118,22 +118,22 @@ def test_stopping_speed_covers_the_lag_and_the_braking():
 
 
 @pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml", "city_block_over.yaml",
-                                     "city_tour.yaml", "juan_de_fuca.yaml"])
+                                     "city_tour.yaml", "juan_de_fuca.yaml", "jacksboro.yaml"])
 def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     # the default local waypoint (in sight, the plan kept in the sight line's free region):
-    # measured 1.24 / 1.28 / 1.17 / 1.23 / 1.09-1.28; a leg the operator interrupted
-    # (city_tour's stop_planner) is not the planner's time
+    # measured 1.24 / 1.28 / 1.17 / 1.23 / 1.04-1.28 / 1.04-1.28 (Jacksboro's contour hover
+    # leg W4 1.28); a leg the operator interrupted (city_tour's stop_planner) is not the
+    # planner's time
     legs = [leg for leg in flown(mission).summary["legs"] if not leg["interrupted"]]
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: jacksboro's contour hover leg W4 (1.32: climbs "
-                   "at 0.9 of the vertical limits, a bound that lets a segment outlast its end "
-                   "speeds) and helsinki's legs between 446 blocks (1.81-2.73: longer ways than "
-                   "the bound's 5-20 ft gaps, corners at full speed in the bound) stay above 1.3")
-@pytest.mark.parametrize("mission", ["jacksboro.yaml", "helsinki.yaml"])
-def test_legs_within_1_3_of_their_lower_bound_not_yet(flown, mission):
-    assert all(leg["time_ratio"] <= 1.3 for leg in flown(mission).summary["legs"])
+@pytest.mark.xfail(strict=True, reason="issue 11: helsinki's legs between 446 blocks (1.73-2.82): "
+                   "the bound turns its corners at full speed and threads 5-20 ft gaps the map's "
+                   "lattice does not; the flight slows to 15-20 ft/s at corners, as a turn in a "
+                   "60 ft street needs")
+def test_helsinki_legs_within_1_3_of_their_lower_bound_not_yet(flown):
+    assert all(leg["time_ratio"] <= 1.3 for leg in flown("helsinki.yaml").summary["legs"])
 
 
 def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_path):
