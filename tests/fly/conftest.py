@@ -79,6 +79,37 @@ def flown(tmp_path_factory):
     return get
 
 
+# The examples' flights, longest first (seconds on the 2-core VM, session 12): under
+# pytest-xdist each worker flies its share of them before its first test of this folder,
+# so that no worker sits waiting on another's lock for a long flight it needs too.
+PREFLY = (("jacksboro.yaml", 45.0), ("juan_de_fuca.yaml", 40.0), ("helsinki.yaml", 20.0),
+          ("city_tour.yaml", 8.0), ("city_block.yaml", 5.0), ("u_trap.yaml", 5.0),
+          ("city_block_over.yaml", 5.0))
+
+
+def prefly_share(worker: int, workers: int) -> list[str]:
+    """The flights worker ``worker`` of ``workers`` flies first: longest to the least loaded."""
+    load, share = [0.0] * workers, [[] for _ in range(workers)]
+    for mission, seconds in PREFLY:
+        k = load.index(min(load))
+        load[k] += seconds
+        share[k].append(mission)
+    return share[worker]
+
+
+PREFLY_MIN_TESTS = 100     # a whole run of this folder, not a few tests picked by hand
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _prefly(flown, request):
+    worker, workers = os.environ.get("PYTEST_XDIST_WORKER"), os.environ.get("PYTEST_XDIST_WORKER_COUNT")
+    here = Path(__file__).parent
+    picked = sum(1 for item in request.session.items if here in Path(item.path).parents)
+    if worker and workers and int(workers) > 1 and picked >= PREFLY_MIN_TESTS:
+        for mission in prefly_share(int(worker.removeprefix("gw")), int(workers)):
+            flown(mission)
+
+
 def _read(out: Path, exit_code: int, output: str) -> Flight:
     summary = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else {}
     log = read_log(out / "run.mcap") if (out / "run.mcap").exists() else None
