@@ -39,7 +39,7 @@ from .formulation import (
     start_build,
 )
 from .plan import Plan, extract
-from .solve import SolveResult, SolveStatus, solve_model
+from .solve import solve_model
 
 
 @dataclass(frozen=True)
@@ -198,71 +198,26 @@ def fill_vehicle_aux(veh: VehicleModel, s: Settings, f: Formulation, x: NDArray,
 
 def solve_single_goal(p: SingleGoal, s: Settings, options, hint_inputs: NDArray | None = None
                       ) -> Plan:
-    """Build, solve and extract; with mode-dependent limits, lazily (exact).
+    """Build, solve and extract; with mode-dependent limits alone, by a search over the
+    arrival step (exact: :mod:`.lazy_modes`).
 
     When hover and cruise share (A, B) but not their acceleration limits, the
-    mode binaries matter only at steps where the plan is slow. The first model
-    has binaries nowhere but step 0 and the larger limit elsewhere (a
-    relaxation); every step where its plan is in hover with more than the
-    hover acceleration gets binaries, and the model is solved again, until the
-    plan is feasible for the full model: then it is that model's optimum.
+    mode binaries matter only at steps where the plan is slow, and
+    :func:`.lazy_modes.solve_by_arrival` adds them only there. Otherwise one
+    model, warm-started from ``hint_inputs``.
     """
-    steps: tuple[int, ...] = ()
-    total_solve = total_build = 0.0
     lazy = s.fast and not p.vehicle.modes_coincide and np.array_equal(
         p.vehicle.hover.a, p.vehicle.cruise.a) and np.array_equal(p.vehicle.hover.b,
                                                                   p.vehicle.cruise.b)
-    inputs = hint_inputs
-    for iteration in range(1, s.horizon + 2):  # noqa: B007 - the count is returned
-        budget = options.time_limit_s - total_solve - total_build
-        f = build_single_goal(p, s, lazy_steps=steps if lazy else None)
-        hint = complete_single_goal(p, s, f, inputs) if inputs is not None else None
-        r = solve_model(f.model, replace(options, time_limit_s=max(budget, 0.05)), hint)
-        plan = extract(f, r)
-        total_solve += r.wall_time_s
-        total_build += f.build_time_s
-        bad = _hover_violations(p.vehicle, s, plan, steps) if (lazy and plan.ok) else []
-        if not bad:
-            break
-        # the steps next to a violation usually need their binaries next: add them too
-        grow = {t + d for t in bad for d in (-1, 0, 1) if 0 < t + d <= s.horizon}
-        steps = tuple(sorted(set(steps) | grow))
-        inputs = plan.inputs
-        if r.status != SolveStatus.OPTIMAL or total_solve + total_build >= options.time_limit_s:
-            plan = _out_of_time(p, s, steps, [inputs, hint_inputs], r.wall_time_s, options.solver)
-            break
-    return replace(plan, solve_time_s=total_solve, build_time_s=total_build, iterations=iteration)
+    if lazy:
+        from .lazy_modes import solve_by_arrival
 
-
-def _out_of_time(p: SingleGoal, s: Settings, steps: tuple[int, ...], candidates: list,
-                 wall_time_s: float, solver: str) -> Plan:
-    """The cheapest of the candidate input sequences, each priced in a model with binaries
-    at ``steps`` (slacks included): a true feasible solution of the full problem.
-
-    The candidates are the last relaxed plan and the caller's hint (in closed loop the
-    previous plan shifted by one step, which respected the hover limit where the relaxed
-    plan may not: pricing the relaxed plan alone once cost 1.5e7 against 1.3e6).
-    """
-    f = build_single_goal(p, s, lazy_steps=steps)
-    priced = [(f.model.objective(x), i, x) for i, x in enumerate(
-        complete_single_goal(p, s, f, u) for u in candidates if u is not None)]
-    objective, i, x = min(priced, key=lambda t: t[:2])
-    which = "the last relaxed plan" if i == 0 else "the hint"
-    r = SolveResult(SolveStatus.FEASIBLE, x, objective, wall_time_s, solver,
-                    f"time budget spent in the lazy mode rounds: {which}, priced")
-    return extract(f, r)
-
-
-def _hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list[int]:
-    """Steps without binaries where the plan is in hover but uses more than its limit."""
-    if plan.states is None:
-        return []
-    x, ax, c = plan.states, veh.axes, s.polygon_sides
-    speed = polygon_norm(x[:, ax], x[:, ax + 1], c)
-    accel = polygon_norm(x[:, 2 * ax], x[:, 2 * ax + 1], c)
-    slow = speed < veh.vlim_fps - 1e-6
-    over = accel > polygon_scale(veh, s) * veh.hover.max_accel_h_fps2 + 1e-6
-    return [t for t in np.flatnonzero(slow & over).tolist() if t != 0 and t not in steps]
+        return solve_by_arrival(p, s, options, hint_inputs)
+    f = build_single_goal(p, s)
+    hint = complete_single_goal(p, s, f, hint_inputs) if hint_inputs is not None else None
+    r = solve_model(f.model, options, hint)
+    return replace(extract(f, r), solve_time_s=r.wall_time_s, build_time_s=f.build_time_s,
+                   iterations=1)
 
 
 def simulate_hint(veh: VehicleModel, x0: NDArray, u: NDArray, s: Settings

@@ -189,6 +189,40 @@ def test_lazy_mode_binaries_reach_the_full_models_optimum():
     assert lazy.objective == pytest.approx(full.objective, abs=2e-2)   # within the gap (0.01)
 
 
+def test_the_arrival_search_finds_what_the_relaxed_arrival_hides():
+    # 31 ft/s, 86 ft from the goal, 31 degrees off its bearing (issue 16's benchmark
+    # instance 23, its vehicle DISTINCT): with the cruise limit at every step the plan
+    # arrives at step 8; with the hover limit below vlim no plan arrives within 8 steps.
+    # The search proves arrivals 1-8 impossible (or dearer) and returns the full model's
+    # optimum, which has no arrival
+    x0 = start(100.0, (27.7633, -13.2558))
+    p, s = SingleGoal(DISTINCT, x0, np.array([46.868, -72.518, 65.335])), Settings(horizon=8)
+    relaxed = build_single_goal(p, s, lazy_steps=())
+    assert extract(relaxed, solve_model(relaxed.model)).arrival_step == 8
+    found = solve_single_goal(p, s, SolverOptions())
+    full = solve(build_single_goal(p, s, lazy_steps=tuple(range(1, 9))))
+    assert found.status == full.status == SolveStatus.OPTIMAL
+    assert found.arrival_step is None and full.arrival_step is None
+    assert found.objective == pytest.approx(full.objective, rel=1e-9)
+
+
+def test_fixing_the_arrival_sets_timebin_once_or_from_then_on():
+    from ctgplan.planner.milp.lazy_modes import fix_arrival
+
+    for stay, want in ((False, [0, 0, 0, 1, 0, 0]), (True, [0, 0, 0, 1, 1, 1])):
+        p = SingleGoal(DISTINCT, start(50), np.array([20.0, 10.0, 50.0]), stay=stay)
+        f = build_single_goal(p, Settings(horizon=5), lazy_steps=())
+        tb = f.model.indices("TimeBin")
+        g = fix_arrival(f, 3, stay)
+        assert g is not None and list(g.model.lb[tb]) == want == list(g.model.ub[tb])
+        none = fix_arrival(f, None, stay)
+        assert none is not None and not none.model.ub[tb].any()
+        assert f.model.ub[tb].any()                       # the original is left as it was
+    far = SingleGoal(DISTINCT, start(50), np.array([2000.0, 0.0, 50.0]))
+    f = build_single_goal(far, Settings(horizon=5), lazy_steps=())
+    assert fix_arrival(f, 2, False) is None               # out of reach: ruled out already
+
+
 def test_hover_arrival_stays_and_ends_at_rest():
     p = SingleGoal(RENEGADE, start(10, (20.0, 0.0)), np.array([150.0, 0.0, 10.0]), margin_h_ft=3,
                    margin_z_ft=3, stay=True)
