@@ -58,7 +58,8 @@ def solve_by_arrival(p, s: Settings, options: SolverOptions, hint_inputs=None) -
 
     builds: dict[tuple[int, ...], Formulation] = {}
     best: tuple[float, Plan] | None = None
-    solves, spent, last, relaxed = 0, 0.0, None, None
+    solves, solve_s, build_s, relaxed = 0, 0.0, 0.0, None
+    last: tuple[Formulation, SolveResult] | None = None
 
     def give_up(steps: tuple[int, ...]) -> Plan:
         plan = best[1].inputs if best else relaxed
@@ -66,23 +67,24 @@ def solve_by_arrival(p, s: Settings, options: SolverOptions, hint_inputs=None) -
             f = builds.get((), None) or build_single_goal(p, s, lazy_steps=())
             plan = extract(f, solve_model(f.model, replace(options, time_limit_s=0.05))).inputs
         ours = "the best plan so far" if best else "the last relaxed plan"
-        return _out_of_time(p, s, steps, [(ours, plan), ("the hint", hint_inputs)], solves,
-                            spent, options.solver)
+        out = _out_of_time(p, s, steps, [(ours, plan), ("the hint", hint_inputs)],
+                           options.solver)
+        return replace(out, solve_time_s=solve_s, build_time_s=build_s, iterations=solves)
 
     for arrival in [*range(s.horizon + 1), None]:
         steps: tuple[int, ...] = ()
         while True:
             if steps not in builds:
                 builds[steps] = build_single_goal(p, s, lazy_steps=steps)
-                spent += builds[steps].build_time_s
+                build_s += builds[steps].build_time_s
             f = fix_arrival(builds[steps], arrival, p.stay)
             if f is None:
                 break
-            budget = options.time_limit_s - spent
+            budget = options.time_limit_s - solve_s - build_s
             if budget <= 0 and solves:
                 return give_up(steps)
             r = solve_model(f.model, replace(options, time_limit_s=max(budget, 0.05)))
-            solves, spent, last = solves + 1, spent + r.wall_time_s, (f, r)
+            solves, solve_s, last = solves + 1, solve_s + r.wall_time_s, (f, r)
             if r.status == SolveStatus.INFEASIBLE:
                 break
             if r.status != SolveStatus.OPTIMAL:       # a limit, or the solver failed
@@ -98,28 +100,24 @@ def solve_by_arrival(p, s: Settings, options: SolverOptions, hint_inputs=None) -
             # the steps next to a violation usually need their binaries next: add them too
             grow = {t + d for t in bad for d in (-1, 0, 1) if 0 < t + d <= s.horizon}
             steps = tuple(sorted(set(steps) | grow))
-    if best is None:        # no arrival choice is feasible: the full model is infeasible
-        f, r = last if last is not None else (builds[()], SolveResult(
-            SolveStatus.INFEASIBLE, None, np.nan, 0.0, options.solver))
-        return replace(extract(f, r), solve_time_s=spent, iterations=solves)
-    plan = best[1]
-    return replace(plan, solve_time_s=spent, build_time_s=sum(b.build_time_s for b in builds.values()),
-                   iterations=solves)
+    # no arrival feasible (the last choice, none, is always tried): the model is infeasible
+    assert last is not None
+    plan = best[1] if best is not None else extract(*last)
+    return replace(plan, solve_time_s=solve_s, build_time_s=build_s, iterations=solves)
 
 
 def _tolerance(options: SolverOptions, objective: float) -> float:
     return max(options.absolute_gap, options.relative_gap * abs(objective))
 
 
-def _out_of_time(p, s: Settings, steps: tuple[int, ...], candidates: list, solves: int,
-                 spent: float, solver: str) -> Plan:
+def _out_of_time(p, s: Settings, steps: tuple[int, ...], candidates: list, solver: str) -> Plan:
     """The cheapest of the candidate input sequences, each priced in a model with binaries
     at ``steps`` (slacks included): a true feasible solution of the full problem.
 
-    The candidates, (label, inputs) pairs, are the best (or the last relaxed) plan found so
-    far and the caller's hint (in closed loop
-    the previous plan shifted by one step, which respected the hover limit where a
-    relaxed plan may not: pricing a relaxed plan alone once cost 1.5e7 against 1.3e6).
+    The candidates, (label, inputs) pairs, are the best (or the last relaxed) plan found
+    so far and the caller's hint (in closed loop the previous plan shifted by one step,
+    which respected the hover limit where a relaxed plan may not: pricing a relaxed plan
+    alone once cost 1.5e7 against 1.3e6).
     """
     from .single_goal import build_single_goal, complete_single_goal
 
@@ -128,14 +126,12 @@ def _out_of_time(p, s: Settings, steps: tuple[int, ...], candidates: list, solve
     priced = [(f.model.objective(x), i, x) for i, x in enumerate(
         complete_single_goal(p, s, f, u) for _, u in named)]
     if not priced:
-        r = SolveResult(SolveStatus.NO_SOLUTION, None, np.nan, spent, solver,
-                        "time budget spent in the arrival search before any plan")
-        return replace(extract(f, r), iterations=solves)
+        return extract(f, SolveResult(SolveStatus.NO_SOLUTION, None, np.nan, 0.0, solver,
+                                      "time budget spent in the arrival search before any plan"))
     objective, i, x = min(priced, key=lambda t: t[:2])
     which = named[i][0]
-    r = SolveResult(SolveStatus.FEASIBLE, x, objective, spent, solver,
-                    f"time budget spent in the arrival search: {which}, priced")
-    return replace(extract(f, r), iterations=solves)
+    return extract(f, SolveResult(SolveStatus.FEASIBLE, x, objective, 0.0, solver,
+                                  f"time budget spent in the arrival search: {which}, priced"))
 
 
 def hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list[int]:
