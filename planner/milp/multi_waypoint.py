@@ -23,9 +23,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..vehicle import VehicleModel
-from .blocks import BigM, _projections, add_arrival, add_indicator_rows, polygon
+from .blocks import BigM, _projections, add_arrival, add_indicator_rows, polygon, polygon_norm
 from .formulation import Formulation, Settings, add_vehicle, finish_build, start_build
 from .lp import INF, ModelBuilder
+from .single_goal import complete_vehicle, put_block
 
 
 @dataclass(frozen=True)
@@ -73,6 +74,42 @@ def build_multi_waypoint(p: MultiWaypoint, s: Settings = Settings()) -> Formulat
     mb.minimize(xyerr, 1.0)                                                      # eq. (3.21)
     mb.minimize(zerr, 10.0)
     return finish_build(b, "multi_waypoint", tbs[-1], p.vehicle, p.state0)
+
+
+def complete_multi_waypoint(p: MultiWaypoint, s: Settings, f: Formulation, inputs: NDArray
+                            ) -> NDArray:
+    """A full, feasible assignment of ``f``'s variables for the given inputs (a warm start):
+    the states simulated, each waypoint's arrival at the first step at it after the one
+    before it was reached (the order, eq. 3.11), nonarr where it is not reached, and the
+    end-of-horizon distance to the first one not reached; as ``complete_single_goal``."""
+    m = f.model
+    x, states, _ = complete_vehicle(p.vehicle, s, f, p.state0, inputs, p.max_speed_h_fps)
+    goals = np.atleast_2d(np.asarray(p.goals_ft, float))
+    nonarr = np.zeros(len(goals))
+    first, pending = 0, None
+    for i, g in enumerate(goals):
+        d_h = polygon_norm(g[0] - states[:, 0], g[1] - states[:, 1], s.polygon_sides)
+        at = (d_h <= p.margin_h_ft + 1e-6) & (np.abs(g[2] - states[:, 2]) <= p.margin_z_ft + 1e-6)
+        at[:first] = False
+        tb = np.zeros(len(states))
+        if pending is None and at.any():
+            first = int(np.argmax(at))
+            tb[first] = 1.0
+        else:
+            nonarr[i] = 1.0
+            pending = i if pending is None else pending
+        put_block(m, x, timebin_name(i), tb)
+    put_block(m, x, "nonarr", nonarr)
+    last = states[-1]
+    if pending is None:
+        put_block(m, x, "XYerr", np.array(0.0))
+        put_block(m, x, "Zerr", np.array(0.0))
+    else:
+        g = goals[pending]
+        xy = polygon_norm(np.array([g[0] - last[0]]), np.array([g[1] - last[1]]), s.polygon_sides)
+        put_block(m, x, "XYerr", np.maximum(xy, 0.0).reshape(()))
+        put_block(m, x, "Zerr", np.array(abs(g[2] - last[2])))
+    return x
 
 
 def _add_order(mb: ModelBuilder, name: str, first: NDArray, second: NDArray, h: int,

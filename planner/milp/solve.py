@@ -72,6 +72,10 @@ class SolveResult:
 PRESOLVE_MIN_BINARIES = 48
 
 
+# The LP scaling SCIP's retry uses after it stopped early without a plan (see solve_model).
+RESCUE_SCALING = "lp/scaling = 2"
+
+
 # SCIP 9's primal heuristics (every plug-in of the default build; an unknown name would make
 # the solve INVALID_SOLVER_PARAMETERS, so tests/planner catch a renamed one). Formulations whose
 # models the LP and branching solve fast switch them off (MilpModel.primal_heuristics).
@@ -122,19 +126,40 @@ def solve_model(model: MilpModel, options: SolverOptions = SolverOptions(),
         if options.solver == "cbc":
             status, x, obj, msg, hinted = _solve_cbc(model, options)
         else:
-            status, x, obj, msg, hinted = _solve_model_builder(model, options, hint)
-            if hinted and status in (SolveStatus.NO_SOLUTION, SolveStatus.ABNORMAL):
-                # SCIP can stop on "unresolved numerical troubles" along the path a hint
-                # sends it down (seen in closed loop); the same model solves cold
-                spent = time.perf_counter() - t0
-                retry = replace(options, time_limit_s=max(options.time_limit_s - spent, 0.05))
-                status, x, obj, msg2, hinted = _solve_model_builder(model, retry, None)
-                msg = f"hinted solve failed ({status_name(msg) or 'no solution'}); solved again " \
-                      f"without the hint" + (f": {msg2}" if msg2 else "")
+            status, x, obj, msg, hinted = _solve_with_retries(model, options, hint, t0)
     except Exception as exc:  # noqa: BLE001 - a solver failure must never crash a run
         status, x, obj, msg, hinted = (SolveStatus.ABNORMAL, None, np.nan,
                                        f"{type(exc).__name__}: {exc}", False)
     return SolveResult(status, x, obj, time.perf_counter() - t0, options.solver, msg, hinted)
+
+
+_FAILED = (SolveStatus.NO_SOLUTION, SolveStatus.ABNORMAL)
+
+
+def _solve_with_retries(model: MilpModel, o: SolverOptions, hint: NDArray | None, t0: float):
+    """The model builder's solve, again where SCIP stopped early without a plan.
+
+    SCIP can stop on "unresolved numerical troubles" in an LP: along the path a hint
+    sends it down (seen in closed loop; the same model solves cold), and on a
+    two-waypoint model cold, dropping the incumbent it had (its aggressive LP
+    scaling, :data:`RESCUE_SCALING`, solves it). Out of time is not retried.
+    """
+    status, x, obj, msg, hinted = _solve_model_builder(model, o, hint)
+
+    def left() -> SolverOptions:
+        return replace(o, time_limit_s=max(o.time_limit_s - (time.perf_counter() - t0), 0.05))
+
+    if hinted and status in _FAILED:
+        status, x, obj, msg2, hinted = _solve_model_builder(model, left(), None)
+        msg = f"hinted solve failed ({status_name(msg) or 'no solution'}); solved again " \
+              f"without the hint" + (f": {msg2}" if msg2 else "")
+    if (o.solver == "scip" and status == SolveStatus.NO_SOLUTION
+            and time.perf_counter() - t0 < 0.9 * o.time_limit_s):
+        rescue = replace(model, scip_settings=(*model.scip_settings, RESCUE_SCALING))
+        status, x, obj, msg2, hinted = _solve_model_builder(rescue, left(), None)
+        msg = f"SCIP stopped early without a plan ({status_name(msg) or 'numerical trouble'}); " \
+              f"solved again with {RESCUE_SCALING!r}" + (f": {msg2}" if msg2 else "")
+    return status, x, obj, msg, hinted
 
 
 def status_name(message: str) -> str:

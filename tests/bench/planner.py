@@ -15,7 +15,11 @@ import numpy as np
 from ctgplan.missions.params import MilpParams, VehicleParams
 from ctgplan.planner.milp.contour import Contour, build_contour
 from ctgplan.planner.milp.formulation import Settings
-from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
+from ctgplan.planner.milp.multi_waypoint import (
+    MultiWaypoint,
+    build_multi_waypoint,
+    complete_multi_waypoint,
+)
 from ctgplan.planner.milp.plan import extract
 from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal, solve_single_goal
 from ctgplan.planner.milp.solve import SolverOptions, solve_model
@@ -87,6 +91,32 @@ def closed_loop(vehicle: VehicleModel, steps: int, warm: bool) -> dict:
         x = vehicle.step(x, plan.inputs[0], bool(plan.hover[0]) if plan.hover is not None else True)
     return {**stats(times), "steps": steps, "hinted": hinted,
             "final_distance_ft": float(np.linalg.norm(x[:3] - goal))}
+
+
+def closed_loop_two_waypoint(vehicle: VehicleModel, seed: int, warm: bool, steps: int = 30
+                             ) -> dict:
+    """A receding-horizon run through two waypoints within the horizon's reach (the
+    two-waypoint formulation of a simple transition), the last plan shifted as the hint
+    or not; the plant is the planning model."""
+    rng = np.random.default_rng(seed)
+    goals = np.array([[rng.uniform(300, 700), rng.uniform(-300, 300), 100.0],
+                      [rng.uniform(900, 1300), rng.uniform(-500, 500), 120.0]])
+    x = np.zeros(9)
+    x[2] = 100.0
+    s = Settings(horizon=15)
+    times, prev = [], None
+    for _ in range(steps):
+        p = MultiWaypoint(vehicle, x, goals, 0.6 * vehicle.max_speed_h_fps, 5.0, 5.0)
+        t0 = time.perf_counter()
+        f = build_multi_waypoint(p, s)
+        hint = complete_multi_waypoint(p, s, f, prev) if warm and prev is not None else None
+        plan = extract(f, solve_model(f.model, SolverOptions(time_limit_s=3.0), hint))
+        times.append(time.perf_counter() - t0)
+        if plan.inputs is None or plan.arrival_steps[-1] == 0:
+            break
+        prev = np.vstack([plan.inputs[1:], plan.inputs[-1:]])
+        x = vehicle.step(x, plan.inputs[0], bool(plan.hover[0]) if plan.hover is not None else True)
+    return {"total_s": float(np.sum(times)), **stats(times)}
 
 
 def other_formulations(n: int, options: SolverOptions) -> dict:
@@ -247,6 +277,11 @@ def main(argv: list[str] | None = None) -> int:
         for warm in (False, True):
             result["closed_loop"][f"{set_name}/{'warm' if warm else 'cold'}"] = \
                 closed_loop(vehicle, 120, warm)
+    identical = VehicleModel.from_params(SETS["identical"], MilpParams())
+    for seed in range(3):             # interleaved: cold then warm on the same route
+        for warm in (False, True):
+            result["closed_loop"][f"two_waypoint/{seed}/{'warm' if warm else 'cold'}"] = \
+                closed_loop_two_waypoint(identical, seed, warm)
     result["other_formulations"] = {
         solver: other_formulations(n, SolverOptions(solver, time_limit_s=10.0))
         for solver in ("scip", "highs")}

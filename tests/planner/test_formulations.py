@@ -206,6 +206,49 @@ def test_the_arrival_search_finds_what_the_relaxed_arrival_hides():
     assert found.objective == pytest.approx(full.objective, rel=1e-9)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_two_waypoint_warm_start_is_a_feasible_assignment_and_keeps_the_optimum(seed):
+    # any inputs complete to an assignment every row and bound accepts, whichever of the
+    # waypoints they reach; the optimum's own inputs complete to the optimum's objective
+    from ctgplan.planner.milp.multi_waypoint import complete_multi_waypoint
+
+    rng = np.random.default_rng(seed)
+    x0 = start(100.0, tuple(rng.uniform(-40, 40, 2)))
+    goals = np.array([[*rng.uniform(-300, 300, 2), 100.0], [*rng.uniform(-600, 600, 2), 110.0]])
+    p = MultiWaypoint(RENEGADE, x0, goals, margin_h_ft=5, margin_z_ft=5)
+    s = Settings(horizon=15)
+    f = build_multi_waypoint(p, s)
+    cold = solve(f)
+    assert cold.status == SolveStatus.OPTIMAL
+    for inputs in (rng.uniform(-8, 8, (15, 3)), np.zeros((15, 3)), cold.inputs):
+        assert f.model.violations(complete_multi_waypoint(p, s, f, inputs), 1e-5) == []
+    best = complete_multi_waypoint(p, s, f, cold.inputs)
+    assert f.model.objective(best) / f.scale == pytest.approx(cold.objective, rel=1e-6)
+    warm = solve_model(f.model, hint=complete_multi_waypoint(p, s, f, rng.uniform(-3, 3, (15, 3))))
+    assert warm.status == SolveStatus.OPTIMAL and warm.hinted
+    assert warm.objective == pytest.approx(cold.objective * f.scale, rel=1e-6, abs=1e-4)
+
+
+def test_a_two_waypoint_model_scips_lp_gives_up_on_is_solved_again_with_its_scaling():
+    # a receding-horizon run through two waypoints: at the seventh step SCIP 9 stopped on
+    # "unresolved numerical troubles in LP" and dropped its incumbent (no solution in
+    # 0.2 s of a 3 s budget); solved again with aggressive LP scaling it has HiGHS's optimum
+    rng = np.random.default_rng(0)
+    goals = np.array([[rng.uniform(300, 700), rng.uniform(-300, 300), 100.0],
+                      [rng.uniform(900, 1300), rng.uniform(-500, 500), 120.0]])
+    x, s = start(100.0), Settings(horizon=15)
+    for _ in range(7):
+        f = build_multi_waypoint(MultiWaypoint(RENEGADE, x, goals, 0.6 * RENEGADE.max_speed_h_fps,
+                                               5.0, 5.0), s)
+        r = solve_model(f.model, SolverOptions(time_limit_s=3.0))
+        assert r.status == SolveStatus.OPTIMAL, r.message
+        plan = extract(f, r)
+        x = RENEGADE.step(x, plan.inputs[0], bool(plan.hover[0]))
+    highs = solve_model(f.model, SolverOptions("highs", time_limit_s=3.0))
+    assert r.objective == pytest.approx(highs.objective, rel=1e-6)
+    assert "solved again with 'lp/scaling = 2'" in r.message
+
+
 def test_fixing_the_arrival_sets_timebin_once_or_from_then_on():
     from ctgplan.planner.milp.lazy_modes import fix_arrival
 
