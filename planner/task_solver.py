@@ -17,7 +17,7 @@ from numpy.typing import NDArray
 from .milp.baseline import build_baseline
 from .milp.contour import Contour, build_contour, complete_contour
 from .milp.formulation import Settings
-from .milp.multi_waypoint import MultiWaypoint, build_multi_waypoint, complete_multi_waypoint
+from .milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
 from .milp.plan import Plan, extract
 from .milp.single_goal import SingleGoal, solve_single_goal
 from .milp.solve import SolverOptions, solve_model
@@ -52,9 +52,9 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
         mw = MultiWaypoint(vehicle, state0, task.goals_ft, task.max_speed_fps,
                            task.margin_h_ft, task.margin_z_ft)
         f = build_multi_waypoint(mw, settings)
-        start = complete_multi_waypoint(mw, settings, f, hint) \
-            if hint is not None and len(hint) == settings.horizon else None
-        return _as_step((extract(f, solve_model(f.model, options, start)),))
+        # not warm-started: the last plan as a hint (complete_multi_waypoint) measured
+        # 0.91x and 1.09x on two sets of three routes (tests/bench/planner.py): no gain
+        return _as_step((extract(f, solve_model(f.model, options)),))
     return _solve_contour(task, vehicle2, state0, settings, options, hint)
 
 
