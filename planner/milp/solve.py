@@ -104,7 +104,11 @@ def _specific_parameters(o: SolverOptions, presolve: bool = True, heuristics: bo
                          + ([] if presolve else ["presolving/maxrounds = 0"])
                          + ([] if heuristics else [f"heuristics/{n}/freq = -1" for n in SCIP_HEURISTICS]))
     if o.solver == "highs":
+        # HiGHS 1.12 ends most single-goal solves in "Solve error": its check after the
+        # MIP finds 1.00001e-6 of infeasibility against the default 1e-6 tolerance (27 of
+        # issue 16's 30 benchmark models); at 1e-5 all 30 solve, with SCIP's optima
         return "\n".join([f"mip_rel_gap={o.relative_gap!r}", f"mip_abs_gap={o.absolute_gap!r}",
+                          "mip_feasibility_tolerance=1e-05",
                           f"mip_max_nodes={o.node_limit}", f"threads={o.threads}",
                           f"random_seed={o.seed}", "output_flag=false", "log_to_console=false"])
     if o.solver == "cp-sat":

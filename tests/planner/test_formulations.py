@@ -331,6 +331,21 @@ def test_every_solver_gives_a_typed_result():
     assert bad.status == SolveStatus.ABNORMAL and "unknown solver" in bad.message
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_highs_solves_moving_starts_to_scips_optimum(seed):
+    # HiGHS 1.12 at its default MIP feasibility tolerance ended 27 of issue 16's 30
+    # single-goal benchmark models in "Solve error" (a start moving at up to 60 ft/s,
+    # goals 50-600 ft away): these are such starts
+    rng = np.random.default_rng(seed)
+    heading = rng.uniform(0, 2 * np.pi)
+    x0 = start(100.0, tuple(rng.uniform(10, 60) * np.array([np.cos(heading), np.sin(heading)])))
+    goal = np.array([*rng.uniform(-400, 400, 2), 100.0 + rng.uniform(-40, 40)])
+    f = build_single_goal(SingleGoal(RENEGADE, x0, goal), Settings(horizon=15))
+    scip, highs = solve_model(f.model), solve_model(f.model, SolverOptions("highs"))
+    assert scip.status == highs.status == SolveStatus.OPTIMAL, highs.message
+    assert highs.objective == pytest.approx(scip.objective, rel=1e-6)
+
+
 def test_primal_heuristics_off_is_a_valid_scip_setting_with_the_same_optimum():
     # every name in SCIP_HEURISTICS must be a SCIP parameter: an unknown one would turn every
     # solve into INVALID_SOLVER_PARAMETERS (ABNORMAL); the optimum is the same either way
