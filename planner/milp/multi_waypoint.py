@@ -26,7 +26,7 @@ from ..vehicle import VehicleModel
 from .blocks import BigM, _projections, add_arrival, add_indicator_rows, polygon, polygon_norm
 from .formulation import Formulation, Settings, add_vehicle, finish_build, start_build
 from .lp import INF, ModelBuilder
-from .single_goal import complete_vehicle, put_block
+from .single_goal import arrival_bins, complete_vehicle, put_block
 
 
 @dataclass(frozen=True)
@@ -91,10 +91,9 @@ def complete_multi_waypoint(p: MultiWaypoint, s: Settings, f: Formulation, input
         d_h = polygon_norm(g[0] - states[:, 0], g[1] - states[:, 1], s.polygon_sides)
         at = (d_h <= p.margin_h_ft + 1e-6) & (np.abs(g[2] - states[:, 2]) <= p.margin_z_ft + 1e-6)
         at[:first] = False
-        tb = np.zeros(len(states))
-        if pending is None and at.any():
-            first = int(np.argmax(at))
-            tb[first] = 1.0
+        tb = arrival_bins(at & (pending is None), False)
+        if tb.any():
+            first = int(np.argmax(tb))
         else:
             nonarr[i] = 1.0
             pending = i if pending is None else pending
