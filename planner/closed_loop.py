@@ -102,7 +102,7 @@ class Flight:
             if leg is not None and leg != bounded and leg < len(world.mission.waypoints):
                 bounded = leg
                 try:
-                    yield LegRecord(t, world.mission.waypoints[leg].name, mission_leg_bound(world, leg))
+                    yield LegRecord(t, world.mission.waypoints[leg].name, mission_leg_bound(world, leg, x))
                 except CtgplanError:        # a point off the terrain: validate says so; no bound
                     pass
             end = self._ended(world, phases, x, t)

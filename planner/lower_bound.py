@@ -19,9 +19,11 @@ to waypoint B, no flight within the vehicle's limits can be faster than:
 - the take-off's climb (first leg) at the take-off rate.
 
 The bound is the larger of the horizontal and the vertical time (both must be
-flown), plus the take-off. It ignores the acceleration lag, the terrain under
-CTG legs and obstacles added later, so it is a true lower bound, and a ratio
-of flown time to it of 1.0 is out of reach (a leg braking into a hover point
+flown), plus the take-off. A leg that begins at a transition waypoint is also
+bounded from the state the flight began it in (:func:`from_entry`), never lower.
+It ignores the acceleration lag, the terrain under CTG legs and obstacles added
+later, so it is a true lower bound, and a ratio of flown time to it of 1.0 is out
+of reach (a leg braking into a hover point
 pays the command lag, about tau per speed change).
 """
 
@@ -35,6 +37,8 @@ from numpy.typing import NDArray
 from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
+from .vehicle import POS, VEL
+
 
 @dataclass(frozen=True)
 class LegBound:
@@ -45,6 +49,10 @@ class LegBound:
     horizontal_s: float
     vertical_s: float
     takeoff_s: float = 0.0
+    # the bound from any state at the leg's start (``bound_s`` is from the state the
+    # flight began the leg in, when it is known: never lower); None: the same
+    free_entry_s: float | None = None
+    entry_speed_fps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -68,6 +76,31 @@ def min_time_s(distance_ft: float, speed: float, accel: float, start_rest: bool,
     if d >= n * speed * speed / (2 * accel):
         return d / speed + n * speed / (2 * accel)
     return 2 * np.sqrt(d / accel) if n == 2 else float(np.sqrt(2 * d / accel))
+
+
+def min_time_from_s(distance_ft: float, speed: float, accel: float, start_speed: float,
+                    end_rest: bool) -> float:
+    """Least time over ``distance_ft`` of way with |v| <= speed, |a| <= accel, starting at
+    ``start_speed`` (along the way: the most favourable direction), ending at rest or not.
+
+    The speed along the way changes no faster than the acceleration, and the way is
+    at least ``distance_ft`` long, so a vehicle too fast to stop short passes the end
+    and comes back: at least the time to stop (``start_speed / accel``).
+    """
+    d, v0 = max(float(distance_ft), 0.0), min(max(float(start_speed), 0.0), speed)
+    if not end_rest:
+        run = (speed * speed - v0 * v0) / (2 * accel)        # speeding up to the limit
+        if d >= run:
+            return (speed - v0) / accel + (d - run) / speed
+        return float(np.sqrt(v0 * v0 + 2 * accel * d) - v0) / accel
+    if v0 * v0 >= 2 * accel * d:
+        return v0 / accel
+    peak2 = (v0 * v0 + 2 * accel * d) / 2                     # speed up, then brake to rest
+    if peak2 <= speed * speed:
+        vp = float(np.sqrt(peak2))
+        return (2 * vp - v0) / accel
+    cruise = d - (2 * speed * speed - v0 * v0) / (2 * accel)
+    return (2 * speed - v0) / accel + cruise / speed
 
 
 MAX_GRAPH_CORNERS = 500     # visibility graph size cap (pairs grow as its square)
@@ -139,10 +172,15 @@ def _visibility_path(a: NDArray, b: NDArray, parts: list[shapely.Polygon],
     return float(d[1]) if np.isfinite(d[1]) else float(np.linalg.norm(b - a))
 
 
-def vertical_time_s(dz_ft: float, k: Kinematics, start_rest: bool, end_rest: bool) -> float:
-    """The climb (dz > 0) or descent at the vertical limits."""
+def vertical_time_s(dz_ft: float, k: Kinematics, start_rest: bool, end_rest: bool,
+                    start_vz_fps: float | None = None) -> float:
+    """The climb (dz > 0) or descent at the vertical limits; from ``start_vz_fps`` when
+    given (a start moving away from the target counts as rest, which is sooner)."""
     rate = k.climb_fps if dz_ft >= 0 else k.descent_fps
-    return min_time_s(abs(dz_ft), rate, k.accel_z_fps2, start_rest, end_rest)
+    if start_vz_fps is None:
+        return min_time_s(abs(dz_ft), rate, k.accel_z_fps2, start_rest, end_rest)
+    toward = max(float(start_vz_fps) * (1.0 if dz_ft >= 0 else -1.0), 0.0)
+    return min_time_from_s(abs(dz_ft), rate, k.accel_z_fps2, toward, end_rest)
 
 
 def contour_time_s(s_ft: NDArray, ground_ft: NDArray, height_ft: float, minus_ft: float,
@@ -303,6 +341,31 @@ def leg_bound(a_ft: NDArray, b_ft: NDArray, k: Kinematics, start_rest: bool, end
     return LegBound(max(th, tv) + takeoff_s, path, th, tv, takeoff_s)
 
 
+def from_entry(free: LegBound, entry_ft: NDArray, entry_v_fps: NDArray, b_ft: NDArray,
+               k: Kinematics, end_rest: bool, margin_end_ft: float,
+               obstacles: list[shapely.Polygon] | None) -> LegBound:
+    """The bound of a leg from the state the flight began it in (position ``entry_ft``,
+    velocity ``entry_v_fps``), never below ``free`` (the bound from any start).
+
+    Both are true lower bounds; this one is for this flight: a transition waypoint
+    passed slowly, or where the way turns back, leaves the next leg no flying start
+    (Helsinki's KLUUVI, at the end of a cul-de-sac). The previous leg's own bound
+    allowed it the fastest arrival, so a slow arrival still counts there, and the
+    mission's bound sums the ``free`` bounds.
+    """
+    p, b, v = (np.asarray(z, float) for z in (entry_ft, b_ft, entry_v_fps))
+    path = shortest_path_ft(p, b, obstacles or [])
+    speed = float(np.hypot(v[0], v[1]))
+    th = min_time_from_s(max(path - margin_end_ft, 0.0), k.speed_h_fps, k.accel_h_fps2, speed,
+                         end_rest)
+    tv = vertical_time_s(float(b[2] - p[2]), k, False, end_rest, start_vz_fps=float(v[2]))
+    bound = max(th, tv)
+    if bound <= free.bound_s:
+        return LegBound(free.bound_s, free.path_ft, free.horizontal_s, free.vertical_s,
+                        free.takeoff_s, free.bound_s, speed)
+    return LegBound(bound, path, th, tv, 0.0, free.bound_s, speed)
+
+
 def kinematics(p) -> Kinematics:
     """The bound's limits from a parameter set (``planner.vehicle``)."""
     v = p.vehicle
@@ -311,9 +374,11 @@ def kinematics(p) -> Kinematics:
                       max(v.max_accel_z_fps2, -v.min_accel_z_fps2))
 
 
-def mission_leg_bound(world, index: int) -> LegBound:
+def mission_leg_bound(world, index: int, entry: NDArray | None = None) -> LegBound:
     """The bound of the leg to waypoint ``index`` of ``world.mission`` (from the previous
-    waypoint, or from the start and its take-off), over the world as it is now."""
+    waypoint, or from the start and its take-off), over the world as it is now; with
+    ``entry`` (the state the flight began the leg in: position, velocity), also from that
+    state (:func:`from_entry`)."""
     m = world.mission
     p, g = m.params, m.params.guidance
     k = kinematics(p)
@@ -361,5 +426,9 @@ def mission_leg_bound(world, index: int) -> LegBound:
         height = float(b[2] - world.terrain.height_ft(wp.north_ft, wp.east_ft))
         s = np.linalg.norm(pts - a[:2], axis=1)
         contour = (s, ground, height, g.contour_margin_minus_ft, g.contour_margin_plus_ft)
-    return leg_bound(a, b, k, start_rest, end_rest, margin_start, margin_end, obstacles,
+    free = leg_bound(a, b, k, start_rest, end_rest, margin_start, margin_end, obstacles,
                      contour, takeoff_s)
+    if entry is None or index == 0:
+        return free
+    x = np.asarray(entry, float)
+    return from_entry(free, x[POS], x[VEL], b, k, end_rest, margin_end, obstacles)

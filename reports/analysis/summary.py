@@ -130,13 +130,16 @@ def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dic
 
 
 def _leg_bound(bounds: list[dict[str, Any]], name: str, t0: float, t1: float) -> dict[str, Any]:
-    """The lower bound logged when the leg to ``name`` began, and flown / bound."""
+    """The lower bound logged when the leg to ``name`` began, and flown / bound: from the
+    state the flight began the leg in; ``free_entry_bound_s`` from any (the mission's
+    bound sums these; logs before it have the one bound)."""
     b = next((m["bound"] for m in reversed(bounds)
               if m["waypoint"] == name and t0 - 1e-9 <= float(m["t_s"]) <= t1), None)
     if b is None or "bound_s" not in b:
-        return {"lower_bound_s": None, "time_ratio": None}
+        return {"lower_bound_s": None, "free_entry_bound_s": None, "time_ratio": None}
     bound = float(b["bound_s"])
-    return {"lower_bound_s": bound, "shortest_way_ft": float(b["path_ft"]),
+    return {"lower_bound_s": bound, "free_entry_bound_s": float(b.get("free_entry_s", bound)),
+            "entry_speed_fps": b.get("entry_speed_fps"), "shortest_way_ft": float(b["path_ft"]),
             "time_ratio": (t1 - t0) / bound if bound > 0 else None}
 
 
@@ -193,7 +196,7 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         lim = None
     leg_rows = legs(topics, lim)
     known = [r for r in leg_rows if r["lower_bound_s"] is not None]
-    bound_total = sum(r["lower_bound_s"] for r in known)
+    bound_total = sum(r["free_entry_bound_s"] for r in known)     # a bound for any flight
     # an operator's stop (stop_planner: the vehicle holds until launched) is not the
     # planner's time: such a leg keeps its ratio but is not the worst leg's
     ratios = [r["time_ratio"] for r in known if r["time_ratio"] is not None and not r["interrupted"]]

@@ -162,7 +162,9 @@ def record_message(r: Record) -> tuple[str, dict[str, Any], dict[str, Any] | Non
         return lt.LEG, {"t_s": r.t_s, "waypoint": r.waypoint, "bound": _compact({
             "bound_s": _finite(b.bound_s), "path_ft": _finite(b.path_ft),
             "horizontal_s": _finite(b.horizontal_s), "vertical_s": _finite(b.vertical_s),
-            "takeoff_s": _finite(b.takeoff_s)})}, None
+            "takeoff_s": _finite(b.takeoff_s),
+            "free_entry_s": None if b.free_entry_s is None else _finite(b.free_entry_s),
+            "entry_speed_fps": None if b.entry_speed_fps is None else _finite(b.entry_speed_fps)})}, None
     if isinstance(r, MapRecord):
         n = r.note
         return (lt.MAP, {"t_s": r.t_s, "note": _compact({

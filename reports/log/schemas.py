@@ -156,7 +156,10 @@ def _simple() -> dict[str, S]:
     bound = obj("the leg's lower bound on its flight time", {
         "bound_s": num("lower bound, s"), "path_ft": num("horizontal length of the shortest way, ft"),
         "horizontal_s": num("rest-to-rest time along it, s"), "vertical_s": num("climb or descent time, s"),
-        "takeoff_s": num("take-off time included, s")}, required=())
+        "takeoff_s": num("take-off time included, s"),
+        "free_entry_s": num("the bound from any state at the leg's start, s (bound_s is from the "
+                            "state the flight began it in)"),
+        "entry_speed_fps": num("horizontal speed the flight began the leg at, ft/s")}, required=())
     note = obj("a CTG map computed", {"waypoint": text("its waypoint"), "reason": text("why"),
                                       "n_nodes": integer("graph nodes"), "n_arcs": integer("graph arcs"),
                                       "from_ft": array("the point its window was computed from (north, "

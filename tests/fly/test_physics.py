@@ -63,7 +63,8 @@ def test_no_leg_is_faster_than_its_lower_bound(flown, mission):
     assert legs and all(leg["lower_bound_s"] is not None for leg in legs)
     for leg in legs:
         assert leg["time_ratio"] >= 1.0, leg
-    assert f.summary["lower_bound_s"] == pytest.approx(sum(leg["lower_bound_s"] for leg in legs))
+    assert f.summary["lower_bound_s"] == pytest.approx(sum(leg["free_entry_bound_s"] for leg in legs))
+    assert all(leg["free_entry_bound_s"] <= leg["lower_bound_s"] for leg in legs)
 
 
 @pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml"])
@@ -128,7 +129,7 @@ def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: helsinki's legs between 446 blocks (1.73-2.82): "
+@pytest.mark.xfail(strict=True, reason="issue 11: helsinki's legs between 446 blocks (1.73-2.16): "
                    "the bound turns its corners at full speed and threads 5-20 ft gaps the map's "
                    "lattice does not; the flight slows to 15-20 ft/s at corners, as a turn in a "
                    "60 ft street needs")

@@ -8,7 +8,15 @@ import shapely
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ctgplan.planner.lower_bound import Kinematics, contour_time_s, leg_bound, min_time_s, shortest_path_ft
+from ctgplan.planner.lower_bound import (
+    Kinematics,
+    contour_time_s,
+    from_entry,
+    leg_bound,
+    min_time_from_s,
+    min_time_s,
+    shortest_path_ft,
+)
 
 K = Kinematics(speed_h_fps=100.0, accel_h_fps2=5.0, climb_fps=10.0, descent_fps=10.0,
                accel_z_fps2=5.0)
@@ -22,6 +30,44 @@ def test_min_time_rest_to_rest_by_hand():
     # from rest to a transition point: only the speed-up, sqrt(2 d / a)
     assert min_time_s(500, 100, 5, True, False) == pytest.approx(np.sqrt(200.0))
     assert min_time_s(3000, 100, 5, False, False) == pytest.approx(30.0)
+
+
+def test_min_time_from_a_known_speed_by_hand():
+    # 30 ft/s, 5 ft/s^2, to rest over 1000 ft: peak^2 = (900 + 10000) / 2 = 5450 ft^2/s^2
+    vp = np.sqrt(5450.0)
+    assert min_time_from_s(1000, 100, 5, 30, True) == pytest.approx((2 * vp - 30) / 5)
+    # at the speed limit already, to rest over 2000 ft: 1000 ft at 100 ft/s, then 20 s braking
+    assert min_time_from_s(2000, 100, 5, 100, True) == pytest.approx(30.0)
+    # too fast to stop in 10 ft: at least the time to stop
+    assert min_time_from_s(10, 100, 5, 50, True) == pytest.approx(10.0)
+    # to a transition: 20 -> 100 ft/s takes 16 s and 960 ft, then 40 ft at 100 ft/s
+    assert min_time_from_s(1000, 100, 5, 20, False) == pytest.approx(16.4)
+    assert min_time_from_s(100, 100, 5, 0, False) == pytest.approx(np.sqrt(40.0))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0, 5000), st.floats(0, 120), st.booleans())
+def test_min_time_from_a_speed_lies_between_the_free_start_and_rest(d, v0, end_rest):
+    t = min_time_from_s(d, 100, 5, v0, end_rest)
+    assert min_time_s(d, 100, 5, False, end_rest) <= t + 1e-9
+    if not end_rest:                    # a flying start never hurts a transition
+        assert t <= min_time_s(d, 100, 5, True, end_rest) + 1e-9
+    assert min_time_from_s(d, 100, 5, 0.0, end_rest) == pytest.approx(
+        min_time_s(d, 100, 5, True, end_rest), abs=1e-9)
+
+
+def test_a_leg_from_a_slow_entry_is_bounded_from_it_and_never_below_any_start():
+    a, b = np.array([0.0, 0, 100]), np.array([2000.0, 0, 100])
+    free = leg_bound(a, b, K, False, True)               # a transition's flying start: 30 s
+    assert free.bound_s == pytest.approx(30.0)
+    # began 10 ft past the waypoint at 10 ft/s (and 2 ft/s downwards)
+    slow = from_entry(free, np.array([10.0, 0, 100]), np.array([10.0, 0, -2]), b, K, True, 0.0, None)
+    assert slow.bound_s == pytest.approx(min_time_from_s(1990, 100, 5, 10, True))
+    assert slow.bound_s > free.bound_s and slow.free_entry_s == pytest.approx(30.0)
+    assert slow.entry_speed_fps == pytest.approx(10.0)
+    # at full speed in the way's direction the free bound holds (the flight's own is lower)
+    fast = from_entry(free, np.array([0.0, 0, 100]), np.array([100.0, 0, 0]), b, K, True, 0.0, None)
+    assert fast.bound_s == pytest.approx(30.0) and fast.free_entry_s == pytest.approx(30.0)
 
 
 def test_shortest_path_around_a_square_by_hand():
