@@ -24,7 +24,7 @@ arrive too fast to stop when the goal enters the free disc late.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Protocol
 
 import numpy as np
@@ -53,6 +53,12 @@ class LocalGoal:
     disc_radius_ft: float          # radius of the free disc (inf for straight legs)
     final: bool                    # the goal is the waypoint itself
     remaining_ft: float = np.inf   # along the route, from the predicted position to the waypoint
+    # ``sight`` past a turn: the farthest point of the route in sight of ``goal_ft``
+    # (None: none past it, or not asked), and the way to it through ``goal_ft``, ft
+    beyond_ft: NDArray | None = None
+    beyond_way_ft: float = np.nan
+    beyond_final: bool = False
+    beyond_speed_fps: float = np.nan   # the speed bound of a plan aimed at ``beyond_ft``
 
 
 def point_along(path: NDArray, start: NDArray, radius_ft: float) -> tuple[NDArray, bool]:
@@ -88,7 +94,7 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
                      speed_limit: Callable[[float], float], clearance_ft: float,
                      terrain_clearance_ft: float, brake_accel_fps2: float, lag_s: float = 0.0,
                      step_ft: float = 25.0, straight_tolerance_ft: float = 0.0, *,
-                     climb: tuple[float, float, float]) -> LocalGoal | None:
+                     climb: tuple[float, float, float], beyond: bool = False) -> LocalGoal | None:
     """The farthest point of the CTG route (within reach) seen from the vehicle with clearance.
 
     Along the route, every ``step_ft``, up to the first point whose way from the
@@ -100,6 +106,11 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     layer change of the CTG map, needs no stop). ``climb`` = (climb rate ft/s,
     horizontal speed ft/s, vertical lag s): the way checked is the one a plan
     flies (:func:`flown_way_blocked`), not the straight line to the point.
+
+    With ``beyond`` and a goal short of the route's end, the route past the goal is
+    searched the same way from the goal, within what is left of the reach, for
+    the farthest point in sight of it (``beyond_ft``; :func:`_beyond`): the way
+    round a street corner, for a plan that turns there instead of stopping.
     """
     p = np.asarray(position_ft, float)
     path = ctg.path_to_goal(p)
@@ -118,7 +129,46 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
         if straight_tolerance_ft > 0 else 0.0
     bound = min(speed_limit(dist), stopping_speed_fps(dist + run_on, brake_accel_fps2, lag_s)) \
         if not final else speed_limit(dist)
-    return LocalGoal(goal, bound, dist, np.nan, final, total)     # final: goal is path[-1]
+    lg = LocalGoal(goal, bound, dist, np.nan, final, total)       # final: goal is path[-1]
+    if not beyond or final:
+        return lg
+    s_goal = float(s[max(k - 1, 0)])
+    nxt = _beyond(env, path, goal, s_goal, total, reach_ft - dist, step_ft, clearance_ft, tc, climb)
+    if nxt is None:
+        return lg
+    point, s_next = nxt
+    way = dist + float(np.linalg.norm(point[:2] - goal[:2]))
+    last = s_next >= total - 1e-6
+    run_on = straight_beyond_ft(path, goal, point, s_next, straight_tolerance_ft) \
+        if straight_tolerance_ft > 0 and not last else 0.0
+    bound = min(speed_limit(way), stopping_speed_fps(way + run_on, brake_accel_fps2, lag_s))
+    return replace(lg, beyond_ft=point, beyond_way_ft=way, beyond_final=last,
+                   beyond_speed_fps=max(bound, lg.max_speed_fps))
+
+
+MIN_BEYOND_FT = 50.0    # a point past the turn nearer than this to the goal is no way round
+
+
+def _beyond(env: Environment, path: NDArray, goal: NDArray, s_goal_ft: float, total_ft: float,
+            reach_ft: float, step_ft: float, clearance_ft: float, terrain_clearance_ft: float,
+            climb: tuple[float, float, float]) -> tuple[NDArray, float] | None:
+    """The farthest point of ``path`` past arc length ``s_goal_ft`` (within ``reach_ft`` of
+    way past the goal) whose way from ``goal`` is clear, and its arc length; None if it
+    is nearer than :data:`MIN_BEYOND_FT` to the goal."""
+    if reach_ft < MIN_BEYOND_FT:
+        return None
+    s = np.arange(s_goal_ft + step_ft, min(total_ft, s_goal_ft + reach_ft) + step_ft, step_ft)
+    s = np.minimum(s, total_ft)
+    pts = along(path, s)
+    blocked = flown_way_blocked(env, goal, pts, clearance_ft, terrain_clearance_ft, *climb,
+                                first_only=True)
+    k = int(np.argmax(blocked)) if blocked.any() else len(pts)
+    if k == 0:
+        return None
+    point = pts[k - 1]
+    if np.linalg.norm(point[:2] - goal[:2]) < MIN_BEYOND_FT:
+        return None
+    return point, float(s[k - 1])
 
 
 def flown_way_blocked(env: Environment, p: NDArray, pts: NDArray, clearance_ft: float,

@@ -30,6 +30,7 @@ from ..terrain.world import World
 from .contour_speed import climb_bound_fps
 from .free_region import free_region
 from .local_goal import (
+    LocalGoal,
     Route,
     approach_speed_fps,
     contour_local_goal,
@@ -185,7 +186,9 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
                               lag_s=vehicle_lag_s(vehicle, vertical=False),
                               straight_tolerance_ft=g.sight_straight_tolerance_ft,
                               climb=(vehicle.max_speed_z_fps, vehicle.max_speed_h_fps,
-                                     vehicle_lag_s(vehicle, vertical=True)))
+                                     vehicle_lag_s(vehicle, vertical=True)),
+                              beyond=g.sight_turn == "through" and g.sight_corridor == "region"
+                              and wp.type.environment == "urban")
     else:
         lg = ctg_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps,
                             c.clearance_ft, c.terrain_clearance_ft)
@@ -203,10 +206,30 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
         corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft)
     elif sight and g.sight_corridor == "region":
         corridor = free_region(ctg.env, xp[POS], lg.goal_ft, reach, c.clearance_ft)
+    # a hover waypoint past the turn is approached as before: a plan that brakes and
+    # turns at once overshot it (u_trap: 16 ft past, 2 s lost)
+    if lg.beyond_ft is not None and not (lg.beyond_final and wp.type.hover):
+        return _turn_task(world, wp, margins, ctg, lg, corridor, reach)
     if lg.final:
         return GoTask(lg.goal_ft, bound, *margins, wp.type.hover, corridor=corridor)
     return GoTask(lg.goal_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False,
                   corridor=corridor)
+
+
+def _turn_task(world: World, wp: Waypoint, margins: tuple[float, float], ctg: Route,
+               lg: LocalGoal, corridor: Corridor | None, reach: float) -> GoTask:
+    """``sight_turn: through``: aim past the turn at ``lg.beyond_ft``, the plan kept in the
+    sight line's free region and then in the free region of the way on from the turn."""
+    g, c = world.mission.params.guidance, world.mission.params.ctg
+    assert lg.beyond_ft is not None
+    after = free_region(ctg.env, lg.goal_ft, lg.beyond_ft, reach, c.clearance_ft)
+    after = after if after is not None else Corridor(np.zeros((0, 2)), np.zeros(0))
+    bound = lg.beyond_speed_fps
+    if lg.beyond_final:            # a transition waypoint
+        return GoTask(lg.beyond_ft, bound, *margins, False, corridor=corridor,
+                      corridor_after=after)
+    return GoTask(lg.beyond_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False,
+                  corridor=corridor, corridor_after=after)
 
 
 def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,

@@ -51,6 +51,7 @@ class GoTask:
     vz_range_fps: tuple[float, float] | None = None
     corridor: Corridor | None = None
     obstacles: tuple[tuple[Face, ...], ...] = ()   # the obstacle MILP's (eqs. 1.41-1.47); () none
+    corridor_after: Corridor | None = None         # a region to turn into from ``corridor``
 
 
 @dataclass(frozen=True)

@@ -311,3 +311,62 @@ def add_corridor(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, normals:
     cols = np.tile(np.stack([pn[1:], pe[1:], slack[1:]], 1), (len(b), 1))
     coefs = np.column_stack([np.repeat(nrm[:, 0], h), np.repeat(nrm[:, 1], h), -np.ones(h * len(b))])
     mb.rows(name, cols, coefs, -INF, np.repeat(b, h))
+
+
+def add_corridor_pair(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
+                      first: tuple[NDArray, NDArray], second: tuple[NDArray, NDArray],
+                      slack: NDArray, big_m: BigM, start_in_second: bool) -> NDArray:
+    """Steps 1..H inside ``first`` and then inside ``second`` (each a convex region
+    (normals, offsets), soft as :func:`add_corridor`), the way between two planned
+    positions inside one of them: the union of two free regions, for a plan that
+    turns a corner. Returns the binaries w (H + 1): w[t] = 1 when the way from
+    step t to t + 1 lies in ``second``.
+
+    Position t is in ``first`` unless w[t-1] = 1 and in ``second`` when w[t] = 1;
+    w never falls (w[t-1] <= w[t]), so the position where it rises is in both
+    and every way between two positions lies inside one convex region. w[0] = 0
+    unless the start already lies in ``second`` (``start_in_second``).
+    """
+    h = len(pn) - 1
+    w = mb.binary(f"{name}Bin", h + 1)
+    if not start_in_second:
+        mb.rows(f"{name}-start", w[:1, None], 1.0, -INF, 0.0)
+    mb.rows(f"{name}-order", np.stack([w[:-1], w[1:]], 1), [1.0, -1.0], -INF, 0.0)
+    steps = np.arange(1, h + 1)
+    for region, key, binary in ((first, "first", w[steps - 1]), (second, "second", w[steps])):
+        nrm = np.atleast_2d(np.asarray(region[0], float))
+        b = np.asarray(region[1], float).ravel()
+        if not len(b):
+            continue
+        cols = np.tile(np.stack([pn[steps], pe[steps], slack[steps]], 1), (len(b), 1))
+        coefs = np.column_stack([np.repeat(nrm[:, 0], h), np.repeat(nrm[:, 1], h),
+                                 -np.ones(h * len(b))])
+        bins = np.tile(binary, len(b))
+        if key == "first":
+            add_indicator_rows(mb, f"{name}-{key}", cols, coefs, np.repeat(b, h), big_m, off=(bins,))
+        else:
+            add_indicator_rows(mb, f"{name}-{key}", cols, coefs, np.repeat(b, h), big_m, on=(bins,))
+    return w
+
+
+def corridor_pair_excess(first: tuple[NDArray, NDArray], second: tuple[NDArray, NDArray],
+                         positions_ne: NDArray, start_in_second: bool) -> tuple[NDArray, NDArray]:
+    """(excess per step, w) of :func:`add_corridor_pair` for given positions (0..H): the
+    rise of w that leaves the least excess in all, ft."""
+    def out(region: tuple[NDArray, NDArray]) -> NDArray:
+        nrm = np.atleast_2d(np.asarray(region[0], float)).reshape(-1, 2)
+        b = np.asarray(region[1], float).ravel()
+        return (positions_ne @ nrm.T - b).max(axis=1, initial=0.0)
+
+    e1, e2 = out(first), out(second)
+    h = len(positions_ne) - 1
+    best: tuple[float, NDArray, NDArray] | None = None
+    for rise in range(0 if start_in_second else 1, h + 2):     # w[t] = 1 for t >= rise
+        w = (np.arange(h + 1) >= rise).astype(float)
+        exc = np.zeros(h + 1)
+        for t in range(1, h + 1):
+            exc[t] = max(e1[t] if w[t - 1] == 0 else 0.0, e2[t] if w[t] == 1 else 0.0)
+        if best is None or exc.sum() < best[0]:
+            best = (float(exc.sum()), exc, w)
+    assert best is not None
+    return best[1], best[2]

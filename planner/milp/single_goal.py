@@ -21,9 +21,11 @@ from ..vehicle import VehicleModel
 from .blocks import (
     add_arrival,
     add_corridor,
+    add_corridor_pair,
     add_distance,
     add_input_rate,
     add_stay,
+    corridor_pair_excess,
     polygon,
     polygon_norm,
 )
@@ -56,6 +58,16 @@ class SingleGoal:
     input_rate_weight: float = 0.0
     prev_input: NDArray | None = None
     corridor: tuple[NDArray, NDArray] | None = None   # half-planes n . (north, east) <= b: (n, b)
+    # a second region the plan may turn into, from ``corridor`` (a street corner)
+    corridor_after: tuple[NDArray, NDArray] | None = None
+
+    def starts_in_after(self) -> bool:
+        """The start lies in ``corridor_after`` (its way to step 1 may lie there)."""
+        if self.corridor_after is None:
+            return False
+        nrm = np.atleast_2d(np.asarray(self.corridor_after[0], float)).reshape(-1, 2)
+        b = np.asarray(self.corridor_after[1], float).ravel()
+        return bool(np.all(nrm @ np.asarray(self.state0, float)[:2] <= b + 1e-6))
 
 
 CORRIDOR_WEIGHT = 100.0         # x K per ft outside the corridor, as a speed excess (eq. 2.33)
@@ -94,7 +106,13 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
         du = mb.var("durate", v.input.shape, 0.0)
         add_input_rate(mb, "durate", v.input, np.asarray(p.prev_input, float), du)
         mb.minimize(du, p.input_rate_weight)
-    if p.corridor is not None:
+    if p.corridor_after is not None:
+        crerr = mb.var("crerr", h + 1, 0.0)
+        first = p.corridor if p.corridor is not None else (np.zeros((0, 2)), np.zeros(0))
+        add_corridor_pair(mb, "turn", pn, pe, first, p.corridor_after, crerr, big_m,
+                          p.starts_in_after())
+        mb.minimize(crerr[1:], CORRIDOR_WEIGHT * s.big_m)
+    elif p.corridor is not None:
         crerr = mb.var("crerr", h + 1, 0.0)
         add_corridor(mb, "corridor", pn, pe, *p.corridor, crerr)
         mb.minimize(crerr[1:], CORRIDOR_WEIGHT * s.big_m)
@@ -120,7 +138,12 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     d_z = np.abs(p.goal_ft[2] - states[:, 2])
     put_block(m, x, "XYerr", d_h)
     put_block(m, x, "Zerr", d_z)
-    if "crerr" in m.var_blocks and p.corridor is not None:
+    if "turnBin" in m.var_blocks and p.corridor_after is not None:
+        first = p.corridor if p.corridor is not None else (np.zeros((0, 2)), np.zeros(0))
+        exc, w = corridor_pair_excess(first, p.corridor_after, states[:, :2], p.starts_in_after())
+        put_block(m, x, "crerr", exc + 1e-9)
+        put_block(m, x, "turnBin", w)
+    elif "crerr" in m.var_blocks and p.corridor is not None:
         put_block(m, x, "crerr", corridor_excess(p.corridor, states) + 1e-9)
     # within the solvers' feasibility tolerance: the re-simulated states of a plan that
     # arrives may sit 1e-7 ft off the goal

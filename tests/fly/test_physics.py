@@ -137,6 +137,20 @@ def test_helsinki_legs_within_1_3_of_their_lower_bound_not_yet(flown):
     assert all(leg["time_ratio"] <= 1.3 for leg in flown("helsinki.yaml").summary["legs"])
 
 
+def test_sight_turn_through_turns_the_city_blocks_corner_inside_the_limits(tmp_path, flown):
+    # guidance.sight_turn: through aims the plan round the corner (the union of the two
+    # sight lines' free regions): faster than stopping at the turn (47 against 49 s,
+    # measured), every limit held, the CTG clearance kept
+    f = fly(tmp_path / "t", "city_block.yaml", "--set", "guidance.sight_turn=through")
+    assert f.exit_code == 0, f.output
+    s = f.summary
+    assert s["outcome"] == "completed" and s["incursions"] == 0 and s["fallbacks"] == 0
+    _check_limits(f)
+    assert s["min_clearance"]["buildings_ft"] >= 20.0 - 0.5
+    assert s["mission_time_s"] < flown("city_block.yaml").summary["mission_time_s"]
+    assert s["legs"][0]["time_ratio"] <= 1.3
+
+
 def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_path):
     f = fly(tmp_path / "w", "city_block.yaml", "--seed", "2",
             "--set", "simulation.wind_speed_fps=20", "--set", "simulation.wind_from_deg=60",

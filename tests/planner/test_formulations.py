@@ -516,3 +516,38 @@ def test_contour_warm_start_is_a_feasible_assignment_and_keeps_the_optimum(vw, d
     warm = solve_model(f.model, hint=complete_contour(p, s, f, rng.uniform(-3, 3, (12, 2))))
     assert cold.status == warm.status == SolveStatus.OPTIMAL and warm.hinted
     assert warm.objective == pytest.approx(cold.objective, rel=1e-6, abs=1e-4)
+
+
+def test_a_corridor_pair_turns_the_corner_inside_the_two_streets_and_its_hint_is_feasible():
+    # an L of two streets 30 ft wide (after the clearance): north along east = 0, then east
+    # along north = 300; the goal 500 ft down the second. With the first street alone the
+    # plan stops at its end (no slack paid); with the pair it turns into the second, every
+    # position and every way between two positions inside one street
+    s = Settings(horizon=15)
+    x0 = start(100.0, (30.0, 0.0))
+    goal = np.array([300.0, 500.0, 100.0])
+    north_street = (np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0]]), np.array([15.0, 15.0, 315.0]))
+    east_street = (np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, -1.0]]), np.array([315.0, -285.0, 15.0]))
+
+    def inside(region, pts):
+        return np.all(pts @ region[0].T <= region[1] + 1e-4, axis=1)
+
+    alone = solve_single_goal(SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=north_street),
+                              s, SolverOptions())
+    assert alone.ok and alone.terms["crerr"] < 1e-3
+    assert np.all(inside(north_street, alone.states[1:, :2]))
+    p = SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=north_street,
+                   corridor_after=east_street)
+    turned = solve_single_goal(p, s, SolverOptions())
+    assert turned.ok and turned.terms["crerr"] < 1e-3
+    pts = turned.states[:, :2]
+    assert pts[-1, 1] > 100.0 and alone.states[-1, 1] < 16.0
+    both = [np.all(inside(r, pts[t:t + 2])) for t in range(len(pts) - 1)
+            for r in (north_street, east_street)]
+    assert all(both[2 * t] or both[2 * t + 1] for t in range(len(pts) - 1))
+    assert turned.objective < alone.objective
+    # the warm-start completion finds the binaries: feasible and as good
+    f = build_single_goal(p, s)
+    hint = complete_single_goal(p, s, f, turned.inputs)
+    assert f.model.violations(hint, 1e-5) == []
+    assert f.model.objective(hint) / f.scale <= turned.objective * (1 + 1e-6) + 1e-3

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import shapely
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -142,3 +143,38 @@ def test_the_sight_check_flies_the_way_a_plan_does_not_the_straight_line():
     p, goal = np.array([0.0, 0.0, 330.0]), np.array([[1000.0, 0.0, 150.0]])
     assert not ridge.segment_blocked(p[None], goal, 0.0, 20.0)[0]
     assert flown_way_blocked(ridge, p, goal, 0.0, 20.0, 9.8, 131.0, 1.0)[0]
+
+
+class _Fixed:
+    """A CTG route that is one polyline whatever the point."""
+
+    def __init__(self, env, path):
+        self.env, self._path = env, np.asarray(path, float)
+
+    def path_to_goal(self, point):
+        return np.vstack([np.asarray(point, float)[None], self._path[1:]])
+
+
+def test_sight_turn_through_finds_the_way_round_the_corner_in_sight_of_the_goal():
+    from ctgplan.planner.local_goal import sight_local_goal
+
+    # north 600 ft along east = 0, then east 900 ft; a block fills the inside of the
+    # turn (40 ft from the first street, 60 ft from the second): the vehicle sees the
+    # corner, not the second street, and from the corner the second street is in sight
+    block = Building("B", 280.0, 320.0, 520.0, 560.0, 300.0)
+    env = Environment(FlatTerrain(0.0), (block,))
+    route = _Fixed(env, [[0.0, 0, 100], [600.0, 0, 100], [600.0, 900, 100]])
+    args = dict(reach_ft=2000.0, speed_limit=lambda d: 131.0, clearance_ft=CLEARANCE_FT,
+                terrain_clearance_ft=0.0, brake_accel_fps2=6.0, lag_s=1.0,
+                climb=(9.8, 131.0, 1.0))
+    stop = sight_local_goal(route, env, np.array([0.0, 0, 100]), **args)
+    assert stop is not None and stop.beyond_ft is None
+    assert stop.goal_ft[0] == pytest.approx(600.0, abs=25.0) and abs(stop.goal_ft[1]) < 26.0
+    through = sight_local_goal(route, env, np.array([0.0, 0, 100]), beyond=True, **args)
+    assert through is not None and through.beyond_ft is not None
+    assert through.goal_ft == pytest.approx(stop.goal_ft) and through.max_speed_fps == stop.max_speed_fps
+    b = through.beyond_ft
+    assert b[0] == pytest.approx(600.0) and b[1] >= 800.0 and through.beyond_final == (b[1] == 900.0)
+    assert through.beyond_way_ft == pytest.approx(
+        np.linalg.norm(stop.goal_ft[:2]) + np.linalg.norm(b[:2] - stop.goal_ft[:2]))
+    assert through.beyond_speed_fps > stop.max_speed_fps
