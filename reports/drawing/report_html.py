@@ -167,6 +167,7 @@ LEG_COLUMNS = (("waypoint", "waypoint", ""), ("planned_arrival_s", "planned arri
                ("min_clearance_no_fly_zones_ft", "zones", " ft"),
                ("min_clearance_terrain_ft", "terrain", " ft"), ("incursions", "incursions", ""),
                ("fallbacks", "fallbacks", ""), ("lower_bound_s", "lower bound", " s"),
+               ("free_entry_bound_s", "bound from any entry", " s"),
                ("time_ratio", "time ratio", ""), ("held_s", "held by the operator", " s"),
                ("max_limit_ratio", "worst flown/limit", ""))
 
