@@ -349,16 +349,18 @@ def add_corridor_pair(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
     return w
 
 
+def corridor_excess(corridor: tuple[NDArray, NDArray], positions_ne: NDArray) -> NDArray:
+    """Per position, how far it lies outside the corridor's worst half-plane (0 inside), ft."""
+    normals = np.atleast_2d(np.asarray(corridor[0], float)).reshape(-1, 2)
+    offsets = np.asarray(corridor[1], float).ravel()
+    return (positions_ne @ normals.T - offsets).max(axis=1, initial=0.0)
+
+
 def corridor_pair_excess(first: tuple[NDArray, NDArray], second: tuple[NDArray, NDArray],
                          positions_ne: NDArray, start_in_second: bool) -> tuple[NDArray, NDArray]:
     """(excess per step, w) of :func:`add_corridor_pair` for given positions (0..H): the
     rise of w that leaves the least excess in all, ft."""
-    def out(region: tuple[NDArray, NDArray]) -> NDArray:
-        nrm = np.atleast_2d(np.asarray(region[0], float)).reshape(-1, 2)
-        b = np.asarray(region[1], float).ravel()
-        return (positions_ne @ nrm.T - b).max(axis=1, initial=0.0)
-
-    e1, e2 = out(first), out(second)
+    e1, e2 = corridor_excess(first, positions_ne), corridor_excess(second, positions_ne)
     h = len(positions_ne) - 1
     best: tuple[float, NDArray, NDArray] | None = None
     for rise in range(0 if start_in_second else 1, h + 2):     # w[t] = 1 for t >= rise

@@ -25,6 +25,7 @@ from .blocks import (
     add_distance,
     add_input_rate,
     add_stay,
+    corridor_excess,
     corridor_pair_excess,
     polygon,
     polygon_norm,
@@ -61,23 +62,16 @@ class SingleGoal:
     # a second region the plan may turn into, from ``corridor`` (a street corner)
     corridor_after: tuple[NDArray, NDArray] | None = None
 
-    def starts_in_after(self) -> bool:
-        """The start lies in ``corridor_after`` (its way to step 1 may lie there)."""
-        if self.corridor_after is None:
-            return False
-        nrm = np.atleast_2d(np.asarray(self.corridor_after[0], float)).reshape(-1, 2)
-        b = np.asarray(self.corridor_after[1], float).ravel()
-        return bool(np.all(nrm @ np.asarray(self.state0, float)[:2] <= b + 1e-6))
+    def turn_regions(self) -> tuple[tuple[NDArray, NDArray], tuple[NDArray, NDArray], bool]:
+        """(first, second, start in second) of a plan that turns from ``corridor`` into
+        ``corridor_after`` (no ``corridor``: the whole plane first)."""
+        assert self.corridor_after is not None
+        first = self.corridor if self.corridor is not None else (np.zeros((0, 2)), np.zeros(0))
+        start = np.asarray(self.state0, float)[None, :2]
+        return first, self.corridor_after, bool(corridor_excess(self.corridor_after, start)[0] <= 1e-6)
 
 
 CORRIDOR_WEIGHT = 100.0         # x K per ft outside the corridor, as a speed excess (eq. 2.33)
-
-
-def corridor_excess(corridor: tuple[NDArray, NDArray], states: NDArray) -> NDArray:
-    """Per step, how far the positions lie outside the corridor's worst half-plane (0 inside), ft."""
-    normals, offsets = (np.atleast_2d(np.asarray(corridor[0], float)),
-                        np.asarray(corridor[1], float).ravel())
-    return (states[:, :2] @ normals.T - offsets).max(axis=1, initial=0.0)
 
 
 def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
@@ -108,9 +102,8 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
         mb.minimize(du, p.input_rate_weight)
     if p.corridor_after is not None:
         crerr = mb.var("crerr", h + 1, 0.0)
-        first = p.corridor if p.corridor is not None else (np.zeros((0, 2)), np.zeros(0))
-        add_corridor_pair(mb, "turn", pn, pe, first, p.corridor_after, crerr, big_m,
-                          p.starts_in_after())
+        first, second, start_in_second = p.turn_regions()
+        add_corridor_pair(mb, "turn", pn, pe, first, second, crerr, big_m, start_in_second)
         mb.minimize(crerr[1:], CORRIDOR_WEIGHT * s.big_m)
     elif p.corridor is not None:
         crerr = mb.var("crerr", h + 1, 0.0)
@@ -139,12 +132,12 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     put_block(m, x, "XYerr", d_h)
     put_block(m, x, "Zerr", d_z)
     if "turnBin" in m.var_blocks and p.corridor_after is not None:
-        first = p.corridor if p.corridor is not None else (np.zeros((0, 2)), np.zeros(0))
-        exc, w = corridor_pair_excess(first, p.corridor_after, states[:, :2], p.starts_in_after())
+        first, second, start_in_second = p.turn_regions()
+        exc, w = corridor_pair_excess(first, second, states[:, :2], start_in_second)
         put_block(m, x, "crerr", exc + 1e-9)
         put_block(m, x, "turnBin", w)
     elif "crerr" in m.var_blocks and p.corridor is not None:
-        put_block(m, x, "crerr", corridor_excess(p.corridor, states) + 1e-9)
+        put_block(m, x, "crerr", corridor_excess(p.corridor, states[:, :2]) + 1e-9)
     # within the solvers' feasibility tolerance: the re-simulated states of a plan that
     # arrives may sit 1e-7 ft off the goal
     at = (d_h <= p.margin_h_ft + 1e-6) & (d_z <= p.margin_z_ft + 1e-6)
