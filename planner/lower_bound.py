@@ -341,9 +341,8 @@ def leg_bound(a_ft: NDArray, b_ft: NDArray, k: Kinematics, start_rest: bool, end
     return LegBound(max(th, tv) + takeoff_s, path, th, tv, takeoff_s)
 
 
-def from_entry(free: LegBound, entry_ft: NDArray, entry_v_fps: NDArray, b_ft: NDArray,
-               k: Kinematics, end_rest: bool, margin_end_ft: float,
-               obstacles: list[shapely.Polygon] | None) -> LegBound:
+def from_entry(free: LegBound, a_ft: NDArray, entry_ft: NDArray, entry_v_fps: NDArray,
+               b_ft: NDArray, k: Kinematics, end_rest: bool, margin_end_ft: float) -> LegBound:
     """The bound of a leg from the state the flight began it in (position ``entry_ft``,
     velocity ``entry_v_fps``), never below ``free`` (the bound from any start).
 
@@ -352,9 +351,14 @@ def from_entry(free: LegBound, entry_ft: NDArray, entry_v_fps: NDArray, b_ft: ND
     (Helsinki's KLUUVI, at the end of a cul-de-sac). The previous leg's own bound
     allowed it the fastest arrival, so a slow arrival still counts there, and the
     mission's bound sums the ``free`` bounds.
+
+    The way from the entry is at least ``free``'s from the leg's start ``a_ft`` less
+    the distance between them (the triangle inequality: no second visibility graph,
+    1-2 s on Helsinki's legs) and at least the straight line.
     """
-    p, b, v = (np.asarray(z, float) for z in (entry_ft, b_ft, entry_v_fps))
-    path = shortest_path_ft(p, b, obstacles or [])
+    a, p, b, v = (np.asarray(z, float) for z in (a_ft, entry_ft, b_ft, entry_v_fps))
+    path = max(free.path_ft - float(np.linalg.norm(p[:2] - a[:2])),
+               float(np.linalg.norm(b[:2] - p[:2])))
     speed = float(np.hypot(v[0], v[1]))
     th = min_time_from_s(max(path - margin_end_ft, 0.0), k.speed_h_fps, k.accel_h_fps2, speed,
                          end_rest)
@@ -431,4 +435,4 @@ def mission_leg_bound(world, index: int, entry: NDArray | None = None) -> LegBou
     if entry is None or index == 0:
         return free
     x = np.asarray(entry, float)
-    return from_entry(free, x[POS], x[VEL], b, k, end_rest, margin_end, obstacles)
+    return from_entry(free, a, x[POS], x[VEL], b, k, end_rest, margin_end)

@@ -61,12 +61,18 @@ def test_a_leg_from_a_slow_entry_is_bounded_from_it_and_never_below_any_start():
     free = leg_bound(a, b, K, False, True)               # a transition's flying start: 30 s
     assert free.bound_s == pytest.approx(30.0)
     # began 10 ft past the waypoint at 10 ft/s (and 2 ft/s downwards)
-    slow = from_entry(free, np.array([10.0, 0, 100]), np.array([10.0, 0, -2]), b, K, True, 0.0, None)
+    slow = from_entry(free, a, np.array([10.0, 0, 100]), np.array([10.0, 0, -2]), b, K, True, 0.0)
     assert slow.bound_s == pytest.approx(min_time_from_s(1990, 100, 5, 10, True))
     assert slow.bound_s > free.bound_s and slow.free_entry_s == pytest.approx(30.0)
     assert slow.entry_speed_fps == pytest.approx(10.0)
     # at full speed in the way's direction the free bound holds (the flight's own is lower)
-    fast = from_entry(free, np.array([0.0, 0, 100]), np.array([100.0, 0, 0]), b, K, True, 0.0, None)
+    fast = from_entry(free, a, np.array([0.0, 0, 100]), np.array([100.0, 0, 0]), b, K, True, 0.0)
+    # around an obstacle: the way from the entry is the start's less the distance moved
+    wall = [shapely.box(900, -50, 1100, 50)]
+    around = leg_bound(a, b, K, False, True, obstacles=wall)
+    moved = from_entry(around, a, np.array([10.0, 0, 100]), np.zeros(3), b, K, True, 0.0)
+    assert moved.path_ft == pytest.approx(around.path_ft - 10.0)
+    assert moved.path_ft <= shortest_path_ft(np.array([10.0, 0]), b[:2], wall) + 1e-9
     assert fast.bound_s == pytest.approx(30.0) and fast.free_entry_s == pytest.approx(30.0)
 
 
