@@ -144,6 +144,16 @@ def _phase_findings(world: World, start_agl_ft: float) -> list[Finding]:
     return out
 
 
+def _parameter_findings(world: World) -> list[Finding]:
+    """Parameters that cannot take effect as set."""
+    g = world.mission.params.guidance
+    if g.sight_turn == "through" and (g.local_goal == "disc" or g.sight_corridor != "region"):
+        return [Finding("warning", "planner.guidance", "sight_turn", "sight_turn: through takes "
+                        "effect only with local_goal sight or auto and sight_corridor region "
+                        f"(here local_goal {g.local_goal}, sight_corridor {g.sight_corridor})")]
+    return []
+
+
 def validate(world: World, o: ValidateOptions = ValidateOptions(),
              cache: CtgCache | None = None) -> list[Finding]:
     """Every finding of ``world.mission``, errors first, in mission order.
@@ -154,6 +164,7 @@ def validate(world: World, o: ValidateOptions = ValidateOptions(),
     m, cache = world.mission, CtgCache() if cache is None else cache
     found, start = _point_findings(world, "start", m.start)
     found += [Finding("warning", "obstacle_files", "height", note) for note in m.notes]
+    found += _parameter_findings(world)
     positions = [start]
     for k, w in enumerate(m.waypoints):
         f, p = _point_findings(world, _label(k, w), w)

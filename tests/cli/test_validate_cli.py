@@ -196,3 +196,14 @@ def test_a_geojson_with_defaulted_heights_is_a_warning(tmp_path):
     code, f = _findings(path, "--strict")
     assert code == 4 and [x["message"] for x in f] == [
         "b.geojson: 1 of 1 buildings have no height or building:levels; they are 30 ft tall"]
+
+
+def test_a_sight_turn_that_cannot_take_effect_is_a_warning(tmp_path):
+    m = _edit(tmp_path, "u_trap.yaml", extra="\nplanner:\n  guidance: {sight_turn: through, "
+              "sight_corridor: line}\n")
+    code, f = _findings(m)
+    assert code == 0 and [(x["severity"], x["where"], x["field"]) for x in f] == [
+        ("warning", "planner.guidance", "sight_turn")]
+    assert "sight_corridor line" in f[0]["message"]
+    fine = _edit(tmp_path, "u_trap.yaml", extra="\nplanner:\n  guidance: {sight_turn: through}\n")
+    assert _findings(fine) == (0, [])
