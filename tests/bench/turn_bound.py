@@ -16,7 +16,8 @@ of one route class (the shortest way's), and the way between two samples is
 held inside one region; a true lower bound needs the whole free space, every
 route class and only what a continuous flight implies between samples.
 Measured (session 13, Helsinki): KLUUVI 38 steps (the corner-blind bound's
-horizontal part 17 s), KRUUNU from any entry 41-44 (22.3 s), KAMPPI 56 (37.5 s).
+horizontal part 17 s), KRUUNU from any entry 41-44 (22.3 s), KAMPPI 55 (37.5 s);
+KAMPPI west of the centre (``--block 500 -150 430``) 51.
 
 Usage: python tests/bench/turn_bound.py MISSION LEG T_FROM T_TO [--time-limit S]
 """
@@ -117,6 +118,9 @@ def main() -> None:
     ap.add_argument("t_from", type=int)
     ap.add_argument("t_to", type=int)
     ap.add_argument("--time-limit", type=float, default=120.0)
+    ap.add_argument("--block", type=float, nargs=3, metavar=("NORTH", "EAST", "RADIUS"),
+                    action="append", default=[],
+                    help="a disc the way may not cross (to take another route class), ft")
     args = ap.parse_args()
     w = World.from_mission(load_mission(args.mission))
     m = w.mission
@@ -132,7 +136,8 @@ def main() -> None:
     obstacles = [shapely.Polygon(g.exterior) for g in getattr(grown, "geoms", [grown])]
     obstacles = [g for g in obstacles if not any(g.contains(q) for q in ends_pts)
                  and g.distance(ends_pts[0]) + g.distance(ends_pts[1]) <= limit]
-    way = shortest_way(a[:2], b[:2], obstacles)
+    blocks = [shapely.Point(n, e).buffer(r) for n, e, r in args.block]      # (x, y) = (north, east)
+    way = shortest_way(a[:2], b[:2], obstacles + blocks)
     regions = []
     for p0, p1 in zip(way[:-1], way[1:]):
         r = free_region(w.env, np.r_[p0, a[2]], np.r_[p1, a[2]], float(np.linalg.norm(p1 - p0)) + 300,
@@ -143,6 +148,7 @@ def main() -> None:
     end_rest = m.waypoints[args.leg].type.hover
     g = m.params.guidance
     margin = g.hover_margin_h_ft if end_rest else g.transition_margin_h_ft
+    print("corners", np.round(way).astype(int).tolist())
     print(f"way {float(np.sum(np.linalg.norm(np.diff(way, axis=0), axis=1))):.0f} ft, "
           f"{len(regions)} regions, start at rest {start_rest}, end at rest {end_rest}", flush=True)
     names = {0: "feasible (optimal)", 1: "feasible", 2: "infeasible", 6: "not solved in time"}
