@@ -29,7 +29,7 @@ pays the command lag, about tau per speed change).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -157,6 +157,15 @@ def _visibility_path(a: NDArray, b: NDArray, parts: list[shapely.Polygon],
                      corners: list[NDArray]) -> float:
     if not parts:
         return float(np.linalg.norm(b - a))
+    _, g = visibility_graph(a, b, parts, corners)
+    d = dijkstra(g, indices=0)
+    return float(d[1]) if np.isfinite(d[1]) else float(np.linalg.norm(b - a))
+
+
+def visibility_graph(a: NDArray, b: NDArray, parts: list[shapely.Polygon],
+                     corners: list[NDArray]) -> tuple[NDArray, csr_array]:
+    """(points, graph): ``a`` (node 0), ``b`` (node 1) and ``corners``, joined where the
+    straight way between two of them crosses none of ``parts``, weighted by its length."""
     cores = [g.buffer(-1e-3) for g in parts]
     pts = np.vstack([a[None], b[None], *corners])
     n = len(pts)
@@ -168,8 +177,7 @@ def _visibility_path(a: NDArray, b: NDArray, parts: list[shapely.Polygon],
     free = ~hit
     w = np.maximum(np.linalg.norm(pts[i] - pts[j], axis=1), 1e-9)[free]
     g = csr_array((np.r_[w, w], (np.r_[i[free], j[free]], np.r_[j[free], i[free]])), shape=(n, n))
-    d = dijkstra(g, indices=0)
-    return float(d[1]) if np.isfinite(d[1]) else float(np.linalg.norm(b - a))
+    return pts, g
 
 
 def vertical_time_s(dz_ft: float, k: Kinematics, start_rest: bool, end_rest: bool,
@@ -365,8 +373,7 @@ def from_entry(free: LegBound, a_ft: NDArray, entry_ft: NDArray, entry_v_fps: ND
     tv = vertical_time_s(float(b[2] - p[2]), k, False, end_rest, start_vz_fps=float(v[2]))
     bound = max(th, tv)
     if bound <= free.bound_s:
-        return LegBound(free.bound_s, free.path_ft, free.horizontal_s, free.vertical_s,
-                        free.takeoff_s, free.bound_s, speed)
+        return replace(free, free_entry_s=free.bound_s, entry_speed_fps=speed)
     return LegBound(bound, path, th, tv, 0.0, free.bound_s, speed)
 
 

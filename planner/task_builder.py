@@ -224,12 +224,10 @@ def _turn_task(world: World, wp: Waypoint, margins: tuple[float, float], ctg: Ro
     assert lg.beyond_ft is not None
     after = free_region(ctg.env, lg.goal_ft, lg.beyond_ft, reach, c.clearance_ft)
     after = after if after is not None else Corridor(np.zeros((0, 2)), np.zeros(0))
-    bound = lg.beyond_speed_fps
-    if lg.beyond_final:            # a transition waypoint
-        return GoTask(lg.beyond_ft, bound, *margins, False, corridor=corridor,
-                      corridor_after=after)
-    return GoTask(lg.beyond_ft, bound, g.hover_margin_h_ft, g.hover_margin_z_ft, False,
-                  corridor=corridor, corridor_after=after)
+    # past the turn: the waypoint itself (a transition) or a local goal
+    mh, mz = margins if lg.beyond_final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
+    return GoTask(lg.beyond_ft, lg.beyond_speed_fps, mh, mz, False, corridor=corridor,
+                  corridor_after=after)
 
 
 def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,

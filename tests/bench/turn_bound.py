@@ -33,7 +33,7 @@ from ortools.linear_solver import pywraplp
 
 from ctgplan.missions.loader import load_mission
 from ctgplan.planner.free_region import free_region
-from ctgplan.planner.lower_bound import convex_corners, kinematics
+from ctgplan.planner.lower_bound import convex_corners, kinematics, visibility_graph
 from ctgplan.terrain.world import World
 
 SIDES = 16
@@ -42,18 +42,9 @@ BIG_M_FT = 5000.0
 
 def shortest_way(a, b, obstacles: list[shapely.Polygon]) -> np.ndarray:
     """The corners of the shortest way from ``a`` to ``b`` around ``obstacles`` (2-D)."""
-    from scipy.sparse import csr_array
     from scipy.sparse.csgraph import dijkstra
 
-    pts = np.vstack([a[None], b[None], *[convex_corners(g) for g in obstacles]])
-    n = len(pts)
-    i, j = np.triu_indices(n, 1)
-    segs = shapely.linestrings(np.stack([pts[i], pts[j]], axis=1))
-    hit = np.zeros(len(segs), bool)
-    hit[shapely.STRtree(segs).query([g.buffer(-1e-3) for g in obstacles],
-                                    predicate="intersects")[1]] = True
-    w = np.linalg.norm(pts[i] - pts[j], axis=1)[~hit]
-    g = csr_array((np.r_[w, w], (np.r_[i[~hit], j[~hit]], np.r_[j[~hit], i[~hit]])), shape=(n, n))
+    pts, g = visibility_graph(a, b, obstacles, [convex_corners(o) for o in obstacles])
     _, pred = dijkstra(g, indices=0, return_predecessors=True)
     way, k = [pts[1]], 1
     while k != 0:
