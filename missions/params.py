@@ -158,6 +158,12 @@ class MilpParams:
         but never below what braking at the limits can reach; ``thesis``: every
         limit soft (eqs. 2.10-2.19 as written: a plan may exceed a limit when
         the penalty pays, and the truth envelope then cuts what it cannot fly).
+    disturbance_gain: offset-free tracking (beyond the thesis): each step the
+        estimate of a constant horizontal acceleration disturbance (the wind's
+        push) moves by this share of what the one-step velocity prediction
+        error says it misses, and the plan's dynamics carry it (v' = a + d), so
+        a hover in steady wind holds its waypoint; 0: the thesis's model, which
+        hovers downwind of it.
     """
 
     horizon_steps: Annotated[int, Field(ge=2, le=60)] = 15
@@ -172,6 +178,7 @@ class MilpParams:
     threads: Annotated[int, Field(ge=1, le=64)] = 1
     warm_start: bool = True
     limits: Literal["physical", "thesis"] = "physical"
+    disturbance_gain: Annotated[float, Field(ge=0, le=1.0)] = 0.5
 
 
 @dataclass(frozen=True, config=_CONFIG)

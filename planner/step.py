@@ -40,7 +40,7 @@ from .task_builder import OffWindow, build_task, leg_map, map_requests, no_route
 from .task_solver import solve_task
 from .tasks import ContourTask, GoTask, NoTask, StepPlan, Task, task_goal, task_kind
 from .truth import TruthModel
-from .vehicle import POS, VEL, VehicleModel
+from .vehicle import POS, VEL, VehicleModel, effective_disturbance
 from .visibility import VisibilityRoute, build_route
 
 BRAKE_TIME_S = 2.0           # the hover fallback commands -v / BRAKE_TIME_S
@@ -80,8 +80,24 @@ class StepResult:
 
 
 def predict(vehicle: VehicleModel, x: NDArray, command: NDArray) -> NDArray:
-    """The state one step on under ``command`` (the planner's own model)."""
+    """The state one step on under ``command`` (the planner's own model, with its drift)."""
     return vehicle.step(x, command, vehicle.is_hover(x))
+
+
+def update_disturbance(estimate_fps2: NDArray, predicted: NDArray, measured: NDArray,
+                       dt_s: float, gain: float, max_fps2: float) -> NDArray:
+    """The horizontal acceleration disturbance estimate after one step (offset-free tracking).
+
+    A constant push d on v' = a + d moves the velocity by d dt over a step and
+    leaves the acceleration's lag alone, so the velocity's one-step prediction
+    error (the prediction holding the estimate as the model carried it) is the
+    estimate's error times dt; the estimate moves by ``gain`` of it, its norm held
+    at ``max_fps2``.
+    """
+    err = (measured[VEL][:2] - predicted[VEL][:2]) / dt_s
+    d = effective_disturbance(estimate_fps2) + gain * err
+    norm = float(np.linalg.norm(d))
+    return d * (max_fps2 / norm) if norm > max_fps2 else d
 
 
 class PlanningStep:
@@ -92,6 +108,7 @@ class PlanningStep:
         self.last_good: tuple[int, NDArray] | None = None   # (step it was solved at, its inputs)
         self.failures = 0             # failed steps in a row
         self.disturbance = 0.0        # decaying peak of the one-step prediction error
+        self.push_fps2 = np.zeros(2)  # estimated horizontal acceleration disturbance (wind)
         self._routes: dict[str, VisibilityRoute] = {}     # guidance.planner: visibility
         self._routes_env: object = None                    # the environment they were built in
 
@@ -102,10 +119,11 @@ class PlanningStep:
     def plan(self, world: World, phases: Phases, x: NDArray, command: NDArray,
              t: float, k: int) -> StepResult:
         """Step ``k`` at time ``t`` from the measured state ``x``, flying ``command``."""
-        xp = predict(self.models.vehicle, x, command)                     # 1. predict
-        task = self._task(world, phases, xp)                              # 2. task
+        vehicle = self._vehicle()
+        xp = predict(vehicle, x, command)                                 # 1. predict
+        task = self._task(world, phases, xp, vehicle)                     # 2. task
         hint = self._hint(world, task, k)                                 # 3. hint
-        plan = self._solve(world, task, xp, t, hint, command)             # 4. solve
+        plan = self._solve(world, task, xp, t, hint, command, vehicle)    # 4. solve
         if plan.ok and plan.inputs is not None:
             self.failures, self.last_good = 0, (k, plan.inputs)
             return StepResult(t, xp, task, plan, plan.inputs[0], None)
@@ -122,6 +140,16 @@ class PlanningStep:
         err = max(float(np.linalg.norm(measured[POS] - predicted[POS])),
                   float(np.linalg.norm(measured[VEL] - predicted[VEL])))
         self.disturbance = max(err, 0.8 * self.disturbance)
+        m = self.models
+        gain = m.params.milp.disturbance_gain
+        if gain > 0:
+            lim = min(m.vehicle.hover.max_accel_h_fps2, m.vehicle.cruise.max_accel_h_fps2)
+            self.push_fps2 = update_disturbance(self.push_fps2, predicted, measured,
+                                                m.vehicle.dt_s, gain, lim)
+
+    def _vehicle(self) -> VehicleModel:
+        """The plan's model: the vehicle's, with the estimated disturbance's drift."""
+        return self.models.vehicle.with_disturbance(self.push_fps2)
 
     def take_notes(self) -> list[MapComputed]:
         """The CTG maps computed since the last call, for the log."""
@@ -152,14 +180,15 @@ class PlanningStep:
                                              world.mission.params.ctg.clearance_ft)
         return self._routes[name]
 
-    def _task(self, world: World, phases: Phases, xp: NDArray) -> Task | NoTask:
+    def _task(self, world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel
+              ) -> Task | NoTask:
         phases.hold_point(xp, world.mission.params.guidance.rest_speed_fps)
         self.cache.retire(phases.behind(world))          # finished legs' maps: memory back
         for req in map_requests(world, phases, xp):
             if not self.cache.has(world, req.waypoint) and not self._mapless(world, req.waypoint):
                 self.cache.get(world, req.waypoint, req.from_ft, req.reason)
         name = leg_map(world, phases)
-        vehicle, sight = self.models.vehicle, self._sight(world)
+        sight = self._sight(world)
         if self._mapless(world, name):
             assert name is not None
             route = self._route(world, name, xp) \
@@ -190,14 +219,14 @@ class PlanningStep:
         return np.vstack([inputs[shift:], np.repeat(inputs[-1:], shift, axis=0)])
 
     def _solve(self, world: World, task: Task | NoTask, xp: NDArray, t: float,
-               hint: NDArray | None, command: NDArray) -> StepPlan:
+               hint: NDArray | None, command: NDArray, vehicle: VehicleModel) -> StepPlan:
         if isinstance(task, NoTask):
             return StepPlan((), None, None, task.reason)
         if any(abs(t - f) < 1e-9 for f in world.mission.params.simulation.fail_solves_at_s):
             return StepPlan((), None, None, "injected solver failure")
         m = self.models
         try:
-            return solve_task(task, m.vehicle, m.vehicle2, xp, m.settings, m.options, hint,
+            return solve_task(task, vehicle, m.vehicle2, xp, m.settings, m.options, hint,
                               m.params.guidance.hover_input_rate_weight, command)
         except ModelError as exc:     # a model that cannot be built: this step falls back
             return StepPlan((), None, None, f"planning error: {exc}")

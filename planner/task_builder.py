@@ -150,7 +150,8 @@ def _handover_speed_fps(world: World, wp: Waypoint, nxt: Waypoint, xp: NDArray,
     v_next = min(climb_bound_fps(world, state, target, height, vehicle, climbs_only=True),
                  vehicle.max_speed_h_fps)
     remaining = float(np.linalg.norm(at[NE] - xp[NE]))
-    return float(np.sqrt(v_next * v_next + 2.0 * g.brake_accel_fps2 * remaining))
+    brake = vehicle.braking_fps2(g.brake_accel_fps2)
+    return float(np.sqrt(v_next * v_next + 2.0 * brake * remaining))
 
 
 def _reach_ft(world: World, vehicle: VehicleModel) -> float:
@@ -171,7 +172,7 @@ def _simple_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray,
         if route <= _reach_ft(world, vehicle):
             return ThroughTask(goals, vehicle.speed_limit_fps(route), *margins)
     lg = straight_local_goal(xp[POS], target, vehicle.speed_limit_fps)
-    bound = approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
+    bound = approach_speed_fps(lg.remaining_ft, vehicle.braking_fps2(g.brake_accel_fps2),
                                vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
     return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
 
@@ -180,9 +181,11 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
               margins: tuple[float, float], ctg: Route, sight: bool) -> Task | NoTask | OffWindow:
     g, c = world.mission.params.guidance, world.mission.params.ctg
     reach = _reach_ft(world, vehicle)
+    sight_brake, brake = (vehicle.braking_fps2(g.sight_brake_accel_fps2),
+                          vehicle.braking_fps2(g.brake_accel_fps2))
     if sight:
         lg = sight_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps, c.clearance_ft,
-                              c.terrain_clearance_ft, brake_accel_fps2=g.sight_brake_accel_fps2,
+                              c.terrain_clearance_ft, brake_accel_fps2=sight_brake,
                               lag_s=vehicle_lag_s(vehicle, vertical=False),
                               straight_tolerance_ft=g.sight_straight_tolerance_ft,
                               climb=(vehicle.max_speed_z_fps, vehicle.max_speed_h_fps,
@@ -196,11 +199,10 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
         return OFF_WINDOW
     bound = lg.max_speed_fps
     if wp.type.hover and sight:
-        bound = min(bound, stopping_speed_fps(lg.remaining_ft, g.sight_brake_accel_fps2,
+        bound = min(bound, stopping_speed_fps(lg.remaining_ft, sight_brake,
                                               vehicle_lag_s(vehicle, vertical=False)))
     elif wp.type.hover:
-        bound = min(bound, approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
-                                              vehicle.speed_limit_fps))
+        bound = min(bound, approach_speed_fps(lg.remaining_ft, brake, vehicle.speed_limit_fps))
     corridor = None
     if sight and g.sight_corridor == "line":
         corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft)
@@ -238,7 +240,7 @@ def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleMode
     g, c = world.mission.params.guidance, world.mission.params.ctg
     target = world.position_ft(wp)
     lg = straight_local_goal(xp[POS], target, vehicle.speed_limit_fps)
-    bound = approach_speed_fps(lg.remaining_ft, g.brake_accel_fps2,
+    bound = approach_speed_fps(lg.remaining_ft, vehicle.braking_fps2(g.brake_accel_fps2),
                                vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
     return GoTask(lg.goal_ft, bound, *margins, wp.type.hover,
                   obstacles=obstacles_within(world, xp, _reach_ft(world, vehicle), c.clearance_ft))
@@ -333,7 +335,7 @@ def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel
     mh, mz = margins if final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
     bound = min(vehicle.speed_limit_fps(w_goal), climb_bound_fps(world, xp, target, height, vehicle))
     if wp.type.hover:      # braking into the hover as the sight rule's approach does
-        bound = min(bound, stopping_speed_fps(dist, g.sight_brake_accel_fps2,
+        bound = min(bound, stopping_speed_fps(dist, vehicle.braking_fps2(g.sight_brake_accel_fps2),
                                               vehicle_lag_s(vehicle, vertical=False)))
     return ContourTask(xp[NE].copy(), d, w_goal, w, ground, height,
                        g.contour_margin_plus_ft, g.contour_margin_minus_ft,

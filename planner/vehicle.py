@@ -15,12 +15,17 @@ are the true states of the model at the step times, not a first-order Euler
 approximation. Hover and cruise are two such LTI modes (their lags may
 differ); the horizontal acceleration limit depends on the mode (§2.4.2).
 
+Beyond the thesis, a model may carry a ``drift``: the per-step effect of an
+estimated constant horizontal acceleration disturbance d (v' = a + d, the
+wind's push), so that the plan's dynamics are affine, x+ = A x + B u + c
+(:meth:`VehicleModel.with_disturbance`; offset-free tracking, ``milp.disturbance_gain``).
+
 Index names (``N, E, U, VN, VE, VU, AN, AE, AU``) replace magic slices.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -32,6 +37,13 @@ N, E, U, VN, VE, VU, AN, AE, AU = range(9)
 POS, VEL, ACC = slice(0, 3), slice(3, 6), slice(6, 9)
 NE, VNE, ANE = slice(0, 2), slice(3, 5), slice(6, 8)      # the horizontal parts
 N_STATES, N_INPUTS = 9, 3
+MIN_DISTURBANCE_FPS2 = 1e-3     # 0.1 ft over a 15 s horizon: less is not a disturbance
+
+
+def effective_disturbance(accel_h_fps2: NDArray) -> NDArray:
+    """The disturbance a model carries: zero below :data:`MIN_DISTURBANCE_FPS2`."""
+    d = np.asarray(accel_h_fps2, float)
+    return np.zeros_like(d) if float(np.linalg.norm(d)) < MIN_DISTURBANCE_FPS2 else d
 
 
 def continuous(tau_h_s: float, tau_z_s: float, axes: int = 3) -> tuple[NDArray, NDArray]:
@@ -80,6 +92,22 @@ class VehicleModel:
     max_accel_z_fps2: float
     axes: int = 3
     speed_table: tuple[tuple[float, ...], tuple[float, ...]] = field(default=((0.0,), (1e9,)))
+    drift: NDArray | None = None     # (n,) per-step state change of an estimated disturbance
+
+    def with_disturbance(self, accel_h_fps2: NDArray) -> VehicleModel:
+        """This model with a constant horizontal acceleration disturbance (wind's push) added
+        to v' = a: over one step it moves the velocities by d dt and the positions by
+        d dt^2 / 2, in both modes (the lag of a does not see it). Below
+        :data:`MIN_DISTURBANCE_FPS2` (the rounding of a calm flight's predictions): the
+        model itself."""
+        d = effective_disturbance(accel_h_fps2)
+        if not np.any(d):
+            return replace(self, drift=None)
+        ax, dt = self.axes, self.dt_s
+        drift = np.zeros(3 * ax)
+        drift[:ax - 1] = d[:ax - 1] * dt * dt / 2
+        drift[ax:2 * ax - 1] = d[:ax - 1] * dt
+        return replace(self, drift=drift)
 
     @classmethod
     def from_params(cls, v: VehicleParams, milp: MilpParams, axes: int = 3) -> VehicleModel:
@@ -112,9 +140,22 @@ class VehicleModel:
         d, v = self.speed_table
         return float(np.interp(distance_ft, d, v))
 
+    @property
+    def push_fps2(self) -> float:
+        """The magnitude of the estimated disturbance the model carries, ft/s^2 (0: none)."""
+        if self.drift is None:
+            return 0.0
+        return float(np.linalg.norm(self.drift[self.axes:2 * self.axes - 1])) / self.dt_s
+
+    def braking_fps2(self, accel_fps2: float) -> float:
+        """A braking of ``accel_fps2`` less what the estimated disturbance may push against
+        it (from any side), never under a quarter of it."""
+        return max(accel_fps2 - self.push_fps2, 0.25 * accel_fps2)
+
     def step(self, x: NDArray, u: NDArray, hover: bool) -> NDArray:
         m = self.hover if hover else self.cruise
-        return m.a @ x + m.b @ u
+        nxt = m.a @ x + m.b @ u
+        return nxt if self.drift is None else nxt + self.drift
 
     def simulate(self, x0: NDArray, inputs: NDArray, hover: NDArray | None = None) -> NDArray:
         """(H+1, n) states from ``x0`` under ``inputs`` (H, m); modes per step

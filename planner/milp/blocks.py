@@ -108,22 +108,26 @@ DYNAMICS_EQS = {("hover", "upper"): "2.2", ("hover", "lower"): "2.3",
 
 
 def add_moded_dynamics(mb: ModelBuilder, state: NDArray, inp: NDArray, hov: NDArray | None,
-                       hover: Mode, cruise: Mode, big_m: BigM) -> None:
+                       hover: Mode, cruise: Mode, big_m: BigM, drift: NDArray | None = None
+                       ) -> None:
     """Eqs. (2.2)-(2.5): hover dynamics where HovBin[t] = 1, cruise dynamics otherwise.
 
     With ``hov`` None (both modes the same LTI pair) the dynamics are plain equalities.
+    ``drift`` (n,): an estimated disturbance's per-step state change, the residual's
+    value instead of 0 (x+ = A x + B u + drift; beyond the thesis).
     """
+    h, n = inp.shape[0], state.shape[1]
+    rhs = np.zeros(h * n) if drift is None else np.tile(np.asarray(drift, float), h)
     if hov is None:
         cols, coefs = _residual(state, inp, hover)
-        mb.rows("dyn", cols, coefs, 0.0, 0.0, eq="2.2")   # eq. (2.2) with eq. (2.3): one mode
+        mb.rows("dyn", cols, coefs, rhs, rhs, eq="2.2")   # eq. (2.2) with eq. (2.3): one mode
         return
-    n = state.shape[1]
     hb = np.repeat(hov[:-1], n)
     for name, mode, on in (("hover", hover, True), ("cruise", cruise, False)):
         cols, coefs = _residual(state, inp, mode)
         for side, sign in (("upper", 1.0), ("lower", -1.0)):
             # hover: r <= K (1 - HovBin), eq. (2.2), eq. (2.3); cruise: r <= K HovBin, eq. (2.4), eq. (2.5)
-            add_indicator_rows(mb, f"dyn-{name}-{side}", cols, sign * coefs, 0.0, big_m,
+            add_indicator_rows(mb, f"dyn-{name}-{side}", cols, sign * coefs, sign * rhs, big_m,
                                on=(hb,) if on else (), off=() if on else (hb,),
                                eq=DYNAMICS_EQS[name, side])
 

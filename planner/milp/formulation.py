@@ -137,7 +137,9 @@ def braking_speeds(vehicle: VehicleModel, x0: NDArray, horizon: int) -> tuple[ND
     speed = float(np.linalg.norm(vh))
     a_par = float(x0[2 * ax:3 * ax - 1] @ vh / speed) if speed > 0 else 0.0
     a_h = min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
-    h = np.maximum(_brake(vehicle, ax, 0, speed, a_par, -a_h, horizon), 0.0)
+    # an estimated disturbance may push along the velocity: counted against the braking
+    push = 0.0 if vehicle.drift is None else float(np.linalg.norm(vehicle.drift[ax:2 * ax - 1]))
+    h = np.maximum(_brake(vehicle, ax, 0, speed, a_par, -a_h, horizon, push), 0.0)
     h = np.minimum.accumulate(h) if speed > 0 else h
     vz0, az0 = float(x0[2 * ax - 1]), float(x0[3 * ax - 1])
     lowest = _brake(vehicle, 2 * ax - 1, ax - 1, vz0, az0, vehicle.min_accel_z_fps2, horizon)
@@ -146,16 +148,17 @@ def braking_speeds(vehicle: VehicleModel, x0: NDArray, horizon: int) -> tuple[ND
 
 
 def _brake(vehicle: VehicleModel, kv: int, ku: int, v: float, a: float, target_a: float,
-           horizon: int) -> NDArray:
+           horizon: int, push_fps: float = 0.0) -> NDArray:
     """Speeds at steps 0..H of one axis (velocity index ``kv``, input ``ku``) whose
-    acceleration is driven to ``target_a`` from step 1 on (exact discrete lag, hover mode)."""
+    acceleration is driven to ``target_a`` from step 1 on (exact discrete lag, hover mode),
+    plus ``push_fps`` a step (a disturbance's worst push)."""
     m = vehicle.hover
     ka = kv + vehicle.axes
     c_va, c_vu, alpha, beta = m.a[kv, ka], m.b[kv, ku], m.a[ka, ka], m.b[ka, ku]
     out = [v]
     for _ in range(horizon):
         u = (target_a - alpha * a) / beta
-        v, a = v + c_va * a + c_vu * u, target_a
+        v, a = v + c_va * a + c_vu * u + push_fps, target_a
         out.append(v)
     return np.array(out)
 
@@ -190,7 +193,8 @@ def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArra
     lie in the hard limits' box; over one step each acceleration component moves
     monotonically from a_t to a_{t+1} (first-order lag, constant command), so a
     velocity changes by at most max(|a_t|, |a_{t+1}|) dt; everything else is
-    interval propagation through both modes with |u| <= u_max.
+    interval propagation through both modes with |u| <= u_max (an estimated
+    disturbance's drift added to both).
     """
     ax = vehicle.axes
     n = 3 * ax
@@ -198,19 +202,20 @@ def state_bounds(vehicle: VehicleModel, x0: NDArray, horizon: int, u_max: NDArra
     a_lo, a_hi = -a_box, a_box.copy()
     a_lo[-1], a_hi[-1] = vehicle.min_accel_z_fps2, vehicle.max_accel_z_fps2
     lo, hi = [x0.astype(float)], [x0.astype(float)]
+    drift = np.zeros(n) if vehicle.drift is None else vehicle.drift
     acc = slice(2 * ax, 3 * ax)
     vel = slice(ax, 2 * ax)
     for _ in range(horizon):
         cc, r = (lo[-1] + hi[-1]) / 2, (hi[-1] - lo[-1]) / 2
         nlo, nhi = np.full(n, np.inf), np.full(n, -np.inf)
         for mode in (vehicle.hover, vehicle.cruise):
-            m = mode.a @ cc
+            m = mode.a @ cc + drift
             rr = np.abs(mode.a) @ r + np.abs(mode.b) @ u_max
             nlo, nhi = np.minimum(nlo, m - rr), np.maximum(nhi, m + rr)
         nlo[acc], nhi[acc] = np.maximum(nlo[acc], a_lo), np.minimum(nhi[acc], a_hi)
         a_step = np.maximum(np.maximum(np.abs(lo[-1][acc]), np.abs(hi[-1][acc])), a_box)
-        nlo[vel] = np.maximum(nlo[vel], lo[-1][vel] - a_step * vehicle.dt_s)
-        nhi[vel] = np.minimum(nhi[vel], hi[-1][vel] + a_step * vehicle.dt_s)
+        nlo[vel] = np.maximum(nlo[vel], lo[-1][vel] - a_step * vehicle.dt_s + drift[vel])
+        nhi[vel] = np.minimum(nhi[vel], hi[-1][vel] + a_step * vehicle.dt_s + drift[vel])
         lo.append(nlo - 1e-6)
         hi.append(nhi + 1e-6)
     return np.array(lo), np.array(hi)
@@ -266,7 +271,8 @@ def add_vehicle(mb: ModelBuilder, vehicle: VehicleModel, x0: NDArray, max_speed_
     hov_all = mb.binary("HovBin", h + 1) if moded_dynamics else None
     hov = hov_all if hov_all is not None else (mb.binary("HovBin", len(idx)) if len(idx) else None)
     add_initial_state(mb, state, x0)                                             # eq. (2.1)
-    add_moded_dynamics(mb, state, inp, hov_all, vehicle.hover, vehicle.cruise, big_m)
+    add_moded_dynamics(mb, state, inp, hov_all, vehicle.hover, vehicle.cruise, big_m,
+                       vehicle.drift)
     vel_h = [state[:, ax + i] for i in range(ax - 1)]
     acc_h = [state[:, 2 * ax + i] for i in range(ax - 1)]
     vz, az = state[:, 2 * ax - 1], state[:, 3 * ax - 1]

@@ -205,10 +205,13 @@ def test_a_faster_true_lag_settles_in_hover_with_move_suppression(tmp_path):
     result, s, _ = _fly_file(tmp_path / "nosupp", mission, "--max-sim-s", "150",
                              "--set", "guidance.hover_input_rate_weight=0")
     assert result.exit_code == 0 and s["outcome"] == "completed"
-    # the thesis's soft limits, an unlimited truth and no move suppression: the limit cycle
+    # the thesis's soft limits and model (no disturbance estimate), an unlimited truth and
+    # no move suppression: the limit cycle (the estimate alone settles it, as it takes up
+    # the lag mismatch's share of the one-step prediction error)
     result, s, _ = _fly_file(tmp_path / "thesis", mission, "--max-sim-s", "150",
                              "--set", "guidance.hover_input_rate_weight=0",
-                             "--set", "milp.limits=thesis", "--set", "simulation.envelope=false")
+                             "--set", "milp.limits=thesis", "--set", "simulation.envelope=false",
+                             "--set", "milp.disturbance_gain=0")
     assert result.exit_code == 5 and s["outcome"] == "timed_out"
     # the reason says where the mission stood: next to its last waypoint, not at rest
     assert s["reason"].startswith("simulated-time limit of 150 s reached on the leg to GOAL: ")

@@ -10,11 +10,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ctgplan.missions.loader import load_mission
 from ctgplan.reports.analysis.limits import QUANTITIES, Limits, ratios
 from ctgplan.reports.analysis.summary import track
 from ctgplan.reports.log.messages import rows
 
-from .conftest import fly
+from .conftest import EXAMPLES, fly
 
 ALL = ["city_block.yaml", "city_block_over.yaml", "city_tour.yaml", "u_trap.yaml", "jacksboro.yaml",
        "juan_de_fuca.yaml", "helsinki.yaml"]
@@ -162,6 +163,21 @@ def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_pat
     # the airframe at its limits there (a fifth of the samples), and nothing passes them
     _check_limits(f, max_held_share=0.4)
     assert f.summary["limits"]["envelope"]["accel_h"]["samples"] > 0
+    # the plan carries the estimated push of the wind (milp.disturbance_gain): measured 58 s
+    # and 25.7 ft from the buildings; the thesis's model (gain 0) flew 143 s, 7.6 ft from them
+    assert f.summary["mission_time_s"] < 80
+    assert f.summary["min_clearance"]["buildings_ft"] > 15.0
+
+
+def test_the_city_tour_lands_on_its_last_waypoint_in_the_wind_front(flown):
+    # the last 100 s of the tour are flown in a 12 ft/s wind with 3 ft/s gusts: with the
+    # wind's push estimated the vehicle hovers on E2 and lands 0.3 ft from it (measured);
+    # the thesis's model hovered and landed 7 ft downwind
+    f = flown("city_tour.yaml")
+    x = track(f.log.topics).x
+    e2 = next(w for w in load_mission(EXAMPLES / "city_tour.yaml").waypoints if w.name == "E2")
+    assert f.summary["outcome"] == "completed" and x[-1, 2] < 1.0
+    assert np.hypot(x[-1, 0] - e2.north_ft, x[-1, 1] - e2.east_ft) < 2.0
 
 
 def test_a_terrain_leg_up_a_ridge_keeps_above_the_ground(tmp_path):

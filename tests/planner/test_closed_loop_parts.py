@@ -240,3 +240,34 @@ def test_a_finished_legs_map_leaves_the_cache_and_the_next_ones_stay():
     assert all(cache.has(world, n) for n in names[1:] if n != names[0])
     phases = Phases(world)
     assert phases.behind(world) == set()
+
+
+@given(gain=st.floats(0.1, 1.0), wind=st.floats(1.0, 30.0), frm=st.floats(0.0, 360.0))
+def test_the_disturbance_estimate_takes_up_a_steady_winds_push_geometrically(gain, wind, frm):
+    # steady wind: the truth's push is drag * wind (Wind.advance), constant, which the model with
+    # the push as its drift predicts exactly; each step the estimate closes ``gain`` of the
+    # gap, so after k steps (1 - gain)^k of the push is left
+    from ctgplan.planner.step import predict, update_disturbance
+
+    p, _ = apply_overrides(Params(), {"simulation": {"wind_speed_fps": wind, "wind_from_deg": frm},
+                                      "milp": {"disturbance_gain": gain}})
+    truth, veh = TruthModel.from_params(p), VehicleModel.from_params(p.vehicle, p.milp)
+    w = Wind(p, seed=0)
+    push = w.advance()
+    x, d, u = np.zeros(9), np.zeros(2), np.array([0.5, -0.3, 0.0])
+    for k in range(1, 6):
+        xp = predict(veh.with_disturbance(d), x, u)
+        for _ in range(10):
+            x, _ = truth.step(x, u, w.advance())
+        d = update_disturbance(d, xp, x, 1.0, gain, 100.0)
+        assert np.linalg.norm(push - d) == pytest.approx((1 - gain) ** k * np.linalg.norm(push),
+                                                          abs=1e-9)
+    # the model with the exact push predicts the truth exactly
+    xp = predict(veh.with_disturbance(push), x, u)
+    for _ in range(10):
+        x, _ = truth.step(x, u, w.advance())
+    np.testing.assert_allclose(xp, x, atol=1e-9)
+    # the estimate is held at its limit
+    held = update_disturbance(np.zeros(2), np.zeros(9), np.r_[0, 0, 0, 30.0, 40.0, 0, 0, 0, 0],
+                              1.0, 1.0, 5.0)
+    np.testing.assert_allclose(held, [3.0, 4.0])

@@ -68,12 +68,25 @@ starts = dict(over=st.floats(1.05, 1.6), heading=st.floats(0, 2 * np.pi),
               accel=st.floats(-1.5, 1.5))
 
 
+# an estimated disturbance (the wind's push) the plan carries: up to 60 % of the
+# acceleration limit, from any side (None: the thesis's model)
+pushes = st.one_of(st.none(), st.tuples(st.floats(0.05, 0.6), st.floats(0, 2 * np.pi)))
+
+
+def pushed(vehicle: VehicleModel, push: tuple[float, float] | None) -> VehicleModel:
+    if push is None:
+        return vehicle
+    share, heading = push
+    a = share * min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
+    return vehicle.with_disturbance(a * np.array([np.cos(heading), np.sin(heading)]))
+
+
 @PROPERTY
 @given(**starts, dn=st.floats(-80, 80), de=st.floats(-80, 80), distinct=st.booleans(),
-       limits=st.sampled_from(["physical", "thesis"]))
+       limits=st.sampled_from(["physical", "thesis"]), push=pushes)
 def test_single_goal_fast_is_exact_from_outside_the_limits(over, heading, vz_over, accel, dn, de,
-                                                           distinct, limits):
-    vehicle = DISTINCT if distinct else VEH
+                                                           distinct, limits, push):
+    vehicle = pushed(DISTINCT if distinct else VEH, push)
     p = SingleGoal(vehicle, outside_limits(vehicle, over, heading, vz_over, accel),
                    np.array([dn, de, 12.0]))
     fast = solve_single_goal(p, Settings(horizon=5, limits=limits),
@@ -86,11 +99,13 @@ def test_single_goal_fast_is_exact_from_outside_the_limits(over, heading, vz_ove
 
 
 @PROPERTY
-@given(**starts, bound=st.floats(0.4, 1.0), limits=st.sampled_from(["physical", "thesis"]))
+@given(**starts, bound=st.floats(0.4, 1.0), limits=st.sampled_from(["physical", "thesis"]),
+       push=pushes)
 def test_two_waypoint_fast_is_exact_from_outside_the_limits(over, heading, vz_over, accel, bound,
-                                                            limits):
+                                                            limits, push):
     # a speed bound below the start speed: the plan must choose between slacks
-    p = MultiWaypoint(VEH, outside_limits(VEH, over, heading, vz_over, accel),
+    veh = pushed(VEH, push)
+    p = MultiWaypoint(veh, outside_limits(VEH, over, heading, vz_over, accel),
                       np.array([[40, 30, 10], [60, -20, 12.0]]),
                       max_speed_h_fps=bound * VEH.max_speed_h_fps, margin_h_ft=1, margin_z_ft=1)
     agree(build_multi_waypoint(p, Settings(horizon=6, limits=limits)),

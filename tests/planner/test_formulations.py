@@ -277,6 +277,29 @@ def test_hover_arrival_stays_and_ends_at_rest():
     assert np.linalg.norm(plan.states[-1, 3:6]) < 3.0
 
 
+def test_a_hover_in_a_steady_push_holds_its_goal_when_the_plan_knows_the_push():
+    # a 1.5 ft/s^2 push north (a 15 ft/s wind at 0.1/s drag), at rest on the goal: the plan
+    # of the model with the push holds the goal (margin 1 ft) by leaning against it; flown
+    # by a truth with the push, it stays there.
+    # The thesis's model (no push) plans to sit still, and the same truth carries the
+    # vehicle d t^2 / 2 = 0.75 ft downwind in the first second and 12 ft by the fourth
+    push = np.array([1.5, 0.0])
+    truth = RENEGADE.with_disturbance(push)
+    x0 = start(10)
+    goal = np.array([0.0, 0.0, 10.0])
+    for model, held in ((truth, True), (RENEGADE, False)):
+        p = SingleGoal(model, x0, goal, margin_h_ft=1, margin_z_ft=1, stay=True)
+        plan = solve(build_single_goal(p, Settings(horizon=10)))
+        assert plan.ok and plan.arrival_step == 0
+        assert_dynamics(model, plan)
+        flown = truth.simulate(x0, plan.inputs, plan.hover)
+        off = np.hypot(flown[:, 0], flown[:, 1])
+        if held:
+            assert off.max() <= 1.0 + 1e-5 and plan.states[1:, 6].mean() < -1.0
+        else:
+            assert off[1] == pytest.approx(0.75, abs=1e-6) and off[4] > 10.0
+
+
 def test_move_suppression_prices_command_changes_from_the_flown_command():
     # re-centring from 4 ft off at rest while +6 ft/s^2 east is being commanded
     x0 = start(10)

@@ -44,3 +44,20 @@ def test_speed_table_interpolates():
     m = VehicleModel.from_params(VehicleParams(), MilpParams())
     assert m.speed_limit_fps(0) == 10.0 and m.speed_limit_fps(100) == pytest.approx(32.5)
     assert m.speed_limit_fps(1e5) == 131.0
+
+
+def test_a_disturbance_moves_the_velocity_by_d_dt_and_the_position_by_half_d_dt2():
+    # v' = a + d with d constant and the lag of a untouched: over dt = 1 s from rest with no
+    # command, v = d and p = d / 2 (hand-integrated); the acceleration stays 0
+    m = VehicleModel.from_params(VehicleParams(), MilpParams())
+    w = m.with_disturbance(np.array([2.0, -1.0]))
+    x1 = w.step(np.zeros(9), np.zeros(3), True)
+    np.testing.assert_allclose(x1[:6], [1.0, -0.5, 0.0, 2.0, -1.0, 0.0])
+    np.testing.assert_allclose(x1[6:], 0.0)
+    assert w.push_fps2 == pytest.approx(np.sqrt(5.0))
+    # braking counts the push against it, never below a quarter of itself
+    assert w.braking_fps2(6.0) == pytest.approx(6.0 - np.sqrt(5.0))
+    assert w.braking_fps2(2.0) == pytest.approx(0.5)
+    # nothing (or rounding) is the model itself
+    calm = m.with_disturbance(np.array([1e-12, 0.0]))
+    assert calm.drift is None and calm.push_fps2 == 0.0 and calm.braking_fps2(6.0) == 6.0
