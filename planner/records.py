@@ -65,6 +65,7 @@ class StepRecord:
     command: NDArray                 # applied from t + dt
     fallback: str | None             # None, or: plan | hover
     message: str = ""
+    disturbance_fps2: NDArray | None = None   # (2,) the push the plan carried (north, east)
 
 
 @dataclass(frozen=True)

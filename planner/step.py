@@ -70,13 +70,15 @@ class StepResult:
     plan: StepPlan
     command: NDArray              # (3,) flown from t + dt
     fallback: str | None          # None, or: plan | hover
+    push_fps2: NDArray | None = None   # (2,) the disturbance the plan's model carried
 
     def record(self, phase: str, waypoint: str | None) -> StepRecord:
         bound = getattr(self.task, "max_speed_fps", None)
         return StepRecord(self.t_s, phase, waypoint, task_kind(self.task), self.predicted,
                           task_goal(self.task), None if bound is None else float(bound),
                           self.plan.states, tuple(_solve_record(p) for p in self.plan.plans),
-                          np.asarray(self.command, float), self.fallback, self.plan.message)
+                          np.asarray(self.command, float), self.fallback, self.plan.message,
+                          self.push_fps2)
 
 
 def predict(vehicle: VehicleModel, x: NDArray, command: NDArray) -> NDArray:
@@ -120,16 +122,17 @@ class PlanningStep:
              t: float, k: int) -> StepResult:
         """Step ``k`` at time ``t`` from the measured state ``x``, flying ``command``."""
         vehicle = self._vehicle()
+        push = effective_disturbance(self.push_fps2)
         xp = predict(vehicle, x, command)                                 # 1. predict
         task = self._task(world, phases, xp, vehicle)                     # 2. task
         hint = self._hint(world, task, k)                                 # 3. hint
         plan = self._solve(world, task, xp, t, hint, command, vehicle)    # 4. solve
         if plan.ok and plan.inputs is not None:
             self.failures, self.last_good = 0, (k, plan.inputs)
-            return StepResult(t, xp, task, plan, plan.inputs[0], None)
+            return StepResult(t, xp, task, plan, plan.inputs[0], None, push)
         self.failures += 1                                                # 5. fallback
         fallback_command, kind = self._fallback(k, xp)
-        return StepResult(t, xp, task, plan, fallback_command, kind)
+        return StepResult(t, xp, task, plan, fallback_command, kind, push)
 
     def observe(self, predicted: NDArray, measured: NDArray) -> None:
         """The one-step prediction error, ft and ft/s (max of both): what the model misses.

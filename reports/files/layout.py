@@ -37,6 +37,9 @@ PLOTS: dict[str, tuple[str, list[PlotPath]]] = {
     "Plot!height": ("height and distance (ft)", [
         (f"{lt.STEP}.agl_ft", "AGL"),
         (f"{lt.STEP}.distance_to_waypoint_ft", "to the waypoint")]),
+    "Plot!push": ("the wind's push the plan carried (ft/s^2)", [
+        (f"{lt.STEP}.disturbance_fps2[0]", "north"),
+        (f"{lt.STEP}.disturbance_fps2[1]", "east")]),
     "Plot!status": ("solver status (0 optimal, 1 feasible, 2 infeasible, 3 none, 4 abnormal)", [
         (f"{lt.STEP}.status_code", "last solve of the step")]),
 }
@@ -73,7 +76,9 @@ def layout() -> dict[str, Any]:
         **{pid: _plot(title, paths) for pid, (title, paths) in PLOTS.items()},
     }
     plots = {"first": {"first": "Plot!solve", "second": "Plot!speed", "direction": "column"},
-             "second": {"first": "Plot!height", "second": "Plot!status", "direction": "column"},
+             "second": {"first": "Plot!height",
+                        "second": {"first": "Plot!status", "second": "Plot!push", "direction": "column"},
+                        "direction": "column", "splitPercentage": 40},
              "direction": "row"}
     right = {"first": "map!ctgplan",
              "second": {"first": plots, "second": "RosOut!ctgplan", "direction": "column",

@@ -120,6 +120,8 @@ def _step() -> S:
         "fallback": text("fallback taken (plan: the previous plan; hover); absent: none",
                          ("plan", "hover")),
         "message": text("why a fallback was taken"),
+        "disturbance_fps2": array("the wind's push the plan's model carried (north, east), ft/s^2 "
+                                  "(planner.milp.disturbance_gain)", n=2),
         "status": text("status of the step's last solve", tuple(STATUS_CODES)),
         "status_code": status_code("status of the step's last solve as a number"),
         "objective": num("objective of the step's last solve"),

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -140,7 +141,8 @@ def test_the_layout_plots_fields_that_exist_and_every_panel_is_placed(tmp_path):
     assert len(paths) >= 8
     for path in paths:
         topic = max((t for t in lt.JSON_TOPICS if path.startswith(t + ".")), key=len)
-        assert path[len(topic) + 1:] in fields[topic], path
+        # an element of an array of numbers (field[0]) is the array's field (field[])
+        assert re.sub(r"\[\d+\]", "[]", path[len(topic) + 1:]) in fields[topic], path
     three_d = lay["configById"]["3D!ctgplan"]
     assert three_d["followTf"] == "vehicle" and {"/scene", "/track", "/terrain", "/plan"} <= set(
         three_d["topics"])

@@ -167,6 +167,13 @@ def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_pat
     # and 25.7 ft from the buildings; the thesis's model (gain 0) flew 143 s, 7.6 ft from them
     assert f.summary["mission_time_s"] < 80
     assert f.summary["min_clearance"]["buildings_ft"] > 15.0
+    # the logged estimate: on average the steady push, drag 0.1/s x 20 ft/s toward 240 degrees
+    push = np.array([s["disturbance_fps2"] for s in f.log.messages("/ctgplan/step")
+                     if "disturbance_fps2" in s])
+    assert len(push) > 30
+    np.testing.assert_allclose(push[10:].mean(axis=0), 2.0 * np.array([np.cos(np.radians(240)),
+                                                                       np.sin(np.radians(240))]),
+                               atol=0.5)
 
 
 def test_the_city_tour_lands_on_its_last_waypoint_in_the_wind_front(flown):
