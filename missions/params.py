@@ -280,12 +280,13 @@ class GuidanceParams:
         the clearance); ``off`` (``false``): nowhere (in wind ``sight`` alone hit
         a building).
     sight_turn: what ``sight`` does where the route turns out of sight past its
-        goal: ``stop`` (default) bounds the speed by stopping at the goal (or
-        where the route leaves the line's extension); ``through`` also takes the
+        goal, on urban legs: ``through`` (default since session 14) also takes the
         farthest route point in sight of the goal, aims the plan there and keeps
         it in the union of the two lines' free regions (a binary a step), the
         speed bounded by stopping at that point: the plan turns the corner
-        itself (``sight_corridor: region`` only).
+        itself (``sight_corridor: region`` only; a hover waypoint past the turn
+        is approached as with ``stop``); ``stop`` bounds the speed by stopping at
+        the goal (or where the route leaves the line's extension).
     max_consecutive_failures: abort after this many failed solves in a row.
     planner: what flies the urban legs (types 1, 6): ``ctg`` (the thesis: the local
         waypoint on the global cost-to-go map), or the alternatives the thesis
@@ -328,7 +329,7 @@ class GuidanceParams:
     sight_straight_tolerance_ft: Annotated[float, Field(ge=0, le=1_000.0)] = 25.0
     sight_corridor: Annotated[Literal["off", "line", "region"],
                               BeforeValidator(_corridor_kind)] = "region"
-    sight_turn: Literal["stop", "through"] = "stop"
+    sight_turn: Literal["stop", "through"] = "through"
     max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
     hover_input_rate_weight: Weight = 1.0
     planner: Literal["ctg", "obstacle-milp", "visibility"] = "ctg"

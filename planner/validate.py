@@ -147,10 +147,11 @@ def _phase_findings(world: World, start_agl_ft: float) -> list[Finding]:
 def _parameter_findings(world: World) -> list[Finding]:
     """Parameters that cannot take effect as set."""
     g = world.mission.params.guidance
-    if g.sight_turn == "through" and (g.local_goal == "disc" or g.sight_corridor != "region"):
-        return [Finding("warning", "planner.guidance", "sight_turn", "sight_turn: through takes "
-                        "effect only with local_goal sight or auto and sight_corridor region "
-                        f"(here local_goal {g.local_goal}, sight_corridor {g.sight_corridor})")]
+    # (with local_goal: disc the sight rule, and with it sight_turn, is off as a whole)
+    if g.sight_turn == "through" and g.local_goal != "disc" and g.sight_corridor != "region":
+        return [Finding("warning", "planner.guidance", "sight_turn", "sight_turn: through (the "
+                        "default) takes effect only with sight_corridor region (here "
+                        f"{g.sight_corridor}): corners are flown as sight_turn: stop")]
     return []
 
 

@@ -199,11 +199,13 @@ def test_a_geojson_with_defaulted_heights_is_a_warning(tmp_path):
 
 
 def test_a_sight_turn_that_cannot_take_effect_is_a_warning(tmp_path):
-    m = _edit(tmp_path, "u_trap.yaml", extra="\nplanner:\n  guidance: {sight_turn: through, "
-              "sight_corridor: line}\n")
+    # sight_turn: through is the default; another sight corridor turns it off
+    m = _edit(tmp_path, "u_trap.yaml", extra="\nplanner:\n  guidance: {sight_corridor: line}\n")
     code, f = _findings(m)
     assert code == 0 and [(x["severity"], x["where"], x["field"]) for x in f] == [
         ("warning", "planner.guidance", "sight_turn")]
-    assert "sight_corridor line" in f[0]["message"]
-    fine = _edit(tmp_path, "u_trap.yaml", extra="\nplanner:\n  guidance: {sight_turn: through}\n")
-    assert _findings(fine) == (0, [])
+    assert "(here line)" in f[0]["message"]
+    for extra in ("{sight_turn: through}", "{sight_turn: stop, sight_corridor: line}",
+                  "{local_goal: disc}"):
+        fine = _edit(tmp_path, "u_trap.yaml", extra=f"\nplanner:\n  guidance: {extra}\n")
+        assert _findings(fine) == (0, []), extra

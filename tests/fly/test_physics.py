@@ -122,33 +122,34 @@ def test_stopping_speed_covers_the_lag_and_the_braking():
 @pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml", "city_block_over.yaml",
                                      "city_tour.yaml", "juan_de_fuca.yaml", "jacksboro.yaml"])
 def test_legs_within_1_3_of_their_lower_bound(flown, mission):
-    # the default local waypoint (in sight, the plan kept in the sight line's free region):
-    # measured 1.24 / 1.28 / 1.17 / 1.23 / 1.04-1.28 / 1.04-1.28 (Jacksboro's contour hover
-    # leg W4 1.28); a leg the operator interrupted (city_tour's stop_planner) is not the
-    # planner's time
+    # the default local waypoint (in sight, the plan kept in the sight line's free region and
+    # turned through street corners): measured 1.19 / 1.25 / 1.22 / 1.20 / 1.04-1.27 /
+    # 1.04-1.28 (Jacksboro's contour hover leg W4 1.28); a leg the operator interrupted
+    # (city_tour's stop_planner) is not the planner's time
     legs = [leg for leg in flown(mission).summary["legs"] if not leg["interrupted"]]
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: helsinki's legs between 446 blocks (1.73-2.22): "
+@pytest.mark.xfail(strict=True, reason="issue 11: helsinki's legs between 446 blocks (1.68-2.15): "
                    "the bound turns its corners at full speed and threads 5-20 ft gaps the map's "
-                   "lattice does not; the flight slows to 15-20 ft/s at corners, as a turn in a "
+                   "lattice does not; the flight slows to 25-40 ft/s at corners, as a turn in a "
                    "60 ft street needs")
 def test_helsinki_legs_within_1_3_of_their_lower_bound_not_yet(flown):
     assert all(leg["time_ratio"] <= 1.3 for leg in flown("helsinki.yaml").summary["legs"])
 
 
 def test_sight_turn_through_turns_the_city_blocks_corner_inside_the_limits(tmp_path, flown):
-    # guidance.sight_turn: through aims the plan round the corner (the union of the two
-    # sight lines' free regions): faster than stopping at the turn (47 against 49 s,
+    # guidance.sight_turn: through (the default) aims the plan round the corner (the union of
+    # the two sight lines' free regions): faster than stopping at the turn (47 against 49 s,
     # measured), every limit held, the CTG clearance kept
-    f = fly(tmp_path / "t", "city_block.yaml", "--set", "guidance.sight_turn=through")
-    assert f.exit_code == 0, f.output
+    f = flown("city_block.yaml")
+    stop = fly(tmp_path / "s", "city_block.yaml", "--set", "guidance.sight_turn=stop")
+    assert stop.exit_code == 0 and stop.summary["outcome"] == "completed", stop.output
     s = f.summary
     assert s["outcome"] == "completed" and s["incursions"] == 0 and s["fallbacks"] == 0
     _check_limits(f)
     assert s["min_clearance"]["buildings_ft"] >= 20.0 - 0.5
-    assert s["mission_time_s"] < flown("city_block.yaml").summary["mission_time_s"]
+    assert s["mission_time_s"] < stop.summary["mission_time_s"]
     assert s["legs"][0]["time_ratio"] <= 1.3
 
 
