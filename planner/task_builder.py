@@ -229,7 +229,7 @@ def _turn_task(world: World, wp: Waypoint, margins: tuple[float, float], ctg: Ro
     # past the turn: the waypoint itself (a transition) or a local goal
     mh, mz = margins if lg.beyond_final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
     return GoTask(lg.beyond_ft, lg.beyond_speed_fps, mh, mz, False, corridor=corridor,
-                  corridor_after=after)
+                  corridor_after=(after,))
 
 
 def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,

@@ -44,8 +44,7 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
                        task.margin_h_ft, task.margin_z_ft, task.stay,
                        hover_input_rate_weight if _settling(task, state0) else 0.0, command,
                        None if c is None else (c.normals_ne, c.offsets_ft),
-                       None if task.corridor_after is None else
-                       (task.corridor_after.normals_ne, task.corridor_after.offsets_ft))
+                       tuple((r.normals_ne, r.offsets_ft) for r in task.corridor_after) or None)
         if task.obstacles:          # guidance.planner: obstacle-milp (eqs. 1.41-1.47)
             f = build_baseline(p, [list(o) for o in task.obstacles], settings)
             return _as_step((extract(f, solve_model(f.model, options)),))

@@ -51,7 +51,7 @@ class GoTask:
     vz_range_fps: tuple[float, float] | None = None
     corridor: Corridor | None = None
     obstacles: tuple[tuple[Face, ...], ...] = ()   # the obstacle MILP's (eqs. 1.41-1.47); () none
-    corridor_after: Corridor | None = None         # a region to turn into from ``corridor``
+    corridor_after: tuple[Corridor, ...] = ()      # regions to turn into from ``corridor``, in order
 
 
 @dataclass(frozen=True)

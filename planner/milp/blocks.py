@@ -317,27 +317,32 @@ def add_corridor(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, normals:
     mb.rows(name, cols, coefs, -INF, np.repeat(b, h))
 
 
-def add_corridor_pair(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
-                      first: tuple[NDArray, NDArray], second: tuple[NDArray, NDArray],
-                      slack: NDArray, big_m: BigM, start_in_second: bool) -> NDArray:
-    """Steps 1..H inside ``first`` and then inside ``second`` (each a convex region
-    (normals, offsets), soft as :func:`add_corridor`), the way between two planned
-    positions inside one of them: the union of two free regions, for a plan that
-    turns a corner. Returns the binaries w (H + 1): w[t] = 1 when the way from
-    step t to t + 1 lies in ``second``.
+def add_corridor_chain(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
+                       regions: list[tuple[NDArray, NDArray]], slack: NDArray, big_m: BigM,
+                       start_stage: int) -> NDArray:
+    """Steps 1..H inside ``regions[0]``, then ``regions[1]``, ... in order (each a convex
+    region (normals, offsets), soft as :func:`add_corridor`), the way between two planned
+    positions inside one of them: the union of free regions along a route that turns
+    street corners. Returns the binaries w (N - 1, H + 1): w[j - 1, t] = 1 when the way
+    from step t to t + 1 lies in region j or later (the stage s_t >= j).
 
-    Position t is in ``first`` unless w[t-1] = 1 and in ``second`` when w[t] = 1;
-    w never falls (w[t-1] <= w[t]), so the position where it rises is in both
-    and every way between two positions lies inside one convex region. w[0] = 0
-    unless the start already lies in ``second`` (``start_in_second``).
+    w never falls in t (w[j, t] <= w[j, t + 1]) and is nested in j (w[j + 1] <= w[j]),
+    so the stage s_t never goes back. Position t lies in the region of s_{t-1} and in that
+    of s_t: where the stage rises, the position is in both, and every way between two
+    positions lies inside one convex region. The stage at step 0 is at most
+    ``start_stage`` (the last region the start lies in). Two regions: a corner.
     """
-    h = len(pn) - 1
-    w = mb.binary(f"{name}Bin", h + 1)
-    if not start_in_second:
-        mb.rows(f"{name}-start", w[:1, None], 1.0, -INF, 0.0)
-    mb.rows(f"{name}-order", np.stack([w[:-1], w[1:]], 1), [1.0, -1.0], -INF, 0.0)
+    h, n = len(pn) - 1, len(regions)
+    w = mb.binary(f"{name}Bin", (n - 1, h + 1))
+    if start_stage < n - 1:
+        mb.rows(f"{name}-start", w[start_stage:, 0][:, None], 1.0, -INF, 0.0)
+    mb.rows(f"{name}-order", np.stack([w[:, :-1].ravel(), w[:, 1:].ravel()], 1), [1.0, -1.0],
+            -INF, 0.0)
+    if n > 2:
+        mb.rows(f"{name}-nest", np.stack([w[1:].ravel(), w[:-1].ravel()], 1), [1.0, -1.0],
+                -INF, 0.0)
     steps = np.arange(1, h + 1)
-    for region, key, binary in ((first, "first", w[steps - 1]), (second, "second", w[steps])):
+    for j, region in enumerate(regions):
         nrm = np.atleast_2d(np.asarray(region[0], float))
         b = np.asarray(region[1], float).ravel()
         if not len(b):
@@ -345,11 +350,16 @@ def add_corridor_pair(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
         cols = np.tile(np.stack([pn[steps], pe[steps], slack[steps]], 1), (len(b), 1))
         coefs = np.column_stack([np.repeat(nrm[:, 0], h), np.repeat(nrm[:, 1], h),
                                  -np.ones(h * len(b))])
-        bins = np.tile(binary, len(b))
-        if key == "first":
-            add_indicator_rows(mb, f"{name}-{key}", cols, coefs, np.repeat(b, h), big_m, off=(bins,))
-        else:
-            add_indicator_rows(mb, f"{name}-{key}", cols, coefs, np.repeat(b, h), big_m, on=(bins,))
+        # the stage of the way into position t (t - 1) and of the way out of it (t); in the
+        # first region only the first matters (s_t = 0 implies s_{t-1} = 0), in the last
+        # only the second
+        for tag, at in (("in", steps - 1), ("out", steps)):
+            if (j == 0 and tag == "out") or (j == n - 1 and tag == "in" and n > 1):
+                continue
+            on = (np.tile(w[j - 1, at], len(b)),) if j > 0 else ()
+            off = (np.tile(w[j, at], len(b)),) if j < n - 1 else ()
+            add_indicator_rows(mb, f"{name}-{j}-{tag}", cols, coefs, np.repeat(b, h), big_m,
+                               on=on, off=off)
     return w
 
 
@@ -360,19 +370,28 @@ def corridor_excess(corridor: tuple[NDArray, NDArray], positions_ne: NDArray) ->
     return (positions_ne @ normals.T - offsets).max(axis=1, initial=0.0)
 
 
-def corridor_pair_excess(first: tuple[NDArray, NDArray], second: tuple[NDArray, NDArray],
-                         positions_ne: NDArray, start_in_second: bool) -> tuple[NDArray, NDArray]:
-    """(excess per step, w) of :func:`add_corridor_pair` for given positions (0..H): the
-    rise of w that leaves the least excess in all, ft."""
-    e1, e2 = corridor_excess(first, positions_ne), corridor_excess(second, positions_ne)
-    h = len(positions_ne) - 1
-    best: tuple[float, NDArray, NDArray] | None = None
-    for rise in range(0 if start_in_second else 1, h + 2):     # w[t] = 1 for t >= rise
-        w = (np.arange(h + 1) >= rise).astype(float)
-        exc = np.zeros(h + 1)
-        for t in range(1, h + 1):
-            exc[t] = max(e1[t] if w[t - 1] == 0 else 0.0, e2[t] if w[t] == 1 else 0.0)
-        if best is None or exc.sum() < best[0]:
-            best = (float(exc.sum()), exc, w)
-    assert best is not None
-    return best[1], best[2]
+def corridor_chain_excess(regions: list[tuple[NDArray, NDArray]], positions_ne: NDArray,
+                          start_stage: int) -> tuple[NDArray, NDArray]:
+    """(excess per step, w) of :func:`add_corridor_chain` for given positions (0..H): the
+    stages (never falling, the first at most ``start_stage``) that leave the least excess
+    in all, ft (dynamic programming over the steps)."""
+    e = np.array([corridor_excess(r, positions_ne) for r in regions])       # (N, H + 1)
+    n, h = len(regions), len(positions_ne) - 1
+    inf = np.inf
+    cost = np.where(np.arange(n) <= start_stage, 0.0, inf)                   # stage at step 0
+    back = np.zeros((h + 1, n), int)
+    for t in range(1, h + 1):
+        new = np.full(n, inf)
+        for j in range(n):                  # stage s_t = j, from s_{t-1} = i <= j
+            c = cost[:j + 1] + np.maximum(e[:j + 1, t], e[j, t])
+            i = int(np.argmin(c))
+            new[j], back[t, j] = c[i], i
+        cost = new
+    stage = np.zeros(h + 1, int)
+    stage[h] = int(np.argmin(cost))
+    for t in range(h, 0, -1):
+        stage[t - 1] = back[t, stage[t]]
+    exc = np.zeros(h + 1)
+    exc[1:] = np.maximum(e[stage[:-1], np.arange(1, h + 1)], e[stage[1:], np.arange(1, h + 1)])
+    w = (stage[None, :] >= np.arange(1, n)[:, None]).astype(float)
+    return exc, w

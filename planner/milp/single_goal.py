@@ -21,12 +21,12 @@ from ..vehicle import VehicleModel
 from .blocks import (
     add_arrival,
     add_corridor,
-    add_corridor_pair,
+    add_corridor_chain,
     add_distance,
     add_input_rate,
     add_stay,
+    corridor_chain_excess,
     corridor_excess,
-    corridor_pair_excess,
     polygon,
     polygon_norm,
 )
@@ -59,16 +59,19 @@ class SingleGoal:
     input_rate_weight: float = 0.0
     prev_input: NDArray | None = None
     corridor: tuple[NDArray, NDArray] | None = None   # half-planes n . (north, east) <= b: (n, b)
-    # a second region the plan may turn into, from ``corridor`` (a street corner)
-    corridor_after: tuple[NDArray, NDArray] | None = None
+    # the regions the plan may turn into from ``corridor``, in order (street corners)
+    corridor_after: tuple[tuple[NDArray, NDArray], ...] | None = None
 
-    def turn_regions(self) -> tuple[tuple[NDArray, NDArray], tuple[NDArray, NDArray], bool]:
-        """(first, second, start in second) of a plan that turns from ``corridor`` into
-        ``corridor_after`` (no ``corridor``: the whole plane first)."""
-        assert self.corridor_after is not None
+    def turn_regions(self) -> tuple[list[tuple[NDArray, NDArray]], int]:
+        """(regions in order, the last the start lies in) of a plan that turns from
+        ``corridor`` into each of ``corridor_after`` (no ``corridor``: the whole plane
+        first)."""
+        assert self.corridor_after
         first = self.corridor if self.corridor is not None else (np.zeros((0, 2)), np.zeros(0))
+        regions = [first, *self.corridor_after]
         start = np.asarray(self.state0, float)[None, :2]
-        return first, self.corridor_after, bool(corridor_excess(self.corridor_after, start)[0] <= 1e-6)
+        inside = [j for j in range(1, len(regions)) if corridor_excess(regions[j], start)[0] <= 1e-6]
+        return regions, max(inside, default=0)
 
 
 CORRIDOR_WEIGHT = 100.0         # x K per ft outside the corridor, as a speed excess (eq. 2.33)
@@ -100,10 +103,10 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
         du = mb.var("durate", v.input.shape, 0.0)
         add_input_rate(mb, "durate", v.input, np.asarray(p.prev_input, float), du)
         mb.minimize(du, p.input_rate_weight)
-    if p.corridor_after is not None:
+    if p.corridor_after:
         crerr = mb.var("crerr", h + 1, 0.0)
-        first, second, start_in_second = p.turn_regions()
-        add_corridor_pair(mb, "turn", pn, pe, first, second, crerr, big_m, start_in_second)
+        regions, start_stage = p.turn_regions()
+        add_corridor_chain(mb, "turn", pn, pe, regions, crerr, big_m, start_stage)
         mb.minimize(crerr[1:], CORRIDOR_WEIGHT * s.big_m)
     elif p.corridor is not None:
         crerr = mb.var("crerr", h + 1, 0.0)
@@ -131,9 +134,9 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     d_z = np.abs(p.goal_ft[2] - states[:, 2])
     put_block(m, x, "XYerr", d_h)
     put_block(m, x, "Zerr", d_z)
-    if "turnBin" in m.var_blocks and p.corridor_after is not None:
-        first, second, start_in_second = p.turn_regions()
-        exc, w = corridor_pair_excess(first, second, states[:, :2], start_in_second)
+    if "turnBin" in m.var_blocks and p.corridor_after:
+        regions, start_stage = p.turn_regions()
+        exc, w = corridor_chain_excess(regions, states[:, :2], start_stage)
         put_block(m, x, "crerr", exc + 1e-9)
         put_block(m, x, "turnBin", w)
     elif "crerr" in m.var_blocks and p.corridor is not None:

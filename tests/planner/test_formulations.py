@@ -560,7 +560,7 @@ def test_a_corridor_pair_turns_the_corner_inside_the_two_streets_and_its_hint_is
     assert alone.ok and alone.terms["crerr"] < 1e-3
     assert np.all(inside(north_street, alone.states[1:, :2]))
     p = SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=north_street,
-                   corridor_after=east_street)
+                   corridor_after=(east_street,))
     turned = solve_single_goal(p, s, SolverOptions())
     assert turned.ok and turned.terms["crerr"] < 1e-3
     pts = turned.states[:, :2]
@@ -574,3 +574,63 @@ def test_a_corridor_pair_turns_the_corner_inside_the_two_streets_and_its_hint_is
     hint = complete_single_goal(p, s, f, turned.inputs)
     assert f.model.violations(hint, 1e-5) == []
     assert f.model.objective(hint) / f.scale <= turned.objective * (1 + 1e-6) + 1e-3
+
+
+def test_a_corridor_chain_turns_two_corners_in_order_and_its_hint_is_feasible():
+    # a staircase of three streets 30 ft wide: north along east = 0 to north = 215, east along
+    # north = 200 to east = 165, north again along east = 150; the goal far up the third.
+    # With the first two streets the plan stops at the end of the second; with all three it
+    # turns both corners, every way between two positions inside one street, the streets in
+    # order (never back)
+    s = Settings(horizon=20)
+    x0 = start(100.0, (30.0, 0.0))
+    goal = np.array([700.0, 150.0, 100.0])
+    first = (np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0]]), np.array([15.0, 15.0, 215.0]))
+    second = (np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]),
+              np.array([215.0, -185.0, 165.0, 15.0]))
+    third = (np.array([[0.0, 1.0], [0.0, -1.0], [-1.0, 0.0]]), np.array([165.0, -135.0, -185.0]))
+    streets = [first, second, third]
+
+    def inside(region, pts):
+        return np.all(pts @ region[0].T <= region[1] + 1e-4, axis=1)
+
+    two = solve_single_goal(SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=first,
+                                       corridor_after=(second,)), s, SolverOptions())
+    p = SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=first, corridor_after=(second, third))
+    three = solve_single_goal(p, s, SolverOptions())
+    assert two.ok and three.ok and two.terms["crerr"] < 1e-3 and three.terms["crerr"] < 1e-3
+    assert two.states[-1, 0] < 216.0 and three.states[-1, 0] > 350.0
+    pts = three.states[:, :2]
+    # a street per way, never going back: the first street's ways, the second's, the third's
+    stage, seen = 0, set()
+    for t in range(len(pts) - 1):
+        ways = [j for j, r in enumerate(streets) if j >= stage and np.all(inside(r, pts[t:t + 2]))]
+        assert ways, t
+        stage = min(ways)
+        seen.add(stage)
+    assert seen == {0, 1, 2}
+    assert three.objective < two.objective
+    f = build_single_goal(p, s)
+    hint = complete_single_goal(p, s, f, three.inputs)
+    assert f.model.violations(hint, 1e-5) == []
+    assert f.model.objective(hint) / f.scale <= three.objective * (1 + 1e-6) + 1e-3
+
+
+def test_the_chain_completion_picks_the_least_excess_stages():
+    # positions along a line through three unit boxes; the DP picks stage 0, 1, 2 in order
+    # where each position lies, and a position outside all pays its least excess
+    from ctgplan.planner.milp.blocks import corridor_chain_excess
+
+    def box(lo, hi):
+        return (np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]),
+                np.array([hi, -lo, 1.0, 1.0]))
+    regions = [box(0, 2), box(1, 4), box(3, 6)]
+    pos = np.array([[0.0, 0], [1.5, 0], [3.5, 0], [5.0, 0], [7.0, 0]])
+    exc, w = corridor_chain_excess(regions, pos, 0)
+    np.testing.assert_allclose(exc, [0, 0, 0, 0, 1.0])
+    assert (np.diff(w, axis=1) >= 0).all() and (w[1] <= w[0]).all()     # stages never fall
+    assert w[:, 0].sum() == 0 and w[:, -1].sum() == 2                    # from the first to the last
+    # the stage never goes back: a position back in the first box after the third pays
+    # (0 -> 5 -> 0.5: staying in the first box pays 3 at 5, as does any rise, and 0 after)
+    exc, _ = corridor_chain_excess(regions, np.array([[0.0, 0], [5.0, 0], [0.5, 0]]), 0)
+    np.testing.assert_allclose(exc, [0, 3.0, 0])
