@@ -56,7 +56,7 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
         # not warm-started: the last plan as a hint (complete_multi_waypoint) measured
         # 0.91x and 1.09x on two sets of three routes (tests/bench/planner.py): no gain
         return _as_step((extract(f, solve_model(f.model, options)),))
-    return _solve_contour(task, vehicle2, state0, settings, options, hint)
+    return _solve_contour(task, vehicle2, state0, settings, options, hint, vehicle.push_h_fps2)
 
 
 def _settling(task: GoTask, state0: NDArray) -> bool:
@@ -75,10 +75,12 @@ def _as_step(plans: tuple[Plan, ...]) -> StepPlan:
 
 
 def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
-                   settings: Settings, options: SolverOptions, hint: NDArray | None = None
-                   ) -> StepPlan:
+                   settings: Settings, options: SolverOptions, hint: NDArray | None = None,
+                   push_ne_fps2: NDArray | None = None) -> StepPlan:
     """The terrain fit, then the contour MILP; ``hint`` (H, 3) commands (the last plan's,
-    shifted) are taken into the plane and completed into a warm start."""
+    shifted) are taken into the plane and completed into a warm start. An estimated
+    push (north, east) enters the plane's model along it and the damping across it."""
+    push = np.zeros(2) if push_ne_fps2 is None else np.asarray(push_ne_fps2, float)
     fit_f = build_terrain_fit(TerrainFit(task.w_ft, task.ground_ft, task.max_segments), settings)
     fit = extract(fit_f, solve_model(fit_f.model, options))
     if not fit.ok or fit.x is None:
@@ -86,9 +88,11 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
     z_fit, slopes = fitted_profile(fit_f, fit.x)
     w_model, z_model = breakpoints(task.w_ft, z_fit, slopes)
     d = task.direction_ne
+    c = np.array([-d[1], d[0]])
     x2 = _to_plane(state0, task.origin_ne_ft, d)
     goal_z = float(z_model[-1]) + task.height_ft
-    p = Contour(vehicle2, x2, np.array([task.goal_w_ft, goal_z]), w_model, z_model,
+    plane = _plane_share(vehicle2.with_disturbance(np.array([push @ d])), float(push @ c))
+    p = Contour(plane, x2, np.array([task.goal_w_ft, goal_z]), w_model, z_model,
                 task.height_ft, task.margin_plus_ft, task.margin_minus_ft,
                 max_speed_h_fps=task.max_speed_fps, margin_w_ft=task.margin_w_ft,
                 margin_z_ft=task.margin_z_ft, stay=task.stay, center_weight=task.center_weight)
@@ -100,8 +104,32 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
     if not plan.ok or plan.states is None or plan.inputs is None:
         return StepPlan((fit, plan), None, None,
                         f"contour: {plan.status} {plan.message}".strip())
-    states, inputs = _from_plane(plan.states, plan.inputs, state0, task, vehicle2)
+    states, inputs = _from_plane(plan.states, plan.inputs, state0, task,
+                                 vehicle2.with_disturbance(np.array([push @ c])))
     return StepPlan((fit, plan), states, inputs)
+
+
+CROSS_RESERVE_MIN = 0.1     # of the acceleration limit: a smaller push leaves the plane alone
+
+
+def _plane_share(plane: VehicleModel, push_cross_fps2: float) -> VehicleModel:
+    """The plane's model with the acceleration the push across it needs kept back.
+
+    The damping across the plane cancels the estimated push there (``-gain * v_cross -
+    push``); it gets that share of the limit's circle first, the plane's plan the rest.
+    Without it a plan that accelerates along the plane at the limit left the damping
+    nothing, and a crosswind carried the vehicle off the plane's terrain profile (15 ft/s
+    on Jacksboro's contour legs: 130 ft/s across the plane, into the ground). A push
+    under a tenth of the limit leaves the plane as it is.
+    """
+    need = abs(push_cross_fps2)
+    modes = []
+    for m in (plane.hover, plane.cruise):
+        a = m.max_accel_h_fps2
+        keep = a if need < CROSS_RESERVE_MIN * a else float(np.sqrt(max(a * a - need * need,
+                                                                          (CROSS_RESERVE_MIN * a) ** 2)))
+        modes.append(replace(m, max_accel_h_fps2=keep))
+    return replace(plane, hover=modes[0], cruise=modes[1])
 
 
 def breakpoints(w: NDArray, z: NDArray, slopes: NDArray, tol: float = 1e-6
@@ -131,7 +159,8 @@ def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: Conto
     re-aimed at every step, cut so that the acceleration across the plane and the
     plan's along it stay inside the horizontal limit's circle. The across-plane
     motion is predicted with the plane model's own horizontal axis (exact, hover
-    mode).
+    mode), ``vehicle2`` carrying the estimated push across the plane, which the
+    command also cancels (``-gain * v_cross - push``: offset-free damping).
     """
     d = task.direction_ne
     c = np.array([-d[1], d[0]])
@@ -145,7 +174,8 @@ def _from_plane(states2: NDArray, inputs2: NDArray, state0: NDArray, task: Conto
     for t in range(h):
         # what the plane's plan leaves of the horizontal acceleration limit (a circle)
         room = float(np.sqrt(max(a_max ** 2 - states2[t + 1, 4] ** 2, 0.0)))
-        a_next = np.clip(alpha * cross[-1][4] - beta * task.cross_gain_per_s * cross[-1][2],
+        push = vehicle2.push_h_fps2[0]
+        a_next = np.clip(alpha * cross[-1][4] - beta * (task.cross_gain_per_s * cross[-1][2] + push),
                          -room, room)
         u_cross[t] = (a_next - alpha * cross[-1][4]) / beta
         cross.append(vehicle2.step(cross[-1], np.array([u_cross[t], 0.0]), True))

@@ -141,11 +141,16 @@ class VehicleModel:
         return float(np.interp(distance_ft, d, v))
 
     @property
+    def push_h_fps2(self) -> NDArray:
+        """The estimated disturbance the model carries, per horizontal axis, ft/s^2."""
+        if self.drift is None:
+            return np.zeros(self.axes - 1)
+        return self.drift[self.axes:2 * self.axes - 1] / self.dt_s
+
+    @property
     def push_fps2(self) -> float:
         """The magnitude of the estimated disturbance the model carries, ft/s^2 (0: none)."""
-        if self.drift is None:
-            return 0.0
-        return float(np.linalg.norm(self.drift[self.axes:2 * self.axes - 1])) / self.dt_s
+        return float(np.linalg.norm(self.push_h_fps2))
 
     def braking_fps2(self, accel_fps2: float) -> float:
         """A braking of ``accel_fps2`` less what the estimated disturbance may push against

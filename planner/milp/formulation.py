@@ -137,8 +137,10 @@ def braking_speeds(vehicle: VehicleModel, x0: NDArray, horizon: int) -> tuple[ND
     speed = float(np.linalg.norm(vh))
     a_par = float(x0[2 * ax:3 * ax - 1] @ vh / speed) if speed > 0 else 0.0
     a_h = min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
-    # an estimated disturbance may push along the velocity: counted against the braking
-    push = 0.0 if vehicle.drift is None else float(np.linalg.norm(vehicle.drift[ax:2 * ax - 1]))
+    # an estimated disturbance's push along the velocity (signed: a headwind helps the
+    # braking); across it, it can only raise the speed, which this lower estimate leaves out
+    drift_v = np.zeros(ax - 1) if vehicle.drift is None else vehicle.drift[ax:2 * ax - 1]
+    push = float(drift_v @ vh / speed) if speed > 0 else 0.0
     h = np.maximum(_brake(vehicle, ax, 0, speed, a_par, -a_h, horizon, push), 0.0)
     h = np.minimum.accumulate(h) if speed > 0 else h
     vz0, az0 = float(x0[2 * ax - 1]), float(x0[3 * ax - 1])

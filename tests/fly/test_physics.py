@@ -213,3 +213,20 @@ def test_a_transition_into_a_contour_leg_up_a_ridge_is_passed_at_the_legs_climb_
     legs = {leg["waypoint"]: leg for leg in f.summary["legs"]}
     assert legs["R06"]["min_clearance_terrain_ft"] >= 135.0 - 10.0
     _check_limits(f)
+
+
+def test_a_contour_leg_in_a_crosswind_stays_on_its_terrain_profile(tmp_path):
+    # Jacksboro's W2 -> W3 in 15 ft/s wind from 30 degrees with gusts: the contour plane's
+    # plan took the whole acceleration circle and the crosswind carried the vehicle across
+    # the plane, off its terrain profile (thesis model, disturbance_gain 0: 104 ft into the
+    # ground, 122 incursions, measured). With the push estimated, in the plane's model and
+    # cancelled across it with the share of the circle it needs: 142 s (1.23), 133 ft
+    # above the ground (the band is 150 - 15 ft), every limit held
+    f = fly(tmp_path / "c", str(Path(__file__).parent / "missions" / "contour_wind.yaml"),
+            "--seed", "2")
+    assert f.exit_code == 0, f.output
+    s = f.summary
+    assert s["outcome"] == "completed" and s["incursions"] == 0 and s["fallbacks"] == 0
+    assert s["min_clearance"]["terrain_ft"] > 125.0
+    assert s["legs"][0]["time_ratio"] <= 1.3
+    _check_limits(f)

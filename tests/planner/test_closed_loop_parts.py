@@ -271,3 +271,35 @@ def test_the_disturbance_estimate_takes_up_a_steady_winds_push_geometrically(gai
     held = update_disturbance(np.zeros(2), np.zeros(9), np.r_[0, 0, 0, 30.0, 40.0, 0, 0, 0, 0],
                               1.0, 1.0, 5.0)
     np.testing.assert_allclose(held, [3.0, 4.0])
+
+
+def test_the_damping_across_the_contour_plane_cancels_a_crosswinds_push():
+    # a plane due north; a push of 1.5 ft/s^2 east (across it). At rest, the plane's plan
+    # holding still: the commands across the plane cancel the push (the truth with the
+    # push stays on the plane), the plane keeps the rest of the acceleration circle
+    from ctgplan.planner.task_solver import _from_plane, _plane_share
+    from ctgplan.planner.tasks import ContourTask
+
+    p = Params()
+    veh2 = VehicleModel.from_params(p.vehicle, p.milp, axes=2)
+    task = ContourTask(np.zeros(2), np.array([1.0, 0.0]), 600.0, np.array([0.0, 600.0]),
+                       np.array([0.0, 0.0]), 200.0, 25.0, 15.0, 5, 131.0, 10.0, 5.0, False,
+                       0.5)
+    c = np.array([0.0, 1.0])                       # across: east
+    push = np.array([0.0, 1.5])
+    h = 10
+    plane_states, plane_inputs = np.zeros((h + 1, 6)), np.zeros((h, 2))
+    states, inputs = _from_plane(plane_states, plane_inputs, np.zeros(9), task,
+                                 veh2.with_disturbance(np.array([push @ c])))
+    truth = VehicleModel.from_params(p.vehicle, p.milp).with_disturbance(push)
+    flown = truth.simulate(np.zeros(9), inputs, np.ones(h, bool))
+    np.testing.assert_allclose(flown[:, :6], states[:, :6], atol=1e-9)   # the prediction is the truth's
+    # it drifts 3.6 ft while the 1 s lag builds the counter-acceleration, then holds (the
+    # damping alone, -gain * v, would settle at push / gain = 3 ft/s across: 30 ft in 10 s)
+    assert np.abs(flown[:, 1]).max() < 4.0 and abs(flown[-1, 1] - flown[5, 1]) < 1.0
+    assert abs(flown[-1, 4]) < 0.2
+    assert inputs[-1, 1] == pytest.approx(-1.5, abs=0.05)
+    a = veh2.hover.max_accel_h_fps2
+    kept = _plane_share(veh2, 1.5)
+    assert kept.hover.max_accel_h_fps2 == pytest.approx(np.sqrt(a * a - 1.5 ** 2))
+    assert _plane_share(veh2, 0.1 * a - 1e-6).hover.max_accel_h_fps2 == a
