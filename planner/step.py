@@ -122,7 +122,7 @@ class PlanningStep:
              t: float, k: int) -> StepResult:
         """Step ``k`` at time ``t`` from the measured state ``x``, flying ``command``."""
         vehicle = self._vehicle()
-        push = effective_disturbance(self.push_fps2)
+        push = None if vehicle.drift is None else vehicle.push_h_fps2
         xp = predict(vehicle, x, command)                                 # 1. predict
         task = self._task(world, phases, xp, vehicle)                     # 2. task
         hint = self._hint(world, task, k)                                 # 3. hint

@@ -309,12 +309,20 @@ def add_corridor(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, normals:
     leave it. A convex region holds the straight way between two planned
     positions as well as the positions.
     """
-    nrm = np.atleast_2d(np.asarray(normals, float))
-    b = np.asarray(offsets_ft, float).ravel()
+    cols, coefs, rhs = _region_rows(pn, pe, (normals, offsets_ft), slack)
+    mb.rows(name, cols, coefs, -INF, rhs)
+
+
+def _region_rows(pn: NDArray, pe: NDArray, region: tuple[NDArray, NDArray], slack: NDArray
+                 ) -> tuple[NDArray, NDArray, NDArray]:
+    """(cols, coefs, rhs) of n_k . p[t] - slack[t] <= b_k for steps 1..H and every
+    half-plane k of ``region`` (half-plane-major)."""
+    nrm = np.atleast_2d(np.asarray(region[0], float)).reshape(-1, 2)
+    b = np.asarray(region[1], float).ravel()
     h = len(pn) - 1
     cols = np.tile(np.stack([pn[1:], pe[1:], slack[1:]], 1), (len(b), 1))
     coefs = np.column_stack([np.repeat(nrm[:, 0], h), np.repeat(nrm[:, 1], h), -np.ones(h * len(b))])
-    mb.rows(name, cols, coefs, -INF, np.repeat(b, h))
+    return cols, coefs, np.repeat(b, h)
 
 
 def add_corridor_chain(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
@@ -343,23 +351,19 @@ def add_corridor_chain(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
                 -INF, 0.0)
     steps = np.arange(1, h + 1)
     for j, region in enumerate(regions):
-        nrm = np.atleast_2d(np.asarray(region[0], float))
-        b = np.asarray(region[1], float).ravel()
-        if not len(b):
+        cols, coefs, rhs = _region_rows(pn, pe, region, slack)
+        k = len(rhs) // h if h else 0
+        if not k:
             continue
-        cols = np.tile(np.stack([pn[steps], pe[steps], slack[steps]], 1), (len(b), 1))
-        coefs = np.column_stack([np.repeat(nrm[:, 0], h), np.repeat(nrm[:, 1], h),
-                                 -np.ones(h * len(b))])
         # the stage of the way into position t (t - 1) and of the way out of it (t); in the
         # first region only the first matters (s_t = 0 implies s_{t-1} = 0), in the last
         # only the second
         for tag, at in (("in", steps - 1), ("out", steps)):
             if (j == 0 and tag == "out") or (j == n - 1 and tag == "in" and n > 1):
                 continue
-            on = (np.tile(w[j - 1, at], len(b)),) if j > 0 else ()
-            off = (np.tile(w[j, at], len(b)),) if j < n - 1 else ()
-            add_indicator_rows(mb, f"{name}-{j}-{tag}", cols, coefs, np.repeat(b, h), big_m,
-                               on=on, off=off)
+            on = (np.tile(w[j - 1, at], k),) if j > 0 else ()
+            off = (np.tile(w[j, at], k),) if j < n - 1 else ()
+            add_indicator_rows(mb, f"{name}-{j}-{tag}", cols, coefs, rhs, big_m, on=on, off=off)
     return w
 
 

@@ -541,6 +541,19 @@ def test_contour_warm_start_is_a_feasible_assignment_and_keeps_the_optimum(vw, d
     assert warm.objective == pytest.approx(cold.objective, rel=1e-6, abs=1e-4)
 
 
+def inside(region, pts):
+    """Per point, whether it lies in the convex region (normals, offsets)."""
+    return np.all(pts @ region[0].T <= region[1] + 1e-4, axis=1)
+
+
+def assert_completion_is_feasible_and_as_good(p: SingleGoal, s: Settings, plan) -> None:
+    """The warm-start completion of ``plan``'s inputs: every row holds, the objective no worse."""
+    f = build_single_goal(p, s)
+    hint = complete_single_goal(p, s, f, plan.inputs)
+    assert f.model.violations(hint, 1e-5) == []
+    assert f.model.objective(hint) / f.scale <= plan.objective * (1 + 1e-6) + 1e-3
+
+
 def test_a_corridor_pair_turns_the_corner_inside_the_two_streets_and_its_hint_is_feasible():
     # an L of two streets 30 ft wide (after the clearance): north along east = 0, then east
     # along north = 300; the goal 500 ft down the second. With the first street alone the
@@ -551,9 +564,6 @@ def test_a_corridor_pair_turns_the_corner_inside_the_two_streets_and_its_hint_is
     goal = np.array([300.0, 500.0, 100.0])
     north_street = (np.array([[0.0, 1.0], [0.0, -1.0], [1.0, 0.0]]), np.array([15.0, 15.0, 315.0]))
     east_street = (np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, -1.0]]), np.array([315.0, -285.0, 15.0]))
-
-    def inside(region, pts):
-        return np.all(pts @ region[0].T <= region[1] + 1e-4, axis=1)
 
     alone = solve_single_goal(SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=north_street),
                               s, SolverOptions())
@@ -570,10 +580,7 @@ def test_a_corridor_pair_turns_the_corner_inside_the_two_streets_and_its_hint_is
     assert all(both[2 * t] or both[2 * t + 1] for t in range(len(pts) - 1))
     assert turned.objective < alone.objective
     # the warm-start completion finds the binaries: feasible and as good
-    f = build_single_goal(p, s)
-    hint = complete_single_goal(p, s, f, turned.inputs)
-    assert f.model.violations(hint, 1e-5) == []
-    assert f.model.objective(hint) / f.scale <= turned.objective * (1 + 1e-6) + 1e-3
+    assert_completion_is_feasible_and_as_good(p, s, turned)
 
 
 def test_a_corridor_chain_turns_two_corners_in_order_and_its_hint_is_feasible():
@@ -591,9 +598,6 @@ def test_a_corridor_chain_turns_two_corners_in_order_and_its_hint_is_feasible():
     third = (np.array([[0.0, 1.0], [0.0, -1.0], [-1.0, 0.0]]), np.array([165.0, -135.0, -185.0]))
     streets = [first, second, third]
 
-    def inside(region, pts):
-        return np.all(pts @ region[0].T <= region[1] + 1e-4, axis=1)
-
     two = solve_single_goal(SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=first,
                                        corridor_after=(second,)), s, SolverOptions())
     p = SingleGoal(RENEGADE, x0, goal, 80.0, 5.0, 2.0, corridor=first, corridor_after=(second, third))
@@ -610,10 +614,7 @@ def test_a_corridor_chain_turns_two_corners_in_order_and_its_hint_is_feasible():
         seen.add(stage)
     assert seen == {0, 1, 2}
     assert three.objective < two.objective
-    f = build_single_goal(p, s)
-    hint = complete_single_goal(p, s, f, three.inputs)
-    assert f.model.violations(hint, 1e-5) == []
-    assert f.model.objective(hint) / f.scale <= three.objective * (1 + 1e-6) + 1e-3
+    assert_completion_is_feasible_and_as_good(p, s, three)
 
 
 def test_the_chain_completion_picks_the_least_excess_stages():
