@@ -42,7 +42,7 @@ from .local_goal import (
 from .milp.baseline import Face, building_faces, zone_faces
 from .phases import Phases
 from .tasks import ContourTask, Corridor, GoTask, NoTask, Task, ThroughTask
-from .vehicle import NE, POS, E, N, U, VehicleModel, vehicle_lag_s
+from .vehicle import NE, POS, VNE, E, N, U, VehicleModel, vehicle_lag_s
 
 
 @dataclass(frozen=True)
@@ -150,8 +150,16 @@ def _handover_speed_fps(world: World, wp: Waypoint, nxt: Waypoint, xp: NDArray,
     v_next = min(climb_bound_fps(world, state, target, height, vehicle, climbs_only=True),
                  vehicle.max_speed_h_fps)
     remaining = float(np.linalg.norm(at[NE] - xp[NE]))
-    brake = vehicle.braking_fps2(g.brake_accel_fps2)
+    brake = vehicle.braking_fps2(g.brake_accel_fps2, _heading(xp))
     return float(np.sqrt(v_next * v_next + 2.0 * brake * remaining))
+
+
+def _heading(xp: NDArray, min_speed_fps: float = 5.0) -> NDArray | None:
+    """The horizontal direction of motion (None below ``min_speed_fps``): the braking of
+    the speed bounds counts the wind's push along and across it."""
+    v = xp[VNE]
+    speed = float(np.hypot(v[0], v[1]))
+    return None if speed < min_speed_fps else v / speed
 
 
 def _reach_ft(world: World, vehicle: VehicleModel) -> float:
@@ -172,7 +180,8 @@ def _simple_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray,
         if route <= _reach_ft(world, vehicle):
             return ThroughTask(goals, vehicle.speed_limit_fps(route), *margins)
     lg = straight_local_goal(xp[POS], target, vehicle.speed_limit_fps)
-    bound = approach_speed_fps(lg.remaining_ft, vehicle.braking_fps2(g.brake_accel_fps2),
+    brake = vehicle.braking_fps2(g.brake_accel_fps2, _heading(xp))
+    bound = approach_speed_fps(lg.remaining_ft, brake,
                                vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
     return GoTask(lg.goal_ft, bound, *margins, wp.type.hover)
 
@@ -181,8 +190,9 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
               margins: tuple[float, float], ctg: Route, sight: bool) -> Task | NoTask | OffWindow:
     g, c = world.mission.params.guidance, world.mission.params.ctg
     reach = _reach_ft(world, vehicle)
-    sight_brake, brake = (vehicle.braking_fps2(g.sight_brake_accel_fps2),
-                          vehicle.braking_fps2(g.brake_accel_fps2))
+    heading = _heading(xp)
+    sight_brake, brake = (vehicle.braking_fps2(g.sight_brake_accel_fps2, heading),
+                          vehicle.braking_fps2(g.brake_accel_fps2, heading))
     if sight:
         lg = sight_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps, c.clearance_ft,
                               c.terrain_clearance_ft, brake_accel_fps2=sight_brake,
@@ -240,7 +250,8 @@ def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleMode
     g, c = world.mission.params.guidance, world.mission.params.ctg
     target = world.position_ft(wp)
     lg = straight_local_goal(xp[POS], target, vehicle.speed_limit_fps)
-    bound = approach_speed_fps(lg.remaining_ft, vehicle.braking_fps2(g.brake_accel_fps2),
+    brake = vehicle.braking_fps2(g.brake_accel_fps2, _heading(xp))
+    bound = approach_speed_fps(lg.remaining_ft, brake,
                                vehicle.speed_limit_fps) if wp.type.hover else lg.max_speed_fps
     return GoTask(lg.goal_ft, bound, *margins, wp.type.hover,
                   obstacles=obstacles_within(world, xp, _reach_ft(world, vehicle), c.clearance_ft))
@@ -335,7 +346,8 @@ def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel
     mh, mz = margins if final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
     bound = min(vehicle.speed_limit_fps(w_goal), climb_bound_fps(world, xp, target, height, vehicle))
     if wp.type.hover:      # braking into the hover as the sight rule's approach does
-        bound = min(bound, stopping_speed_fps(dist, vehicle.braking_fps2(g.sight_brake_accel_fps2),
+        brake = vehicle.braking_fps2(g.sight_brake_accel_fps2, _heading(xp))
+        bound = min(bound, stopping_speed_fps(dist, brake,
                                               vehicle_lag_s(vehicle, vertical=False)))
     return ContourTask(xp[NE].copy(), d, w_goal, w, ground, height,
                        g.contour_margin_plus_ft, g.contour_margin_minus_ft,

@@ -152,10 +152,20 @@ class VehicleModel:
         """The magnitude of the estimated disturbance the model carries, ft/s^2 (0: none)."""
         return float(np.linalg.norm(self.push_h_fps2))
 
-    def braking_fps2(self, accel_fps2: float) -> float:
-        """A braking of ``accel_fps2`` less what the estimated disturbance may push against
-        it (from any side), never under a quarter of it."""
-        return max(accel_fps2 - self.push_fps2, 0.25 * accel_fps2)
+    def braking_fps2(self, accel_fps2: float, heading_ne: NDArray | None = None) -> float:
+        """A braking of ``accel_fps2`` with the estimated disturbance's push, never under a
+        quarter of it. Moving along ``heading_ne`` (a unit vector), the push across it takes
+        its share of the acceleration circle and the push along it adds to the speed (a
+        tailwind) or takes from it (a headwind); without a heading, the push counts
+        against the braking from any side."""
+        push = self.push_h_fps2
+        if heading_ne is None or not np.any(push):
+            return max(accel_fps2 - self.push_fps2, 0.25 * accel_fps2)
+        h = np.asarray(heading_ne, float)
+        along = float(push @ h)
+        across = float(np.hypot(*(push - along * h)))
+        left = float(np.sqrt(max(accel_fps2 * accel_fps2 - across * across, 0.0)))
+        return max(left - along, 0.25 * accel_fps2)
 
     def step(self, x: NDArray, u: NDArray, hover: bool) -> NDArray:
         m = self.hover if hover else self.cruise

@@ -164,8 +164,8 @@ def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_pat
     # the airframe at its limits there (a fifth of the samples), and nothing passes them
     _check_limits(f, max_held_share=0.4)
     assert f.summary["limits"]["envelope"]["accel_h"]["samples"] > 0
-    # the plan carries the estimated push of the wind (milp.disturbance_gain): measured 53 s
-    # and 18.6 ft from the buildings; the thesis's model (gain 0) flew 165 s, 18.1 ft from
+    # the plan carries the estimated push of the wind (milp.disturbance_gain): measured 56 s
+    # and 27.5 ft from the buildings; the thesis's model (gain 0) flew 165 s, 18.1 ft from
     # them (with sight_turn: stop, 143 s and 7.6 ft)
     assert f.summary["mission_time_s"] < 80
     assert f.summary["min_clearance"]["buildings_ft"] > 15.0

@@ -58,6 +58,12 @@ def test_a_disturbance_moves_the_velocity_by_d_dt_and_the_position_by_half_d_dt2
     # braking counts the push against it, never below a quarter of itself
     assert w.braking_fps2(6.0) == pytest.approx(6.0 - np.sqrt(5.0))
     assert w.braking_fps2(2.0) == pytest.approx(0.5)
+    # moving along a heading: a tailwind takes from the braking, a headwind adds to it, a
+    # crosswind takes its share of the circle (push 2 ft/s^2 north, braking 6 ft/s^2)
+    n = m.with_disturbance(np.array([2.0, 0.0]))
+    assert n.braking_fps2(6.0, np.array([1.0, 0.0])) == pytest.approx(4.0)
+    assert n.braking_fps2(6.0, np.array([-1.0, 0.0])) == pytest.approx(8.0)
+    assert n.braking_fps2(6.0, np.array([0.0, 1.0])) == pytest.approx(np.sqrt(32.0))
     # nothing (or rounding) is the model itself
     calm = m.with_disturbance(np.array([1e-12, 0.0]))
     assert calm.drift is None and calm.push_fps2 == 0.0 and calm.braking_fps2(6.0) == 6.0
