@@ -151,8 +151,12 @@ class PlanningStep:
                                                 m.vehicle.dt_s, gain, lim)
 
     def _vehicle(self) -> VehicleModel:
-        """The plan's model: the vehicle's, with the estimated disturbance's drift."""
-        return self.models.vehicle.with_disturbance(self.push_fps2)
+        """The plan's model: the vehicle's, with the estimated disturbance's drift (none with
+        ``disturbance_gain`` 0, also after a set_parameters event turned it off)."""
+        m = self.models
+        if m.params.milp.disturbance_gain <= 0:
+            return m.vehicle
+        return m.vehicle.with_disturbance(self.push_fps2)
 
     def take_notes(self) -> list[MapComputed]:
         """The CTG maps computed since the last call, for the log."""

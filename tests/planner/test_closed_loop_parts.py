@@ -303,3 +303,14 @@ def test_the_damping_across_the_contour_plane_cancels_a_crosswinds_push():
     kept = _plane_share(veh2, 1.5)
     assert kept.hover.max_accel_h_fps2 == pytest.approx(np.sqrt(a * a - 1.5 ** 2))
     assert _plane_share(veh2, 0.1 * a - 1e-6).hover.max_accel_h_fps2 == a
+
+
+def test_a_parameter_event_that_sets_the_gain_to_0_flies_the_thesis_model():
+    from ctgplan.planner.step import PlanningStep
+
+    step = PlanningStep(Params(), CtgCache())
+    step.push_fps2 = np.array([1.5, 0.0])
+    assert step._vehicle().push_fps2 == pytest.approx(1.5)
+    off, _ = apply_overrides(Params(), {"milp": {"disturbance_gain": 0.0}})
+    step.reconfigure(off)
+    assert step._vehicle().drift is None
