@@ -635,3 +635,34 @@ def test_the_chain_completion_picks_the_least_excess_stages():
     # (0 -> 5 -> 0.5: staying in the first box pays 3 at 5, as does any rise, and 0 after)
     exc, _ = corridor_chain_excess(regions, np.array([[0.0, 0], [5.0, 0], [0.5, 0]]), 0)
     np.testing.assert_allclose(exc, [0, 3.0, 0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 10_000), n=st.integers(2, 4), h=st.integers(1, 5),
+       start_stage=st.integers(0, 3))
+def test_the_chain_completion_is_the_least_excess_over_every_stage_sequence(seed, n, h, start_stage):
+    # the dynamic programme against brute force: every stage sequence that never falls and
+    # starts at most at start_stage; the excess of a step is the worse of its two stages'
+    import itertools
+
+    from ctgplan.planner.milp.blocks import corridor_chain_excess, corridor_excess
+
+    rng = np.random.default_rng(seed)
+    regions = []
+    for _ in range(n):
+        lo = rng.uniform(-10, 10, 2)
+        hi = lo + rng.uniform(1, 10, 2)
+        regions.append((np.array([[1.0, 0], [-1.0, 0], [0, 1.0], [0, -1.0]]),
+                        np.array([hi[0], -lo[0], hi[1], -lo[1]])))
+    pos = rng.uniform(-12, 22, (h + 1, 2))
+    start_stage = min(start_stage, n - 1)
+    e = np.array([corridor_excess(r, pos) for r in regions])
+    best = min(sum(max(e[s[t - 1], t], e[s[t], t]) for t in range(1, h + 1))
+               for s in itertools.product(range(n), repeat=h + 1)
+               if s[0] <= start_stage and all(a <= b for a, b in zip(s, s[1:], strict=False)))
+    exc, w = corridor_chain_excess(regions, pos, start_stage)
+    assert exc.sum() == pytest.approx(best, abs=1e-9)
+    stage = w.sum(axis=0).astype(int)
+    assert stage[0] <= start_stage and (np.diff(stage) >= 0).all()
+    np.testing.assert_allclose(exc[1:], np.maximum(e[stage[:-1], np.arange(1, h + 1)],
+                                                   e[stage[1:], np.arange(1, h + 1)]))
