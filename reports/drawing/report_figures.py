@@ -17,7 +17,7 @@ from ...missions.model import AddBuilding, AddNoFlyZone
 from ...missions.outlines import outline_geometry
 from ...terrain.dem import FlatTerrain
 from ...terrain.obstacles import building_footprint, zone_footprint
-from ..analysis.run_data import RunView
+from ..analysis.run_data import RunView, wind_push
 from .shapes import MAX_LABELS, footprint_patch, label_point, rings
 
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
@@ -199,8 +199,8 @@ def view_3d(v: RunView) -> Figure:
 
 
 def speeds(v: RunView) -> Figure:
-    fig = Figure(figsize=(10, 8))
-    axs = fig.subplots(3, 1, sharex=True)
+    fig = Figure(figsize=(10, 10))
+    axs = fig.subplots(4, 1, sharex=True)
     m = v.mission
     if len(v.x):
         vh = np.hypot(v.x[:, 3], v.x[:, 4])
@@ -222,11 +222,18 @@ def speeds(v: RunView) -> Figure:
                 axs[1].axhline(lim, color="k", ls="--", lw=0.8)
             axs[2].axhline(veh.max_accel_h_cruise_fps2, color="k", ls="--", lw=0.8)
             axs[2].axhline(veh.max_accel_h_hover_fps2, color="grey", ls=":", lw=0.8)
-    for ax, label in zip(axs, ("ft/s", "ft/s", "ft/s²")):
+    tw, push, ts, est = wind_push(v)
+    for k, (name, colour) in enumerate((("north", "#2c7bb6"), ("east", "#d7191c"))):
+        if len(tw):
+            axs[3].plot(tw, push[:, k], color=colour, lw=0.8, alpha=0.6, label=f"wind's push, {name}")
+        if len(ts):
+            axs[3].step(ts, est[:, k], where="post", color=colour, lw=1.5,
+                        label=f"the plan's estimate, {name}")
+    for ax, label in zip(axs, ("ft/s", "ft/s", "ft/s²", "ft/s²")):
         ax.set_ylabel(label)
         _legend(ax, loc="upper right", fontsize=7)
     axs[-1].set_xlabel("time (s)")
-    axs[0].set_title(f"{v.name}: speeds and accelerations against their limits")
+    axs[0].set_title(f"{v.name}: speeds and accelerations against their limits, and the wind")
     return fig
 
 

@@ -242,3 +242,20 @@ def test_a_log_cut_anywhere_reports_without_warnings_and_says_what_was_recovered
         assert "its outcome was recovered: completed" in page
     else:
         assert "no outcome was recorded" in page
+
+
+def test_the_speeds_figure_carries_the_winds_push_and_the_plans_estimate(flown):
+    # the city tour's wind front (12 ft/s from the east at 30 s, 3 ft/s gusts; drag 0.1/s):
+    # before it no push and no estimate; after it the truth pushes west at about 1.2 ft/s^2
+    # and the estimate the plans carried follows it
+    import numpy as np
+
+    from ctgplan.reports.analysis.run_data import run_view, wind_push
+
+    t, push, ts, est = wind_push(run_view(flown("city_tour.yaml").log))
+    assert len(t) > 1000 and np.abs(push[t < 29.9]).max() == 0.0
+    assert len(ts) > 50 and ts.min() > 30.0
+    after = (t > 45) & (t < 60)
+    assert push[after, 1].mean() == pytest.approx(-1.2, abs=0.3)
+    late = (ts > 45) & (ts < 60)
+    np.testing.assert_allclose(est[late].mean(axis=0), push[after].mean(axis=0), atol=0.4)
