@@ -91,8 +91,7 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
     c = np.array([-d[1], d[0]])
     x2 = _to_plane(state0, task.origin_ne_ft, d)
     goal_z = float(z_model[-1]) + task.height_ft
-    plane = _plane_share(vehicle2.with_disturbance(np.array([push @ d])), float(push @ c),
-                         float(state0[VNE] @ c), task.cross_gain_per_s)
+    plane = _plane_share(vehicle2.with_disturbance(np.array([push @ d])), float(push @ c))
     p = Contour(plane, x2, np.array([task.goal_w_ft, goal_z]), w_model, z_model,
                 task.height_ft, task.margin_plus_ft, task.margin_minus_ft,
                 max_speed_h_fps=task.max_speed_fps, margin_w_ft=task.margin_w_ft,
@@ -113,27 +112,17 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
 CROSS_RESERVE_MIN = 0.1     # of the acceleration limit: a smaller push leaves the plane alone
 
 
-CROSS_FAST_FPS = 40.0        # a motion across the plane faster than this is damped first
-
-
-def _plane_share(plane: VehicleModel, push_cross_fps2: float, v_cross_fps: float = 0.0,
-                 gain_per_s: float = 0.0) -> VehicleModel:
-    """The plane's model with the acceleration the motion across it needs kept back.
+def _plane_share(plane: VehicleModel, push_cross_fps2: float) -> VehicleModel:
+    """The plane's model with the acceleration the push across it needs kept back.
 
     The damping across the plane cancels the estimated push there (``-gain * v_cross -
     push``); it gets that share of the limit's circle first, the plane's plan the rest.
     Without it a plan that accelerates along the plane at the limit left the damping
     nothing, and a crosswind carried the vehicle off the plane's terrain profile (15 ft/s
-    on Jacksboro's contour legs: 130 ft/s across the plane, into the ground). A motion
-    across the plane faster than :data:`CROSS_FAST_FPS` (a transition passed at speed
-    into a leg that turns) gets its damping's share too (``gain * |v_cross|``): flying
-    sideways at 60-85 ft/s for 20-30 s after Jacksboro's W3 took the vehicle over ground
-    the plane does not see, 115 ft into it. A need under a tenth of the limit leaves the
-    plane as it is.
+    on Jacksboro's contour legs: 130 ft/s across the plane, into the ground). A push
+    under a tenth of the limit leaves the plane as it is.
     """
     need = abs(push_cross_fps2)
-    if abs(v_cross_fps) > CROSS_FAST_FPS:
-        need += gain_per_s * abs(v_cross_fps)
     modes = []
     for m in (plane.hover, plane.cruise):
         a = m.max_accel_h_fps2

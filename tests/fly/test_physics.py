@@ -124,7 +124,7 @@ def test_stopping_speed_covers_the_lag_and_the_braking():
 def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     # the default local waypoint (in sight, the plan kept in the sight line's free region and
     # turned through street corners): measured 1.19 / 1.25 / 1.22 / 1.20 / 1.04-1.27 /
-    # 1.04-1.25 (Jacksboro's contour hover leg W4 1.25); a leg the operator interrupted
+    # 1.04-1.28 (Jacksboro's contour hover leg W4 1.28); a leg the operator interrupted
     # (city_tour's stop_planner) is not the planner's time
     legs = [leg for leg in flown(mission).summary["legs"] if not leg["interrupted"]]
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs

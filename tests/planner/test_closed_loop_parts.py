@@ -303,12 +303,6 @@ def test_the_damping_across_the_contour_plane_cancels_a_crosswinds_push():
     kept = _plane_share(veh2, 1.5)
     assert kept.hover.max_accel_h_fps2 == pytest.approx(np.sqrt(a * a - 1.5 ** 2))
     assert _plane_share(veh2, 0.1 * a - 1e-6).hover.max_accel_h_fps2 == a
-    # a motion across the plane faster than 40 ft/s (after a turn at a transition) is damped
-    # first: its damping's need (gain x speed) is kept back too; a slower one is not
-    assert _plane_share(veh2, 0.0, 50.0, 0.05).hover.max_accel_h_fps2 == pytest.approx(
-        np.sqrt(a * a - 2.5 ** 2))
-    assert _plane_share(veh2, 0.0, -30.0, 0.5).hover.max_accel_h_fps2 == a
-    assert _plane_share(veh2, 0.0, 85.0, 0.5).hover.max_accel_h_fps2 == pytest.approx(0.1 * a)
 
 
 def test_a_parameter_event_that_sets_the_gain_to_0_flies_the_thesis_model():
