@@ -139,8 +139,7 @@ def braking_speeds(vehicle: VehicleModel, x0: NDArray, horizon: int) -> tuple[ND
     a_h = min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
     # an estimated disturbance's push along the velocity (signed: a headwind helps the
     # braking); across it, it can only raise the speed, which this lower estimate leaves out
-    drift_v = np.zeros(ax - 1) if vehicle.drift is None else vehicle.drift[ax:2 * ax - 1]
-    push = float(drift_v @ vh / speed) if speed > 0 else 0.0
+    push = float(vehicle.push_h_fps2 @ vh / speed) * vehicle.dt_s if speed > 0 else 0.0
     h = np.maximum(_brake(vehicle, ax, 0, speed, a_par, -a_h, horizon, push), 0.0)
     h = np.minimum.accumulate(h) if speed > 0 else h
     vz0, az0 = float(x0[2 * ax - 1]), float(x0[3 * ax - 1])
@@ -153,7 +152,7 @@ def _brake(vehicle: VehicleModel, kv: int, ku: int, v: float, a: float, target_a
            horizon: int, push_fps: float = 0.0) -> NDArray:
     """Speeds at steps 0..H of one axis (velocity index ``kv``, input ``ku``) whose
     acceleration is driven to ``target_a`` from step 1 on (exact discrete lag, hover mode),
-    plus ``push_fps`` a step (a disturbance's worst push)."""
+    plus ``push_fps`` a step (an estimated disturbance's push along the velocity)."""
     m = vehicle.hover
     ka = kv + vehicle.axes
     c_va, c_vu, alpha, beta = m.a[kv, ka], m.b[kv, ku], m.a[ka, ka], m.b[ka, ku]
