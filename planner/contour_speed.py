@@ -20,7 +20,8 @@ def climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     must be reached inside the band (:func:`_band_times_s`: the earliest time it can,
     from the altitude and vertical speed now, through the bands before it; plus
     the command lag), so the horizontal speed now is at most the speed from which,
-    braking at ``guidance.contour_brake_accel_fps2``, the vehicle gets there no
+    braking at ``guidance.contour_brake_accel_fps2`` (with the wind's push along and
+    across the line: :meth:`.VehicleModel.braking_fps2`), the vehicle gets there no
     sooner (:func:`latest_speed_fps`; s / that time with no braking). The thesis's
     table alone lets the vehicle meet a valley or a ridge of the real DEM faster
     than it can follow it. ``climbs_only``: the lower edge alone (the climbs).
@@ -45,8 +46,8 @@ def climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     if not ok.any():
         return np.inf
     t_need = t_need[ok] + vehicle_lag_s(vehicle)
-    return max(float(np.min(latest_speed_fps(s[ok], t_need, g.contour_brake_accel_fps2))),
-               g.contour_min_speed_fps)
+    brake = vehicle.braking_fps2(g.contour_brake_accel_fps2, d / np.linalg.norm(d))
+    return max(float(np.min(latest_speed_fps(s[ok], t_need, brake))), g.contour_min_speed_fps)
 
 
 def latest_speed_fps(s_ft: NDArray, t_s: NDArray, brake_fps2: float) -> NDArray:

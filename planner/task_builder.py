@@ -349,8 +349,30 @@ def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel
         brake = vehicle.braking_fps2(g.sight_brake_accel_fps2, _heading(xp))
         bound = min(bound, stopping_speed_fps(dist, brake,
                                               vehicle_lag_s(vehicle, vertical=False)))
+    damp = drift_rise_ft(world, xp, d, w, ground, vehicle) > g.contour_margin_minus_ft
     return ContourTask(xp[NE].copy(), d, w_goal, w, ground, height,
                        g.contour_margin_plus_ft, g.contour_margin_minus_ft,
                        g.contour_max_segments, bound, mh, mz,
                        final and wp.type.hover, g.contour_cross_gain_per_s,
-                       g.contour_center_weight)
+                       g.contour_center_weight, g.contour_brake_accel_fps2, damp)
+
+
+def drift_rise_ft(world: World, xp: NDArray, d: NDArray, w_ft: NDArray, ground_ft: NDArray,
+                  vehicle: VehicleModel) -> float:
+    """How much higher the ground gets under an undamped motion across the contour plane.
+
+    Over the horizon the vehicle is predicted to keep its speed along the plane and across
+    it (with the estimated push across it): the most the ground under that drift rises
+    above the plane's profile at the same distance along. A rise past the band's lower
+    margin means the plane's profile does not see the ground the vehicle is flying to
+    (a transition passed at speed into a leg that turns: 71-85 ft/s across Jacksboro's W4
+    plane in wind, 115 ft into the ground); the damping across the plane then goes first.
+    """
+    c = np.array([-d[1], d[0]])
+    t = np.arange(1, world.mission.params.milp.horizon_steps + 1) * vehicle.dt_s
+    along = np.clip(max(float(xp[VNE] @ d), 0.0) * t, 0.0, float(w_ft[-1]))
+    across = float(xp[VNE] @ c) * t + 0.5 * float(vehicle.push_h_fps2 @ c) * t * t
+    pts = xp[NE] + np.outer(along, d) + np.outer(across, c)
+    under = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
+    rise = under - np.interp(along, w_ft, ground_ft)
+    return float(np.nanmax(rise, initial=0.0))

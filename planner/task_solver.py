@@ -91,7 +91,10 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
     c = np.array([-d[1], d[0]])
     x2 = _to_plane(state0, task.origin_ne_ft, d)
     goal_z = float(z_model[-1]) + task.height_ft
-    plane = _plane_share(vehicle2.with_disturbance(np.array([push @ d])), float(push @ c))
+    need = abs(float(push @ c)) + \
+        (task.cross_gain_per_s * abs(float(state0[VNE] @ c)) if task.damp_first else 0.0)
+    plane = _plane_share(vehicle2.with_disturbance(np.array([push @ d])), need,
+                         task.plane_keep_fps2)
     p = Contour(plane, x2, np.array([task.goal_w_ft, goal_z]), w_model, z_model,
                 task.height_ft, task.margin_plus_ft, task.margin_minus_ft,
                 max_speed_h_fps=task.max_speed_fps, margin_w_ft=task.margin_w_ft,
@@ -112,22 +115,26 @@ def _solve_contour(task: ContourTask, vehicle2: VehicleModel, state0: NDArray,
 CROSS_RESERVE_MIN = 0.1     # of the acceleration limit: a smaller push leaves the plane alone
 
 
-def _plane_share(plane: VehicleModel, push_cross_fps2: float) -> VehicleModel:
-    """The plane's model with the acceleration the push across it needs kept back.
+def _plane_share(plane: VehicleModel, need_fps2: float, keep_fps2: float = 0.0
+                 ) -> VehicleModel:
+    """The plane's model with the acceleration the damping across the plane needs kept back.
 
-    The damping across the plane cancels the estimated push there (``-gain * v_cross -
-    push``); it gets that share of the limit's circle first, the plane's plan the rest.
-    Without it a plan that accelerates along the plane at the limit left the damping
-    nothing, and a crosswind carried the vehicle off the plane's terrain profile (15 ft/s
-    on Jacksboro's contour legs: 130 ft/s across the plane, into the ground). A push
-    under a tenth of the limit leaves the plane as it is.
+    The damping across the plane (``-gain * v_cross - push``) needs ``need_fps2``; it gets
+    that share of the limit's circle first and the plane's plan the rest, never under
+    ``keep_fps2`` (the braking the contour speed bound counts on) nor a tenth of the
+    limit. Without it a plan that accelerates along the plane at the limit left the
+    damping nothing: a crosswind carried the vehicle off the plane's terrain profile
+    (15 ft/s on Jacksboro's contour legs: 130 ft/s across the plane, into the ground),
+    and so did a turn at a transition passed at speed (calm Jacksboro: 86 ft/s across
+    W3's plane, still 37 ft/s 20 s later; in wind, 115 ft into the ground at W4). A
+    need under a tenth of the limit leaves the plane as it is.
     """
-    need = abs(push_cross_fps2)
     modes = []
     for m in (plane.hover, plane.cruise):
         a = m.max_accel_h_fps2
-        keep = a if need < CROSS_RESERVE_MIN * a else float(np.sqrt(max(a * a - need * need,
-                                                                          (CROSS_RESERVE_MIN * a) ** 2)))
+        floor = min(a, max(keep_fps2, CROSS_RESERVE_MIN * a))
+        keep = a if need_fps2 < CROSS_RESERVE_MIN * a else \
+            float(np.sqrt(max(a * a - need_fps2 * need_fps2, floor * floor)))
         modes.append(replace(m, max_accel_h_fps2=keep))
     return replace(plane, hover=modes[0], cruise=modes[1])
 

@@ -79,6 +79,8 @@ class ContourTask:
     stay: bool
     cross_gain_per_s: float
     center_weight: float = 0.0
+    plane_keep_fps2: float = 0.0      # the plane's plan keeps at least this of the circle
+    damp_first: bool = False          # the motion across the plane is damped first
 
     @property
     def goal_ft(self) -> NDArray:

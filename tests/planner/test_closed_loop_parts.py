@@ -303,6 +303,47 @@ def test_the_damping_across_the_contour_plane_cancels_a_crosswinds_push():
     kept = _plane_share(veh2, 1.5)
     assert kept.hover.max_accel_h_fps2 == pytest.approx(np.sqrt(a * a - 1.5 ** 2))
     assert _plane_share(veh2, 0.1 * a - 1e-6).hover.max_accel_h_fps2 == a
+    # a need past the circle: the plane keeps the braking its speed bound counts on, and
+    # never under a tenth of the limit
+    assert _plane_share(veh2, 40.0, 3.0).hover.max_accel_h_fps2 == pytest.approx(3.0)
+    assert _plane_share(veh2, 40.0, 0.0).hover.max_accel_h_fps2 == pytest.approx(0.1 * a)
+    assert _plane_share(veh2, 40.0, 2 * a).hover.max_accel_h_fps2 == pytest.approx(a)
+
+
+class _Ramp:
+    """Ground rising east at 0.2 ft per ft."""
+
+    def height_ft(self, north_ft, east_ft, strict=True):
+        return 0.2 * np.asarray(east_ft, float) + 0.0 * np.asarray(north_ft, float)
+
+
+def test_the_drift_across_a_contour_plane_is_checked_against_the_ground_it_flies_to():
+    # a plane due north over ground rising east (0.2 ft/ft); the horizon is 15 s
+    from dataclasses import replace
+
+    from ctgplan.planner.task_builder import drift_rise_ft
+
+    world = replace(World.from_mission(load_mission(EXAMPLES / "jacksboro.yaml")), terrain=_Ramp())
+    p = world.mission.params
+    veh = VehicleModel.from_params(p.vehicle, p.milp)
+    h_s = p.milp.horizon_steps * veh.dt_s
+    d, w = np.array([1.0, 0.0]), np.linspace(0.0, 600.0, 13)
+    ground = np.zeros_like(w)                      # the profile along the plane: east 0
+
+    def state(v_north, v_east):
+        x = np.zeros(9)
+        x[3:5] = v_north, v_east
+        return x
+
+    # 80 ft/s east, across the plane: 1,200 ft east in 15 s, 240 ft higher
+    assert drift_rise_ft(world, state(0.0, 80.0), d, w, ground, veh) == pytest.approx(0.2 * 80 * h_s)
+    # along the plane, or across it toward lower ground: nothing rises
+    assert drift_rise_ft(world, state(80.0, 0.0), d, w, ground, veh) == pytest.approx(0.0)
+    assert drift_rise_ft(world, state(40.0, -80.0), d, w, ground, veh) == pytest.approx(0.0)
+    # at rest in a 1 ft/s^2 push east: 112.5 ft east in 15 s
+    pushed = veh.with_disturbance(np.array([0.0, 1.0]))
+    assert drift_rise_ft(world, state(0.0, 0.0), d, w, ground, pushed) == \
+        pytest.approx(0.2 * 0.5 * h_s ** 2)
 
 
 def test_a_parameter_event_that_sets_the_gain_to_0_flies_the_thesis_model():
@@ -314,3 +355,59 @@ def test_a_parameter_event_that_sets_the_gain_to_0_flies_the_thesis_model():
     off, _ = apply_overrides(Params(), {"milp": {"disturbance_gain": 0.0}})
     step.reconfigure(off)
     assert step._vehicle().drift is None
+
+
+def test_a_fast_motion_across_the_contour_plane_is_damped_first_when_its_ground_rises():
+    # a plane due north over flat ground, the vehicle 150 ft up moving 40 ft/s along it and
+    # 80 ft/s across it (a transition passed at speed into a turn)
+    from ctgplan.planner.step import Models
+    from ctgplan.planner.task_solver import solve_task
+    from ctgplan.planner.tasks import ContourTask
+
+    m = Models(Params())
+    w = np.linspace(0.0, 600.0, 13)
+    x0 = np.zeros(9)
+    x0[2:5] = 150.0, 40.0, 80.0
+    a = m.vehicle.hover.max_accel_h_fps2
+
+    def across_after(damp_first):
+        task = ContourTask(np.zeros(2), np.array([1.0, 0.0]), 600.0, w, np.zeros_like(w),
+                           150.0, 25.0, 15.0, 5, 131.0, 10.0, 5.0, False, 0.5, 0.0, 3.0,
+                           damp_first)
+        plan = solve_task(task, m.vehicle, m.vehicle2, x0, m.settings, m.options)
+        assert plan.ok
+        return plan.states[:, 4], np.hypot(plan.states[:, 6], plan.states[:, 7])
+
+    v_left, acc_left = across_after(False)
+    v_first, acc_first = across_after(True)
+    # left what the plane's plan leaves (it speeds up along the plane at the limit), the
+    # motion across hardly slows; damped first it gets all but the 3 ft/s^2 the plane
+    # keeps, and the plan stays inside the acceleration circle either way
+    # (measured: 80.0 -> 80.0 and 73.7 after 15 s; damped first 53.3 after 5 s, -1.5 at 15 s)
+    assert v_left[5] == pytest.approx(80.0, abs=1.0) and v_left[-1] > 70.0
+    assert v_first[5] < 60.0 and abs(v_first[-1]) < 5.0
+    assert acc_left.max() <= a * 1.001 and acc_first.max() <= a * 1.001
+
+
+def test_the_turn_that_took_jacksboro_into_the_ground_is_seen_by_the_drift_check():
+    # the predicted state and push of the step after W3 in 20 ft/s wind from 300 degrees
+    # with 4 ft/s gusts (seed 2), logged by the code before the check: W3 passed at
+    # 104 ft/s, 71.5 ft/s across W4's contour plane; that flight went 115 ft into the
+    # ground 17-27 s later. The ground under the drift rises 182 ft above the plane's
+    # profile within the horizon (the band's lower margin is 15 ft); flying along the
+    # plane at the same speed, nothing rises
+    from ctgplan.planner.task_builder import drift_rise_ft
+
+    world = World.from_mission(load_mission(EXAMPLES / "jacksboro.yaml"))
+    p = world.mission.params
+    calm = VehicleModel.from_params(p.vehicle, p.milp)
+    veh = calm.with_disturbance(np.array([-1.089, 2.082]))
+    xp = np.array([5405.32, 16179.17, 1150.66, -92.31, 46.68, 0.0, 5.34, -3.82, 0.01])
+    goal = np.array([4831.25, 16004.71])            # the contour local goal, 600 ft ahead
+    d = (goal - xp[:2]) / np.linalg.norm(goal - xp[:2])
+    w = np.linspace(0.0, 600.0, 13)
+    ground = world.terrain.height_ft(*(xp[:2] + np.outer(w, d)).T)
+    assert drift_rise_ft(world, xp, d, w, ground, veh) > 150.0
+    along = xp.copy()
+    along[3:5] = (xp[3:5] @ d) * d
+    assert drift_rise_ft(world, along, d, w, ground, calm) < 1.0
