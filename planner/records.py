@@ -66,6 +66,7 @@ class StepRecord:
     fallback: str | None             # None, or: plan | hover
     message: str = ""
     disturbance_fps2: NDArray | None = None   # (2,) the push the plan carried (north, east)
+    damp_first: bool | None = None    # contour: the motion across the plane damped first
 
 
 @dataclass(frozen=True)

@@ -78,7 +78,7 @@ class StepResult:
                           task_goal(self.task), None if bound is None else float(bound),
                           self.plan.states, tuple(_solve_record(p) for p in self.plan.plans),
                           np.asarray(self.command, float), self.fallback, self.plan.message,
-                          self.push_fps2)
+                          self.push_fps2, getattr(self.task, "damp_first", None))
 
 
 def predict(vehicle: VehicleModel, x: NDArray, command: NDArray) -> NDArray:

@@ -122,6 +122,8 @@ def _step() -> S:
         "message": text("why a fallback was taken"),
         "disturbance_fps2": array("the wind's push the plan's model carried (north, east), ft/s^2 "
                                   "(planner.milp.disturbance_gain)", n=2),
+        "damp_first": flag("contour: the motion across the plane was damped first (the ground "
+                           "under it rises past the band's margin); absent: not a contour step"),
         "status": text("status of the step's last solve", tuple(STATUS_CODES)),
         "status_code": status_code("status of the step's last solve as a number"),
         "objective": num("objective of the step's last solve"),

@@ -65,6 +65,10 @@ def test_contour_legs_ride_the_commanded_height_inside_their_band(flown, mission
         # and every contour step fitted the terrain and flew the contour MILP
         forms = {q["formulation"] for s, _ in leg for q in s["solves"] if s["task"] == "contour"}
         assert forms == {"terrain_fit", "contour"}
+        # each contour step logs whether the motion across its plane went first (calm
+        # Jacksboro: 2 steps, after the turn at W3)
+        damp = [s.get("damp_first") for s, _ in leg if s["task"] == "contour"]
+        assert all(isinstance(v, bool) for v in damp) and sum(damp) <= 5, name
 
 
 def _phase_rows(f, prefix):
