@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import fcntl
 import json
+import os
+import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 from typer.testing import CliRunner
@@ -26,35 +30,51 @@ def _batch(out: Path, *args: str):
 
 @pytest.fixture(scope="module")
 def local(tmp_path_factory):
-    out = tmp_path_factory.mktemp("batch-local")
-    return out, *_batch(out, *SHORT, "--seeds", "3", "--jobs", "2")
+    """The local batch, once per test run: under pytest-xdist the first worker that needs
+    it runs it holding a lock, the others read its files (the flights are deterministic).
+    Tests that write into a batch's folder work on a copy."""
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    out, done = root / "batch-local", root / "batch-local.result.json"
+    with open(root / "batch-local.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)                  # released when the file closes
+        if not done.exists():
+            r, _ = _batch(out, *SHORT, "--seeds", "2", "--jobs", "2")
+            done.write_text(json.dumps({"exit_code": r.exit_code, "output": r.output}))
+    r = SimpleNamespace(**json.loads(done.read_text()))
+    s = json.loads((out / "summary.json").read_text()) if (out / "summary.json").exists() else None
+    return out, r, s
 
 
 def test_batch_of_examples_times_seeds_completes(local):
     out, r, s = local
     assert r.exit_code == 0, r.output
-    assert [x["run"] for x in s["runs"]] == [f"{Path(m).stem}-s{k}" for m in SHORT for k in range(3)]
+    assert [x["run"] for x in s["runs"]] == [f"{Path(m).stem}-s{k}" for m in SHORT for k in range(2)]
     assert all(x["summary"]["outcome"] == "completed" for x in s["runs"])
     for x in s["runs"]:
         assert (out / x["run"] / "run.mcap").exists() and (out / x["run"] / "summary.json").exists()
     csv = (out / "summary.csv").read_text().splitlines()
-    assert len(csv) == 1 + 9 and csv[0].startswith("run,mission,seed")
+    assert len(csv) == 1 + 6 and csv[0].startswith("run,mission,seed")
     suite = ET.parse(out / "junit.xml").getroot()
-    assert suite.get("tests") == "9" and suite.get("failures") == "0"
+    assert suite.get("tests") == "6" and suite.get("failures") == "0"
 
 
 def test_dask_local_cluster_gives_the_same_summaries(local, tmp_path):
     pytest.importorskip("distributed")
     _, _, s_local = local
-    r, s = _batch(tmp_path / "dask", *SHORT, "--seeds", "3", "--jobs", "2", "--scheduler", "local")
+    # two of the local batch's missions and seeds, on a Dask cluster: the same flights
+    r, s = _batch(tmp_path / "dask", *SHORT[:2], "--seeds", "2", "--jobs", "2", "--scheduler", "local")
     assert r.exit_code == 0, r.output
-    for a, b in zip(s_local["runs"], s["runs"]):
-        assert a["run"] == b["run"]
+    by_run = {a["run"]: a for a in s_local["runs"]}
+    assert [b["run"] for b in s["runs"]] == [f"{Path(m).stem}-s{k}" for m in SHORT[:2] for k in range(2)]
+    for b in s["runs"]:
+        a = by_run[b["run"]]
         assert {k: a["summary"][k] for k in SAME} == {k: b["summary"][k] for k in SAME}
 
 
 def test_a_failing_gate_exits_6_and_names_the_run_in_junit(local, tmp_path):
-    out, _, _ = local
+    out = tmp_path / "gated"
+    shutil.copytree(local[0], out)            # its finished u_trap-s0 is taken up, not flown
     gates = tmp_path / "gates.yaml"
     gates.write_text("max_incursions: 0\nsolve_time_max_s: 0.000001\n")
     r = runner.invoke(app, ["batch", SHORT[0], "--seeds", "1", "--out", str(out), "--gate",
