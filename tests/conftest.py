@@ -9,9 +9,11 @@ import pytest
 from hypothesis import settings
 
 # CI runs the property tests on a fixed sequence of examples (reproducible); run
-# `pytest --hypothesis-profile=explore` to search new ones.
-settings.register_profile("ci", derandomize=True)
-settings.register_profile("explore", derandomize=False, max_examples=50)
+# `pytest --hypothesis-profile=explore` to search new ones. No deadline: Hypothesis's
+# default (200 ms an example) is a timed test, which fails on a loaded shared machine
+# (speed goals live in `make bench`); two properties still had it.
+settings.register_profile("ci", derandomize=True, deadline=None)
+settings.register_profile("explore", derandomize=False, max_examples=50, deadline=None)
 settings.load_profile("ci")
 
 REPO = Path(__file__).resolve().parents[1]
