@@ -90,8 +90,19 @@ def build_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
     """The task of the step flown from the predicted state ``xp``.
 
     ``ctg`` is the map of :func:`leg_map` (None on other legs); ``sight`` picks
-    the farthest-point-in-sight rule instead of the thesis's free disc.
+    the farthest-point-in-sight rule instead of the thesis's free disc. In wind the
+    speed bound keeps the airspeed within the limit along the direction of motion
+    (:meth:`.VehicleModel.ground_speed_cap_fps`, beyond the thesis).
     """
+    task = _phase_task(world, phases, xp, vehicle, ctg, sight)
+    cap = vehicle.ground_speed_cap_fps(world.mission.params.simulation.drag_per_s, _heading(xp))
+    if cap < vehicle.max_speed_h_fps and isinstance(task, (GoTask, ThroughTask, ContourTask)):
+        return replace(task, max_speed_fps=min(task.max_speed_fps, cap))
+    return task
+
+
+def _phase_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel,
+                ctg: Route | None, sight: bool) -> Task | NoTask | OffWindow:
     g = world.mission.params.guidance
     phase = phases.p.phase
     if phase == "hold":

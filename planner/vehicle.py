@@ -167,6 +167,26 @@ class VehicleModel:
         left = float(np.sqrt(max(accel_fps2 * accel_fps2 - across * across, 0.0)))
         return max(left - along, 0.25 * accel_fps2)
 
+    def ground_speed_cap_fps(self, drag_per_s: float, heading_ne: NDArray | None = None) -> float:
+        """The horizontal ground speed that keeps the airspeed within ``max_speed_h_fps``, in
+        the wind w the estimated push implies (the truth's push is drag x wind). Along
+        ``heading_ne`` (a unit vector): the speed s with |s u - w| = the limit, u . w +
+        sqrt(limit^2 - |w across u|^2), at most the limit itself (a tailwind does not
+        raise the ground speed limit); without a heading, on any heading: the limit less
+        |w|. Never under ``vlim_fps``. A helicopter's speed limit is an airspeed limit:
+        into a 20 ft/s headwind a ground speed at the limit is 1.15 times it through the
+        air. No push (calm air, or ``disturbance_gain`` 0) or no drag: the limit."""
+        vmax = self.max_speed_h_fps
+        if drag_per_s <= 0 or self.drift is None:
+            return vmax
+        wind = self.push_h_fps2 / drag_per_s
+        if heading_ne is None:
+            return max(vmax - float(np.linalg.norm(wind)), self.vlim_fps)
+        along = float(wind @ np.asarray(heading_ne, float))
+        across2 = max(float(wind @ wind) - along * along, 0.0)
+        s = along + float(np.sqrt(max(vmax * vmax - across2, 0.0)))
+        return float(np.clip(s, self.vlim_fps, vmax))
+
     def step(self, x: NDArray, u: NDArray, hover: bool) -> NDArray:
         m = self.hover if hover else self.cruise
         nxt = m.a @ x + m.b @ u

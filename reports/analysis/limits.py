@@ -7,6 +7,8 @@ MILP's C-sided polygon is drawn inside the circle, so a plan that holds its
 polygon limit holds the true one too):
 
 - ``speed_h``: |v_north, v_east| / max_speed_h_fps;
+- ``speed_air_h``: the airspeed |v - wind| / max_speed_h_fps, with the truth's wind
+  of each sample (a helicopter's speed limit is an airspeed limit; calm: ``speed_h``);
 - ``speed_z``: climb / max_speed_z_fps, descent / -min_speed_z_fps;
 - ``accel_h``: |a_north, a_east| / max_accel_h (hover or cruise value, by the
   sample's mode: hover at or below vlim_fps);
@@ -27,7 +29,7 @@ import numpy as np
 from ...planner.truth import SAT_BITS
 from ..log import messages
 
-QUANTITIES = ("speed_h", "speed_z", "accel_h", "accel_z")
+QUANTITIES = ("speed_h", "speed_air_h", "speed_z", "accel_h", "accel_z")
 
 
 @dataclass(frozen=True)
@@ -52,14 +54,17 @@ class Limits:
             "max_accel_h_cruise_fps2", "min_accel_z_fps2", "max_accel_z_fps2", "vlim_fps")))
 
 
-def ratios(x: np.ndarray, lim: Limits) -> dict[str, np.ndarray]:
-    """Flown / limit of each quantity, per row of the (N, 9) states ``x``."""
+def ratios(x: np.ndarray, lim: Limits, wind: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Flown / limit of each quantity, per row of the (N, 9) states ``x``; ``wind`` (N, 2)
+    the air's velocity (north, east) at each row, None: calm."""
     x = np.asarray(x, float).reshape(-1, 9)
     speed_h = np.hypot(x[:, 3], x[:, 4])
+    air = x[:, 3:5] if wind is None else x[:, 3:5] - np.asarray(wind, float).reshape(-1, 2)
     a_h_lim = np.where(speed_h <= lim.vlim_fps, lim.max_accel_h_hover_fps2, lim.max_accel_h_cruise_fps2)
     vz, az = x[:, 5], x[:, 8]
     return {
         "speed_h": speed_h / lim.max_speed_h_fps,
+        "speed_air_h": np.hypot(air[:, 0], air[:, 1]) / lim.max_speed_h_fps,
         "speed_z": np.where(vz >= 0, vz / lim.max_speed_z_fps, vz / min(lim.min_speed_z_fps, -1e-9)),
         "accel_h": np.hypot(x[:, 6], x[:, 7]) / a_h_lim,
         "accel_z": np.where(az >= 0, az / lim.max_accel_z_fps2, az / min(lim.min_accel_z_fps2, -1e-9)),
@@ -76,10 +81,10 @@ def _dt(t: np.ndarray) -> np.ndarray:
     return d
 
 
-def account(t: np.ndarray, x: np.ndarray, lim: Limits, sel: np.ndarray | None = None
-            ) -> dict[str, dict[str, float | None]]:
+def account(t: np.ndarray, x: np.ndarray, lim: Limits, sel: np.ndarray | None = None,
+            wind: np.ndarray | None = None) -> dict[str, dict[str, float | None]]:
     """Per quantity: the worst flown/limit ratio and the seconds spent above the limit."""
-    r = ratios(x, lim)
+    r = ratios(x, lim, wind)
     dt = _dt(np.asarray(t, float))
     sel = np.ones(len(dt), bool) if sel is None else sel
     out: dict[str, dict[str, float | None]] = {}

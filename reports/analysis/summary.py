@@ -55,6 +55,7 @@ class Track:
     x: np.ndarray              # (N, 9)
     phase: np.ndarray          # (N,) str
     clear: dict[str, np.ndarray]
+    wind: np.ndarray | None = None   # (N, 2) the truth's wind (north, east), ft/s
 
     @property
     def near_ground(self) -> np.ndarray:
@@ -71,7 +72,10 @@ def track(topics: dict[str, list[Any]]) -> Track:
     return Track(np.concatenate([np.asarray(m["t_s"], float) for m in states]),
                  np.concatenate([messages.rows(m) for m in states]),
                  np.concatenate([[m["phase"]] * len(m["t_s"]) for m in states]).astype(str),
-                 {k: np.concatenate([messages.clearance(m, k) for m in states]) for k in keys})
+                 {k: np.concatenate([messages.clearance(m, k) for m in states]) for k in keys},
+                 np.concatenate([np.column_stack([m.get("wind_north_fps", np.zeros(len(m["t_s"]))),
+                                                  m.get("wind_east_fps", np.zeros(len(m["t_s"])))])
+                                 for m in states]).astype(float))
 
 
 def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dict[str, Any]]:
@@ -121,7 +125,7 @@ def legs(topics: dict[str, list[Any]], lim: lm.Limits | None = None) -> list[dic
         row["held_s"] = float(np.diff(t[sel], prepend=t0)[held[sel]].sum()) if held.any() else 0.0
         row["interrupted"] = bool(held.any())
         if lim is not None:
-            acc = lm.account(t, x, lim, sel)
+            acc = lm.account(t, x, lim, sel, tr.wind)
             row["limits"] = acc
             row["max_limit_ratio"] = lm.worst(acc)
         out.append(row)
@@ -146,7 +150,7 @@ def _leg_bound(bounds: list[dict[str, Any]], name: str, t0: float, t1: float) ->
 def limit_summary(topics: dict[str, list[Any]], lim: lm.Limits, tr: Track) -> dict[str, Any]:
     """Worst flown/limit ratios over the whole run (``tr``: its truth samples), the plans'
     worst, the envelope's holds."""
-    acc = lm.account(tr.t, tr.x, lim)
+    acc = lm.account(tr.t, tr.x, lim, wind=tr.wind)
     return {"flown": acc, "max_limit_ratio": lm.worst(acc),
             "plans_max_limit_ratio": lm.plan_ratio(topics.get(lt.STEP, []), lim),
             "envelope": lm.saturation(topics.get(lt.STATE, []))}

@@ -14,7 +14,7 @@ from ..analysis.limits import QUANTITIES
 from ..analysis.run_data import RunView
 from ..log import topics as lt
 
-QUANTITY_LABELS = {"speed_h": "horizontal speed", "speed_z": "vertical speed",
+QUANTITY_LABELS = {"speed_h": "horizontal speed", "speed_air_h": "airspeed", "speed_z": "vertical speed",
                    "accel_h": "horizontal accel", "accel_z": "vertical accel"}
 
 

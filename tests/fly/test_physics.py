@@ -28,7 +28,8 @@ def _limits(f) -> Limits:
 
 def _check_limits(f, max_held_share: float = 0.06) -> None:
     lim = _limits(f)
-    r = ratios(track(f.log.topics).x, lim)
+    tr = track(f.log.topics)
+    r = ratios(tr.x, lim, tr.wind)
     for q in QUANTITIES:
         assert r[q].max() <= TOL, f"flown {q}: {r[q].max():.3f} x its limit"
     for s in f.log.messages("/ctgplan/step"):
@@ -48,6 +49,17 @@ def _check_limits(f, max_held_share: float = 0.06) -> None:
     assert held <= max_held_share * n, f"envelope held {held} of {n} samples"
     for leg in f.summary["legs"]:
         assert leg["max_limit_ratio"] <= TOL
+
+
+def test_the_airspeed_is_the_ground_velocity_less_the_wind():
+    lim = Limits(100.0, -10.0, 10.0, 5.0, 5.0, -5.0, 5.0, 20.0)
+    x = np.zeros((3, 9))
+    x[:, 3:5] = [[80.0, 0.0], [80.0, 0.0], [0.0, 60.0]]
+    wind = np.array([[-20.0, 0.0], [20.0, 0.0], [0.0, 0.0]])      # head, tail, calm
+    r = ratios(x, lim, wind)
+    assert r["speed_h"] == pytest.approx([0.8, 0.8, 0.6])
+    assert r["speed_air_h"] == pytest.approx([1.0, 0.6, 0.6])
+    assert ratios(x, lim)["speed_air_h"] == pytest.approx(r["speed_h"])   # no wind: ground
 
 
 @pytest.mark.parametrize("mission", ALL)
@@ -230,4 +242,20 @@ def test_a_contour_leg_in_a_crosswind_stays_on_its_terrain_profile(tmp_path):
     assert s["outcome"] == "completed" and s["incursions"] == 0 and s["fallbacks"] == 0
     assert s["min_clearance"]["terrain_ft"] > 125.0
     assert s["legs"][0]["time_ratio"] <= 1.3
+    _check_limits(f)
+
+
+def test_into_a_headwind_the_airspeed_stays_within_the_speed_limit(tmp_path):
+    # a straight simple leg into a steady 20 ft/s headwind: the speed limit (131.2 ft/s) is
+    # an airspeed limit. The ground speed at the limit flew 149.3 ft/s through the air
+    # (1.138x, 20 s above it; measured before the cap); capped at 131.2 - |push| / drag the
+    # ground speed stays near 111 ft/s and the airspeed at 0.987x (70 s instead of 67 s)
+    f = fly(tmp_path / "h", str(Path(__file__).parent / "missions" / "headwind.yaml"))
+    assert f.exit_code == 0, f.output
+    s = f.summary
+    assert s["outcome"] == "completed" and s["incursions"] == 0
+    air = s["limits"]["flown"]["speed_air_h"]
+    assert air["max_ratio"] <= 1.0 and air["time_above_s"] == 0.0
+    ground = s["limits"]["flown"]["speed_h"]["max_ratio"] * 131.23
+    assert 105.0 <= ground <= 131.23 - 20.0 + 1.0
     _check_limits(f)

@@ -67,3 +67,23 @@ def test_a_disturbance_moves_the_velocity_by_d_dt_and_the_position_by_half_d_dt2
     # nothing (or rounding) is the model itself
     calm = m.with_disturbance(np.array([1e-12, 0.0]))
     assert calm.drift is None and calm.push_fps2 == 0.0 and calm.braking_fps2(6.0) == 6.0
+
+
+def test_in_wind_the_ground_speed_is_capped_so_that_the_airspeed_holds_on_any_heading():
+    p = Params()
+    v = VehicleModel.from_params(p.vehicle, p.milp)
+    vmax = p.vehicle.max_speed_h_fps
+    assert v.ground_speed_cap_fps(0.1) == vmax                     # calm: the limit
+    pushed = v.with_disturbance(np.array([1.2, -1.6]))            # |push| 2 ft/s^2
+    assert pushed.ground_speed_cap_fps(0.1) == pytest.approx(vmax - 20.0)   # a 20 ft/s wind
+    assert pushed.ground_speed_cap_fps(0.0) == vmax                # no drag: no wind to infer
+    assert pushed.ground_speed_cap_fps(0.01) == v.vlim_fps         # 200 ft/s of wind: the floor
+    # along a heading: the wind (12, -16) ft/s; straight into it the limit less 20 ft/s,
+    # with it the limit (not more), across it sqrt(limit^2 - 20^2)
+    into = -np.array([0.6, -0.8])
+    assert pushed.ground_speed_cap_fps(0.1, into) == pytest.approx(vmax - 20.0)
+    assert pushed.ground_speed_cap_fps(0.1, -into) == pytest.approx(vmax)
+    across = np.array([0.8, 0.6])
+    s = pushed.ground_speed_cap_fps(0.1, across)
+    assert s == pytest.approx(np.sqrt(vmax ** 2 - 400.0))
+    assert np.hypot(*(s * across - np.array([12.0, -16.0]))) == pytest.approx(vmax)
