@@ -54,17 +54,21 @@ class RunView:
         return None if self.world is None else self.world.mission
 
 
+def wind_fps(v: RunView) -> tuple[np.ndarray, np.ndarray]:
+    """(sample times, the truth's wind (north, east) per sample), ft/s; empty without it."""
+    states = v.data.messages(lt.STATE)
+    if states and "wind_north_fps" in states[0]:
+        return (np.concatenate([np.asarray(m["t_s"], float) for m in states]),
+                np.concatenate([np.c_[m["wind_north_fps"], m["wind_east_fps"]] for m in states]))
+    return np.zeros(0), np.zeros((0, 2))
+
+
 def wind_push(v: RunView) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """(sample times, the truth's push per sample, step times, the push the plan carried),
     ft/s^2 north and east: drag x wind from ``/ctgplan/state``, the estimate from
     ``/ctgplan/step`` (from t + 1 step, as the plan flies it; absent: none)."""
-    states = v.data.messages(lt.STATE)
     drag = v.mission.params.simulation.drag_per_s if v.mission is not None else 0.0
-    if states and "wind_north_fps" in states[0]:
-        t = np.concatenate([np.asarray(m["t_s"], float) for m in states])
-        w = np.concatenate([np.c_[m["wind_north_fps"], m["wind_east_fps"]] for m in states])
-    else:
-        t, w = np.zeros(0), np.zeros((0, 2))
+    t, w = wind_fps(v)
     est = [(s["t_s"] + 1, s["disturbance_fps2"]) for s in v.steps if "disturbance_fps2" in s]
     ts = np.array([e[0] for e in est], float)
     d = np.array([e[1] for e in est], float).reshape(-1, 2)

@@ -17,7 +17,7 @@ from ...missions.model import AddBuilding, AddNoFlyZone
 from ...missions.outlines import outline_geometry
 from ...terrain.dem import FlatTerrain
 from ...terrain.obstacles import building_footprint, zone_footprint
-from ..analysis.run_data import RunView, wind_push
+from ..analysis.run_data import RunView, wind_fps, wind_push
 from .shapes import MAX_LABELS, footprint_patch, label_point, rings
 
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
@@ -205,6 +205,10 @@ def speeds(v: RunView) -> Figure:
     if len(v.x):
         vh = np.hypot(v.x[:, 3], v.x[:, 4])
         axs[0].plot(v.t, vh, label="horizontal speed", color="#2c7bb6")
+        tw, w = wind_fps(v)
+        if len(tw) == len(v.t) and np.any(w):      # the speed limit is an airspeed limit
+            axs[0].plot(v.t, np.hypot(*(v.x[:, 3:5] - w).T), label="airspeed", color="#2c7bb6",
+                        ls="--", lw=0.8)
         bt = [s["t_s"] + 1 for s in v.steps if "speed_bound_fps" in s]
         bv = [s["speed_bound_fps"] for s in v.steps if "speed_bound_fps" in s]
         axs[0].step(bt, bv, where="post", color="#fdae61", label="step's speed bound")

@@ -259,3 +259,12 @@ def test_into_a_headwind_the_airspeed_stays_within_the_speed_limit(tmp_path):
     ground = s["limits"]["flown"]["speed_h"]["max_ratio"] * 131.23
     assert 105.0 <= ground <= 131.23 - 20.0 + 1.0
     _check_limits(f)
+    # the report's speeds figure draws the airspeed beside the ground speed
+    from ctgplan.reports.analysis.run_data import run_view
+    from ctgplan.reports.drawing.report_figures import speeds
+    from ctgplan.reports.log.reader import read_log
+
+    panel = speeds(run_view(read_log(f.out / "run.mcap"))).axes[0]
+    drawn = {ln.get_label(): np.asarray(ln.get_ydata(), float) for ln in panel.lines}
+    assert drawn["airspeed"].max() == pytest.approx(air["max_ratio"] * 131.23, rel=1e-3)
+    assert drawn["horizontal speed"].max() < drawn["airspeed"].max()   # into the wind
