@@ -256,6 +256,10 @@ class GuidanceParams:
         descent ahead (0: the speed held all the way to it), ft/s^2. Near the
         acceleration limit it is not safe: at 5 Jacksboro's W4 met its ridge too
         fast and flew into it.
+    airspeed_gust_margin: in wind the speed bound keeps the airspeed within the
+        limit less this times the recent peak of the wind the estimate missed
+        (its one-step velocity error over the drag, decaying by a fifth a step):
+        the gusts it has not caught up with; 0: the estimate taken as exact.
     local_goal: how CTG legs choose the MILP's goal: ``sight`` (the default, beyond
         the thesis: the farthest point of the route within the horizon's reach
         whose straight way is clear, speed bounded by stopping at
@@ -323,6 +327,7 @@ class GuidanceParams:
     contour_center_weight: Weight = 1.0
     contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
     contour_brake_accel_fps2: Annotated[float, Field(ge=0.0, le=1_000.0)] = 3.0
+    airspeed_gust_margin: Annotated[float, Field(ge=0.0, le=10.0)] = 2.0
     local_goal: Literal["disc", "sight", "auto"] = "sight"
     sight_brake_accel_fps2: Fps2 = 6.0
     sight_max_error: Annotated[float, Field(ge=0, le=1_000.0)] = 0.5

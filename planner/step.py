@@ -102,6 +102,17 @@ def update_disturbance(estimate_fps2: NDArray, predicted: NDArray, measured: NDA
     return d * (max_fps2 / norm) if norm > max_fps2 else d
 
 
+def wind_miss_fps(predicted: NDArray, measured: NDArray, dt_s: float, drag_per_s: float
+                  ) -> float:
+    """The wind the last step's prediction missed, ft/s: its horizontal velocity error
+    over the step, as a push (ft/s^2), over the drag that makes a wind a push (0: no
+    drag). It is what the estimate was off by, before its update takes part of it up."""
+    if drag_per_s <= 0:
+        return 0.0
+    err = (measured[VEL][:2] - predicted[VEL][:2]) / dt_s
+    return float(np.linalg.norm(err)) / drag_per_s
+
+
 class PlanningStep:
     """The planner of a flight, one step at a time (:meth:`plan`)."""
 
@@ -111,6 +122,7 @@ class PlanningStep:
         self.failures = 0             # failed steps in a row
         self.disturbance = 0.0        # decaying peak of the one-step prediction error
         self.push_fps2 = np.zeros(2)  # estimated horizontal acceleration disturbance (wind)
+        self.wind_error_fps = 0.0     # decaying peak of the wind the estimate missed, ft/s
         self._routes: dict[str, VisibilityRoute] = {}     # guidance.planner: visibility
         self._routes_env: object = None                    # the environment they were built in
 
@@ -149,6 +161,9 @@ class PlanningStep:
             lim = min(m.vehicle.hover.max_accel_h_fps2, m.vehicle.cruise.max_accel_h_fps2)
             self.push_fps2 = update_disturbance(self.push_fps2, predicted, measured,
                                                 m.vehicle.dt_s, gain, lim)
+            self.wind_error_fps = max(wind_miss_fps(predicted, measured, m.vehicle.dt_s,
+                                                    m.params.simulation.drag_per_s),
+                                      0.8 * self.wind_error_fps)
 
     def _vehicle(self) -> VehicleModel:
         """The plan's model: the vehicle's, with the estimated disturbance's drift (none with
@@ -156,7 +171,8 @@ class PlanningStep:
         m = self.models
         if m.params.milp.disturbance_gain <= 0:
             return m.vehicle
-        return m.vehicle.with_disturbance(self.push_fps2)
+        return m.vehicle.with_disturbance(
+            self.push_fps2, m.params.guidance.airspeed_gust_margin * self.wind_error_fps)
 
     def take_notes(self) -> list[MapComputed]:
         """The CTG maps computed since the last call, for the log."""

@@ -93,21 +93,25 @@ class VehicleModel:
     axes: int = 3
     speed_table: tuple[tuple[float, ...], tuple[float, ...]] = field(default=((0.0,), (1e9,)))
     drift: NDArray | None = None     # (n,) per-step state change of an estimated disturbance
+    wind_error_fps: float = 0.0      # how far the wind the drift implies may be off, ft/s
 
-    def with_disturbance(self, accel_h_fps2: NDArray) -> VehicleModel:
+    def with_disturbance(self, accel_h_fps2: NDArray, wind_error_fps: float = 0.0
+                         ) -> VehicleModel:
         """This model with a constant horizontal acceleration disturbance (wind's push) added
         to v' = a: over one step it moves the velocities by d dt and the positions by
         d dt^2 / 2, in both modes (the lag of a does not see it). Below
         :data:`MIN_DISTURBANCE_FPS2` (the rounding of a calm flight's predictions): the
-        model itself."""
+        model itself. ``wind_error_fps``: how far the wind may be from the estimate's (the
+        gusts it has not caught up with), kept off the airspeed
+        (:meth:`ground_speed_cap_fps`)."""
         d = effective_disturbance(accel_h_fps2)
         if not np.any(d):
-            return replace(self, drift=None)
+            return replace(self, drift=None, wind_error_fps=0.0)
         ax, dt = self.axes, self.dt_s
         drift = np.zeros(3 * ax)
         drift[:ax - 1] = d[:ax - 1] * dt * dt / 2
         drift[ax:2 * ax - 1] = d[:ax - 1] * dt
-        return replace(self, drift=drift)
+        return replace(self, drift=drift, wind_error_fps=max(float(wind_error_fps), 0.0))
 
     @classmethod
     def from_params(cls, v: VehicleParams, milp: MilpParams, axes: int = 3) -> VehicleModel:
@@ -175,16 +179,21 @@ class VehicleModel:
         raise the ground speed limit); without a heading, on any heading: the limit less
         |w|. Never under ``vlim_fps``. A helicopter's speed limit is an airspeed limit:
         into a 20 ft/s headwind a ground speed at the limit is 1.15 times it through the
-        air. No push (calm air, or ``disturbance_gain`` 0) or no drag: the limit."""
+        air. No push (calm air, or ``disturbance_gain`` 0) or no drag: the limit.
+
+        The wind may be ``wind_error_fps`` off the estimate (gusts it has not caught up
+        with): the airspeed is then held within the limit less that, which keeps it
+        within the limit for any wind that close (|s u - w| <= |s u - w_est| + error)."""
         vmax = self.max_speed_h_fps
         if drag_per_s <= 0 or self.drift is None:
             return vmax
         wind = self.push_h_fps2 / drag_per_s
+        air = max(vmax - self.wind_error_fps, self.vlim_fps)
         if heading_ne is None:
-            return max(vmax - float(np.linalg.norm(wind)), self.vlim_fps)
+            return max(air - float(np.linalg.norm(wind)), self.vlim_fps)
         along = float(wind @ np.asarray(heading_ne, float))
         across2 = max(float(wind @ wind) - along * along, 0.0)
-        s = along + float(np.sqrt(max(vmax * vmax - across2, 0.0)))
+        s = along + float(np.sqrt(max(air * air - across2, 0.0)))
         return float(np.clip(s, self.vlim_fps, vmax))
 
     def step(self, x: NDArray, u: NDArray, hover: bool) -> NDArray:

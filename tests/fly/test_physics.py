@@ -268,3 +268,18 @@ def test_into_a_headwind_the_airspeed_stays_within_the_speed_limit(tmp_path):
     drawn = {ln.get_label(): np.asarray(ln.get_ydata(), float) for ln in panel.lines}
     assert drawn["airspeed"].max() == pytest.approx(air["max_ratio"] * 131.23, rel=1e-3)
     assert drawn["horizontal speed"].max() < drawn["airspeed"].max()   # into the wind
+
+
+def test_in_gusts_the_airspeed_keeps_a_margin_for_what_the_estimate_missed(tmp_path):
+    # the same leg with 4 ft/s gusts (seed 0): the wind estimate follows a gust a step or
+    # two late, so holding the airspeed at the limit of the estimated wind flew 1.050x the
+    # limit through the air for 7.8 s (guidance.airspeed_gust_margin 0); twice the recent
+    # peak of the wind the estimate missed kept off it (the default): 1.015x for 1.1 s
+    f = fly(tmp_path / "g", str(Path(__file__).parent / "missions" / "headwind.yaml"),
+            "--set", "simulation.gust_fps=4")
+    assert f.exit_code == 0, f.output
+    s = f.summary
+    assert s["outcome"] == "completed" and s["incursions"] == 0
+    air = s["limits"]["flown"]["speed_air_h"]
+    assert air["max_ratio"] <= 1.02 and air["time_above_s"] <= 2.0
+    _check_limits(f)

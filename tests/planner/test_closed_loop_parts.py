@@ -357,6 +357,37 @@ def test_a_parameter_event_that_sets_the_gain_to_0_flies_the_thesis_model():
     assert step._vehicle().drift is None
 
 
+def test_the_wind_the_estimate_missed_is_kept_as_a_decaying_peak_and_comes_off_the_airspeed():
+    # a one-step velocity error of (0.3, 0.4) ft/s over 1 s, as a push 0.5 ft/s^2, over the
+    # drag 0.1 /s: the estimate missed 5 ft/s of wind. Kept as a peak decaying by a fifth
+    # a step, it comes off the airspeed the speed bound holds (guidance.airspeed_gust_margin,
+    # 2, times it; 0: none); a step predicted exactly adds nothing
+    from ctgplan.planner.step import PlanningStep, wind_miss_fps
+
+    miss = np.zeros(9)
+    miss[3:5] = 0.3, 0.4
+    assert wind_miss_fps(np.zeros(9), miss, 1.0, 0.1) == pytest.approx(5.0)
+    assert wind_miss_fps(np.zeros(9), miss, 1.0, 0.0) == 0.0        # no drag: no wind
+    step = PlanningStep(Params(), CtgCache())
+    step.observe(np.zeros(9), miss)
+    assert step.wind_error_fps == pytest.approx(5.0)
+    for k in range(1, 4):
+        step.observe(np.zeros(9), np.zeros(9))
+        assert step.wind_error_fps == pytest.approx(5.0 * 0.8 ** k)
+    veh = step._vehicle()
+    k = Params().guidance.airspeed_gust_margin
+    assert k == 2.0 and veh.wind_error_fps == pytest.approx(k * 5.0 * 0.8 ** 3)
+    vmax = Params().vehicle.max_speed_h_fps
+    wind = step.push_fps2 / 0.1
+    heading = -wind / np.linalg.norm(wind)                           # into the wind
+    assert veh.ground_speed_cap_fps(0.1, heading) == pytest.approx(
+        vmax - k * 5.0 * 0.8 ** 3 - np.linalg.norm(wind))
+    off, _ = apply_overrides(Params(), {"guidance": {"airspeed_gust_margin": 0.0}})
+    step.reconfigure(off)
+    assert step._vehicle().ground_speed_cap_fps(0.1, heading) == pytest.approx(
+        vmax - np.linalg.norm(wind))
+
+
 def test_a_fast_motion_across_the_contour_plane_is_damped_first_when_its_ground_rises():
     # a plane due north over flat ground, the vehicle 150 ft up moving 40 ft/s along it and
     # 80 ft/s across it (a transition passed at speed into a turn)

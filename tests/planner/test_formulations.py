@@ -458,14 +458,22 @@ def test_fast_and_as_written_agree_for_waypoints_and_contour():
 
 
 def test_lazy_rounds_out_of_time_return_a_true_feasible_plan():
+    # a 0.01 s budget: the arrival search runs out of time. With the closed loop's hint (here:
+    # hold still) there is always a plan to price, whatever the machine's speed: a true
+    # feasible solution of the full model at its true cost, never labelled optimal. Without
+    # a hint a slow machine may find none in time (seen under load): then "no solution"
     p = SingleGoal(DISTINCT, start(50), np.array([200.0, 100.0, 60.0]))
     s = Settings(horizon=10)
-    plan = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01))
-    assert plan.status == SolveStatus.FEASIBLE and "time budget" in plan.message
     full = build_single_goal(p, s)
-    x = complete_single_goal(p, s, full, plan.inputs)
-    assert full.model.violations(x, 1e-5) == []
-    assert full.model.objective(x) / full.scale == pytest.approx(plan.objective, rel=1e-9)
+    for hint in (np.zeros((s.horizon, 3)), None):
+        plan = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01), hint)
+        if hint is None and plan.status == SolveStatus.NO_SOLUTION:
+            assert "time budget" in plan.message and plan.inputs is None
+            continue
+        assert plan.status == SolveStatus.FEASIBLE and "time budget" in plan.message
+        x = complete_single_goal(p, s, full, plan.inputs)
+        assert full.model.violations(x, 1e-5) == []
+        assert full.model.objective(x) / full.scale == pytest.approx(plan.objective, rel=1e-9)
 
 
 def test_out_of_time_keeps_a_better_hint_than_the_relaxed_plan():

@@ -87,3 +87,28 @@ def test_in_wind_the_ground_speed_is_capped_so_that_the_airspeed_holds_on_any_he
     s = pushed.ground_speed_cap_fps(0.1, across)
     assert s == pytest.approx(np.sqrt(vmax ** 2 - 400.0))
     assert np.hypot(*(s * across - np.array([12.0, -16.0]))) == pytest.approx(vmax)
+
+
+def test_the_gusts_the_wind_estimate_missed_come_off_the_airspeed():
+    # the wind may be 5 ft/s off the estimate's (12, -16) ft/s: the airspeed is held at the
+    # limit less 5, which keeps it within the limit for any wind within 5 ft/s of it
+    p = Params()
+    v = VehicleModel.from_params(p.vehicle, p.milp)
+    vmax = p.vehicle.max_speed_h_fps
+    pushed = v.with_disturbance(np.array([1.2, -1.6]), wind_error_fps=5.0)
+    assert pushed.wind_error_fps == 5.0
+    into = -np.array([0.6, -0.8])
+    assert pushed.ground_speed_cap_fps(0.1, into) == pytest.approx(vmax - 5.0 - 20.0)
+    assert pushed.ground_speed_cap_fps(0.1) == pytest.approx(vmax - 5.0 - 20.0)
+    across = np.array([0.8, 0.6])
+    s = pushed.ground_speed_cap_fps(0.1, across)
+    assert s == pytest.approx(np.sqrt((vmax - 5.0) ** 2 - 400.0))
+    rng = np.random.default_rng(0)
+    for _ in range(200):              # any wind within 5 ft/s: the airspeed within the limit
+        off = rng.normal(size=2)
+        w = np.array([12.0, -16.0]) + 5.0 * rng.random() * off / np.linalg.norm(off)
+        assert np.hypot(*(s * across - w)) <= vmax + 1e-9
+    # a tailwind does not raise the ground speed above the limit, margin or not
+    assert pushed.ground_speed_cap_fps(0.1, -into) == pytest.approx(vmax)
+    # calm air: no wind to be off from, the limit
+    assert v.with_disturbance(np.zeros(2), wind_error_fps=5.0).ground_speed_cap_fps(0.1) == vmax
