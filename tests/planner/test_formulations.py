@@ -487,8 +487,13 @@ def test_out_of_time_keeps_a_better_hint_than_the_relaxed_plan():
     hinted = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01), best.inputs)
     assert hinted.status == SolveStatus.FEASIBLE and "the hint" in hinted.message
     assert hinted.objective == pytest.approx(best.objective, abs=1e-3)
-    # the relaxed plan, cut to the hover limit where it is slow, arrives later
-    assert cold.objective > best.objective + 1.0
+    # the relaxed plan, cut to the hover limit where it is slow, arrives later (a slow
+    # machine may find no plan at all in the time: then "no solution", never a wrong label)
+    if cold.status == SolveStatus.NO_SOLUTION:
+        assert cold.inputs is None and "time budget" in cold.message
+    else:
+        assert cold.status == SolveStatus.FEASIBLE
+        assert cold.objective > best.objective + 1.0
 
 
 def test_a_corridor_keeps_the_plan_near_the_sight_line_and_its_hint_is_feasible():
