@@ -385,6 +385,21 @@ def kinematics(p) -> Kinematics:
                       max(v.max_accel_z_fps2, -v.min_accel_z_fps2))
 
 
+def counted_footprints(world, wp, leg_from: NDArray, b: NDArray) -> list[shapely.Polygon]:
+    """The footprints the CTG map of the leg from ``leg_from`` to waypoint ``wp`` (at ``b``)
+    counts: those whose top, grown by the clearance, reaches above the map's top layer
+    (terrain.lattice.layer_altitudes; its lowest layer is at most the lower end's ground
+    plus the terrain clearance). ``leg_from`` is the leg's start on the ground for the
+    first leg: the map's layers do not reach the take-off's height."""
+    c = world.mission.params.ctg
+    ground_ab = world.terrain.height_ft(np.array([leg_from[0], b[0]]),
+                                        np.array([leg_from[1], b[1]]), strict=False)
+    top = max(max(leg_from[2], b[2]) + c.profile(wp.type.environment).vertical_margin_ft,
+              float(np.nanmin(ground_ab)) + c.terrain_clearance_ft)
+    env = world.env
+    return [fp for fp, t in zip(env.footprints, env.tops_ft) if t + c.clearance_ft > top]
+
+
 def mission_leg_bound(world, index: int, entry: NDArray | None = None) -> LegBound:
     """The bound of the leg to waypoint ``index`` of ``world.mission`` (from the previous
     waypoint, or from the start and its take-off), over the world as it is now; with
@@ -417,19 +432,9 @@ def mission_leg_bound(world, index: int, entry: NDArray | None = None) -> LegBou
     margin_end = g.hover_margin_h_ft if end_rest else g.transition_margin_h_ft
     obstacles, contour = None, None
     if wp.type.uses_ctg:
-        c = p.ctg
-        prof = c.profile(wp.type.environment)
-        # the map's top layer (terrain.lattice.layer_altitudes; its lowest layer is at most
-        # the lower end's ground plus the terrain clearance), from the leg's start on the
-        # ground: not the take-off's height, which the map's layers do not reach
-        ground_ab = world.terrain.height_ft(np.array([leg_from[0], b[0]]),
-                                            np.array([leg_from[1], b[1]]), strict=False)
-        top = max(max(leg_from[2], b[2]) + prof.vertical_margin_ft,
-                  float(np.nanmin(ground_ab)) + c.terrain_clearance_ft)
-        env = world.env
         # grown outlines inside their round corners (chords): never longer than the truth
-        obstacles = [shapely.buffer(fp, c.clearance_ft, quad_segs=2)
-                     for fp, t in zip(env.footprints, env.tops_ft) if t + c.clearance_ft > top]
+        obstacles = [shapely.buffer(fp, p.ctg.clearance_ft, quad_segs=2)
+                     for fp in counted_footprints(world, wp, leg_from, b)]
     elif wp.type.environment == "contour":
         n = max(int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / g.contour_sample_ft)), 1)
         pts = a[:2] + np.outer(np.linspace(0, 1, n + 1), b[:2] - a[:2])

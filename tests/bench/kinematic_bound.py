@@ -35,7 +35,7 @@ import shapely
 from ortools.linear_solver import pywraplp
 
 from ctgplan.missions.loader import load_mission
-from ctgplan.planner.lower_bound import kinematics
+from ctgplan.planner.lower_bound import counted_footprints, kinematics
 from ctgplan.reports.log.reader import read_log
 from ctgplan.terrain.world import World
 
@@ -47,16 +47,11 @@ DIRS = np.stack([np.cos(2 * np.pi * np.arange(SIDES) / SIDES),
 
 def convex_pieces(world: World, leg: int) -> list[shapely.Polygon]:
     """The footprints the leg's map counts (tops above its top layer), in convex pieces."""
-    m, c = world.mission, world.mission.params.ctg
+    m = world.mission
     wp = m.waypoints[leg]
-    a, b = world.position_ft(m.waypoints[leg - 1]), world.position_ft(wp)
-    ground = world.terrain.height_ft(np.array([a[0], b[0]]), np.array([a[1], b[1]]), strict=False)
-    top = max(max(a[2], b[2]) + c.profile(wp.type.environment).vertical_margin_ft,
-              float(np.nanmin(ground)) + c.terrain_clearance_ft)
     out: list[shapely.Polygon] = []
-    for fp, t in zip(world.env.footprints, world.env.tops_ft):
-        if t + c.clearance_ft <= top:
-            continue
+    for fp in counted_footprints(world, wp, world.position_ft(m.waypoints[leg - 1]),
+                                 world.position_ft(wp)):
         if fp.convex_hull.area <= fp.area * (1 + 1e-9):
             out.append(fp)
         else:

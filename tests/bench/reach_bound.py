@@ -52,7 +52,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 from kinematic_bound import entry_state  # noqa: E402
 
 from ctgplan.missions.loader import load_mission  # noqa: E402
-from ctgplan.planner.lower_bound import kinematics  # noqa: E402
+from ctgplan.planner.lower_bound import counted_footprints, kinematics  # noqa: E402
 from ctgplan.terrain.world import World  # noqa: E402
 
 
@@ -180,11 +180,8 @@ def leg_obstacles(world: World, leg: int) -> shapely.Geometry:
     """The footprints the leg's map counts, grown by the clearance less 0.5 ft."""
     m, c = world.mission, world.mission.params.ctg
     wp = m.waypoints[leg]
-    a, b = world.position_ft(m.waypoints[leg - 1]), world.position_ft(wp)
-    ground = world.terrain.height_ft(np.array([a[0], b[0]]), np.array([a[1], b[1]]), strict=False)
-    top = max(max(a[2], b[2]) + c.profile(wp.type.environment).vertical_margin_ft,
-              float(np.nanmin(ground)) + c.terrain_clearance_ft)
-    fps = [fp for fp, t in zip(world.env.footprints, world.env.tops_ft) if t + c.clearance_ft > top]
+    fps = counted_footprints(world, wp, world.position_ft(m.waypoints[leg - 1]),
+                             world.position_ft(wp))
     return shapely.union_all([shapely.buffer(fp, c.clearance_ft - 0.5, quad_segs=8) for fp in fps])
 
 
