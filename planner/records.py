@@ -67,6 +67,7 @@ class StepRecord:
     message: str = ""
     disturbance_fps2: NDArray | None = None   # (2,) the push the plan carried (north, east)
     damp_first: bool | None = None    # contour: the motion across the plane damped first
+    wind_error_fps: float | None = None   # the wind margin kept off the airspeed, ft/s
 
 
 @dataclass(frozen=True)

@@ -71,6 +71,7 @@ class StepResult:
     command: NDArray              # (3,) flown from t + dt
     fallback: str | None          # None, or: plan | hover
     push_fps2: NDArray | None = None   # (2,) the disturbance the plan's model carried
+    wind_error_fps: float | None = None  # the wind margin kept off the airspeed (with a push)
 
     def record(self, phase: str, waypoint: str | None) -> StepRecord:
         bound = getattr(self.task, "max_speed_fps", None)
@@ -78,7 +79,8 @@ class StepResult:
                           task_goal(self.task), None if bound is None else float(bound),
                           self.plan.states, tuple(_solve_record(p) for p in self.plan.plans),
                           np.asarray(self.command, float), self.fallback, self.plan.message,
-                          self.push_fps2, getattr(self.task, "damp_first", None))
+                          self.push_fps2, getattr(self.task, "damp_first", None),
+                          self.wind_error_fps)
 
 
 def predict(vehicle: VehicleModel, x: NDArray, command: NDArray) -> NDArray:
@@ -135,16 +137,17 @@ class PlanningStep:
         """Step ``k`` at time ``t`` from the measured state ``x``, flying ``command``."""
         vehicle = self._vehicle()
         push = None if vehicle.drift is None else vehicle.push_h_fps2
+        margin = None if vehicle.drift is None else vehicle.wind_error_fps
         xp = predict(vehicle, x, command)                                 # 1. predict
         task = self._task(world, phases, xp, vehicle)                     # 2. task
         hint = self._hint(world, task, k)                                 # 3. hint
         plan = self._solve(world, task, xp, t, hint, command, vehicle)    # 4. solve
         if plan.ok and plan.inputs is not None:
             self.failures, self.last_good = 0, (k, plan.inputs)
-            return StepResult(t, xp, task, plan, plan.inputs[0], None, push)
+            return StepResult(t, xp, task, plan, plan.inputs[0], None, push, margin)
         self.failures += 1                                                # 5. fallback
         fallback_command, kind = self._fallback(k, xp)
-        return StepResult(t, xp, task, plan, fallback_command, kind, push)
+        return StepResult(t, xp, task, plan, fallback_command, kind, push, margin)
 
     def observe(self, predicted: NDArray, measured: NDArray) -> None:
         """The one-step prediction error, ft and ft/s (max of both): what the model misses.

@@ -118,6 +118,7 @@ def step_message(r: StepRecord, truth: np.ndarray | None = None, agl_ft: float |
         "disturbance_fps2": None if r.disturbance_fps2 is None
         else np.asarray(r.disturbance_fps2, float).tolist(),
         "damp_first": r.damp_first,
+        "wind_error_fps": None if r.wind_error_fps is None else _finite(r.wind_error_fps),
         "status": None if last is None else last.status,
         "status_code": None if last is None else STATUS_CODES.get(last.status, 4),
         "objective": None if last is None else _finite(last.objective)}

@@ -124,6 +124,9 @@ def _step() -> S:
                                   "(planner.milp.disturbance_gain)", n=2),
         "damp_first": flag("contour: the motion across the plane was damped first (the ground "
                            "under it rises past the band's margin); absent: not a contour step"),
+        "wind_error_fps": num("the wind the estimate may be off by, kept off the airspeed the speed "
+                              "bound holds (guidance.airspeed_gust_margin x the recent peak of "
+                              "the wind the prediction missed), ft/s; absent: no push estimate"),
         "status": text("status of the step's last solve", tuple(STATUS_CODES)),
         "status_code": status_code("status of the step's last solve as a number"),
         "objective": num("objective of the step's last solve"),

@@ -283,3 +283,14 @@ def test_in_gusts_the_airspeed_keeps_a_margin_for_what_the_estimate_missed(tmp_p
     air = s["limits"]["flown"]["speed_air_h"]
     assert air["max_ratio"] <= 1.02 and air["time_above_s"] <= 2.0
     _check_limits(f)
+    # the margin is logged on every step with a push estimate, and the speed bound kept it:
+    # at most the ground speed that holds the airspeed at the limit less the margin, in
+    # the estimated wind (the leg flies due north, into it)
+    steps = [m for m in f.log.messages("/ctgplan/step") if "wind_error_fps" in m]
+    assert len(steps) > 50 and max(m["wind_error_fps"] for m in steps) > 2.0
+    for m in steps:
+        if m.get("speed_bound_fps") is not None and m["phase"] == "leg":
+            w = np.array(m["disturbance_fps2"]) / 0.1
+            air_left = 131.23 - m["wind_error_fps"]
+            cap = w[0] + np.sqrt(max(air_left ** 2 - w[1] ** 2, 0.0))
+            assert m["speed_bound_fps"] <= max(cap, 16.4) + 0.5 + 1e-6
