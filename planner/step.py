@@ -88,6 +88,12 @@ def predict(vehicle: VehicleModel, x: NDArray, command: NDArray) -> NDArray:
     return vehicle.step(x, command, vehicle.is_hover(x))
 
 
+def push_error_fps2(predicted: NDArray, measured: NDArray, dt_s: float) -> NDArray:
+    """The push the last step's prediction missed (north, east), ft/s^2: its horizontal
+    velocity error over the step."""
+    return (measured[VEL][:2] - predicted[VEL][:2]) / dt_s
+
+
 def update_disturbance(estimate_fps2: NDArray, predicted: NDArray, measured: NDArray,
                        dt_s: float, gain: float, max_fps2: float) -> NDArray:
     """The horizontal acceleration disturbance estimate after one step (offset-free tracking).
@@ -98,8 +104,7 @@ def update_disturbance(estimate_fps2: NDArray, predicted: NDArray, measured: NDA
     estimate's error times dt; the estimate moves by ``gain`` of it, its norm held
     at ``max_fps2``.
     """
-    err = (measured[VEL][:2] - predicted[VEL][:2]) / dt_s
-    d = effective_disturbance(estimate_fps2) + gain * err
+    d = effective_disturbance(estimate_fps2) + gain * push_error_fps2(predicted, measured, dt_s)
     norm = float(np.linalg.norm(d))
     return d * (max_fps2 / norm) if norm > max_fps2 else d
 
@@ -111,8 +116,7 @@ def wind_miss_fps(predicted: NDArray, measured: NDArray, dt_s: float, drag_per_s
     drag). It is what the estimate was off by, before its update takes part of it up."""
     if drag_per_s <= 0:
         return 0.0
-    err = (measured[VEL][:2] - predicted[VEL][:2]) / dt_s
-    return float(np.linalg.norm(err)) / drag_per_s
+    return float(np.linalg.norm(push_error_fps2(predicted, measured, dt_s))) / drag_per_s
 
 
 class PlanningStep:

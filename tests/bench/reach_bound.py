@@ -176,6 +176,16 @@ def reach_ft(v0: float, vmax: float, acc: float, t_s: float) -> float:
     return best
 
 
+def occupied(block: np.ndarray, cells: list[tuple[int, int]], bv: tuple[int, ...], r: int):
+    """(position bits: a view, velocity index jx, jy) of the velocity cells in ``block``
+    (velocity range ``bv``, index r is 0 ft/s) that hold states."""
+    for ix, iy in cells:
+        if bv[0] <= ix < bv[1] and bv[2] <= iy < bv[3]:
+            a = block[ix - bv[0], iy - bv[2]]
+            if a.any():
+                yield a, ix - r, iy - r
+
+
 def leg_obstacles(world: World, leg: int) -> shapely.Geometry:
     """The footprints the leg's map counts, grown by the clearance less 0.5 ft."""
     m, c = world.mission, world.mission.params.ctg
@@ -255,6 +265,8 @@ def reach_time(grown: shapely.Geometry, p0: np.ndarray, v0: np.ndarray, goal: np
             box = (np.abs(gx - p0[0]) <= dp / 2 + 1e-9) & (np.abs(gy - p0[1]) <= dp / 2 + 1e-9)
             S[ix, iy] |= pack(box)
     log = []
+    out = {"h_s": h, "dv_fps": dv, "dp_ft": dp, "grid": [nx, ny], "pre_s": round(t_pre, 1),
+           "entry": [list(map(float, p0)), list(map(float, v0))]}
     n_steps = int(np.ceil(t_max / h))
     for step in range(1, n_steps + 1):
         ts = time.perf_counter()
@@ -283,24 +295,12 @@ def reach_time(grown: shapely.Geometry, p0: np.ndarray, v0: np.ndarray, goal: np
 
         Ssub = S[sub]
         M = np.zeros_like(Ssub)
-        for ix, iy in cells:
-            if not (bv[0] <= ix < bv[1] and bv[2] <= iy < bv[3]):
-                continue
-            a = Ssub[ix - bv[0], iy - bv[2]]
-            if not a.any():
-                continue
-            jx, jy = ix - R, iy - R
+        for a, jx, jy in occupied(Ssub, cells, bv, R):
             for q in fr:        # the chord's first half, from the start's cell
                 a = a & shift(outer[q], -int(round(q * jx)), -int(round(q * jy)))[crop]
-            M[ix - bv[0], iy - bv[2]] = shift(a, jx, jy)
+            M[jx + R - bv[0], jy + R - bv[2]] = shift(a, jx, jy)
         M = dilate_rects(M, 2, 3, prect, bits=True)
-        for ix, iy in cells:
-            if not (bv[0] <= ix < bv[1] and bv[2] <= iy < bv[3]):
-                continue
-            a = M[ix - bv[0], iy - bv[2]]
-            if not a.any():
-                continue
-            jx, jy = ix - R, iy - R
+        for a, jx, jy in occupied(M, cells, bv, R):
             for q in fr:        # its second half, from the end's cell
                 a &= shift(outer[q], int(round(q * jx)), int(round(q * jy)))[crop]
             a &= free[fsub]
@@ -316,8 +316,6 @@ def reach_time(grown: shapely.Geometry, p0: np.ndarray, v0: np.ndarray, goal: np
         log.append({"step": step, "t_s": step * h, "states": count,
                     "s": round(time.perf_counter() - ts, 2)})
         print(json.dumps(log[-1]), flush=True)
-        out = {"h_s": h, "dv_fps": dv, "dp_ft": dp, "grid": [nx, ny],
-               "pre_s": round(t_pre, 1), "entry": [list(map(float, p0)), list(map(float, v0))]}
         if hit:
             return out | {"bound_s": (step - 1) * h, "hit_step": step, "log": log}
         if count == 0:
