@@ -11,10 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from ...missions.errors import OutputError
 from ..analysis.run_data import run_view
 from ..files.exports import export_text
-from ..files.outputs import ensure_folder, locked_folder, write_bytes
+from ..files.outputs import check_output_file, locked_file, write_bytes
 from ..log.reader import read_log
 from .report import log_path
 
@@ -29,11 +28,9 @@ class Exported:
 def export_run(run: Path, fmt: str, out: Path, tolerance_ft: float = 10.0,
                alt_frame: str = "relative", overwrite: bool = False) -> Exported:
     out = Path(out)
-    if out.exists() and not overwrite:
-        raise OutputError(f"{out}: already exists; use --overwrite to replace it")
+    check_output_file(out, overwrite)               # refused before the log is read
     view = run_view(read_log(log_path(Path(run))))
     text = export_text(view, fmt, tolerance_ft, alt_frame)
-    folder = ensure_folder(out.parent if str(out.parent) else Path("."))
-    with locked_folder(folder, "export"):
+    with locked_file(out, overwrite, "export"):      # checked again, held until the rename
         write_bytes(out, text)
     return Exported(out, len(text.encode()), len(view.t))

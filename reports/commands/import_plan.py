@@ -15,10 +15,10 @@ from pathlib import Path
 
 import yaml
 
-from ...missions.errors import InputError, OutputError
+from ...missions.errors import InputError
 from ...missions.loader import parse_mission
 from ...missions.qgc import ImportOptions, read_plan, to_mission
-from ..files.outputs import ensure_folder, locked_folder, slug, write_bytes
+from ..files.outputs import check_output_file, ensure_folder, locked_file, slug, write_bytes
 
 MAX_PLAN_BYTES = 16_000_000
 
@@ -36,9 +36,8 @@ def import_plan(plan_file: Path, out: Path, environment: str = "urban",
                 terrain: Path | None = None, obstacles: tuple[Path, ...] = (),
                 overwrite: bool = False) -> Imported:
     plan_file, out = Path(plan_file), Path(out)
+    check_output_file(out, overwrite)               # refused before the plan is read
     text = _read(plan_file)
-    if out.exists() and not overwrite:
-        raise OutputError(f"{out}: already exists; use --overwrite to replace it")
     folder = ensure_folder(out.parent if str(out.parent) else Path("."))
     for f in (terrain, *obstacles):
         if f is not None and not Path(f).is_file():
@@ -50,7 +49,7 @@ def import_plan(plan_file: Path, out: Path, environment: str = "urban",
     doc, warnings = to_mission(read_plan(text, plan_file.name), opts)
     body = _yaml(doc, plan_file, warnings)
     parse_mission(body, file=out, base_dir=folder)          # what we write must load
-    with locked_folder(folder, "import-plan"):
+    with locked_file(out, overwrite, "import-plan"):   # checked again, held until the rename
         write_bytes(out, body)
     return Imported(out, len(doc["waypoints"]), len(doc.get("no_fly_zones", [])),
                     len(doc.get("operating_area", [])), warnings)

@@ -41,7 +41,7 @@ from ...planner.sysid import (
     vehicle_overrides,
 )
 from ...terrain.world import World
-from ..files.outputs import ensure_folder, locked_folder, write_bytes
+from ..files.outputs import check_output_file, locked_file, locked_folder, write_bytes
 from ..log import topics as lt
 from ..log.messages import rows
 from ..log.reader import read_log
@@ -169,8 +169,7 @@ def sysid_fit(data: Path, out: Path, report: Path | None = None, axes: tuple[str
     data = Path(data)
     if not data.is_file():
         raise InputError(f"{data}: no such file")
-    if out.exists() and not overwrite:
-        raise InputError(f"{out}: already exists; use --overwrite to replace it")
+    check_output_file(out, overwrite)               # refused before the data is read
     s = _from_csv(data, vlim_fps or PARAMETER_SETS["renegade"].vehicle.vlim_fps) \
         if data.suffix.lower() == ".csv" else _from_log(data)
     if vlim_fps is not None:
@@ -189,8 +188,7 @@ def sysid_fit(data: Path, out: Path, report: Path | None = None, axes: tuple[str
     header += "".join(f"# R2 {k}: {v:.4f}\n" for k, v in fit.r2.items())
     text = (f"# ctgplan sysid fit of {data.name}: a vehicle parameter file (vehicle: {out.name})\n"
             + header + yaml.safe_dump({"vehicle": overrides}, sort_keys=False))
-    folder = ensure_folder(out.parent if str(out.parent) else Path("."))
-    with locked_folder(folder, "sysid fit"):
+    with locked_file(out, overwrite, "sysid fit"):   # checked again, held until the rename
         write_bytes(out, text)
     page = None
     if report is not None:

@@ -10,6 +10,7 @@ only (no pyplot state), so it is safe in batch runs.
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -20,6 +21,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from ...terrain.ctg import CtgMap
+from ..files.outputs import write_bytes
 from .shapes import MAX_LABELS, footprint_patch, label_point
 
 _CMAP = "viridis"
@@ -162,7 +164,7 @@ def _draw_obstacles_section(ax, ctg: CtgMap, north: float, extent) -> None:
 
 
 def save(fig: Figure, path: Path, dpi: int = 110) -> Path:
-    tmp = path.with_name(f".{path.stem}.part.png")
-    fig.savefig(tmp, dpi=dpi)
-    tmp.replace(path)
-    return path
+    """Render ``fig`` as PNG and write it whole to ``path`` (a new file, renamed into place)."""
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=dpi, format="png")
+    return write_bytes(path, buf.getvalue())

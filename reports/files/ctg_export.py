@@ -16,20 +16,23 @@ import numpy as np
 
 from ...missions.model import Mission
 from ...terrain.ctg import CtgMap
+from .outputs import new_file
 
 UNREACHABLE_TIF = -1.0
 
 
-def _atomic(path: Path):
-    """A temporary name beside ``path``; rename it over ``path`` when written."""
-    return path.with_name(f".{path.name}.part")
+def _atomic(path: Path) -> Path:
+    """A new file of ours beside ``path`` (created exclusively); rename it over ``path`` when written."""
+    fd, tmp = new_file(path.parent)
+    os.close(fd)
+    return tmp
 
 
 def write_npz(ctg: CtgMap, costs: np.ndarray, mission: Mission, waypoint: str,
               from_ft: np.ndarray, path: Path) -> Path:
     w = ctg.decomposition.window
     tmp = _atomic(path)
-    with open(tmp, "wb") as fh:
+    with open(tmp, "r+b") as fh:
         np.savez_compressed(
             fh, north_ft=w.north_ft, east_ft=w.east_ft, z_ft=w.z_ft, cost_s=costs,
             ground_ft=ctg.decomposition.ground_ft, node_xyz_ft=ctg.xyz_ft,

@@ -1,14 +1,17 @@
 """Output folders and files: one writer at a time, files replaced whole, names made safe.
 
-Every command that writes (``fly``, ``report``, ``ctg-map``, ``batch``) holds
-an exclusive lock on its output folder for as long as it writes
-(:func:`locked_folder`, ``fcntl.flock`` on ``OUT/.ctgplan.lock``: released by
-the kernel when the process dies, so a killed run never leaves a stale lock),
-writes every file under a temporary name in the same folder and renames it
-into place (:func:`write_bytes`, :func:`staged`), so a reader sees the old file
-or the new one, never half of one. A name derived from user input (a mission,
-a waypoint) goes through :func:`slug`: ASCII letters, digits, ``.-_`` only,
-never a path separator, never ``.``/``..``, unique in its folder.
+Every command that writes holds an exclusive lock on its output folder for
+as long as it writes (:func:`locked_folder`, ``fcntl.flock`` on the folder
+itself: no lock file, released by the kernel when the process dies, so a
+killed run never leaves a stale lock). A single-file output (``export``,
+``import-plan``, ``sysid fit``, ``layout``) is checked and renamed into place
+under that lock (:func:`locked_file`) and must be missing or a regular file.
+Every file is written as a new file of ours (created exclusively, never
+through a symlink, mode 0666 less the umask) in the same folder and renamed
+into place (:func:`write_bytes`, :func:`staged`), so a reader sees the old
+file or the new one, never half of one. A name derived from user input (a
+mission, a waypoint) goes through :func:`slug`: ASCII letters, digits,
+``.-_`` only, never a path separator, never ``.``/``..``, unique in its folder.
 """
 
 from __future__ import annotations
@@ -17,7 +20,9 @@ import errno
 import fcntl
 import os
 import re
+import secrets
 import shutil
+import stat
 import tempfile
 import unicodedata
 from collections.abc import Iterator
@@ -26,7 +31,8 @@ from pathlib import Path
 
 from ...missions.errors import OutputError, OutputLockedError
 
-LOCK_NAME = ".ctgplan.lock"
+NAME_MAX = 255
+_NEW_FILE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -67,53 +73,148 @@ def ensure_folder(folder: Path) -> Path:
 def locked_folder(folder: Path, what: str) -> Iterator[Path]:
     """Hold the exclusive lock of ``folder`` (created if needed) while the block runs.
 
-    A second writer gets :class:`OutputLockedError` at once (no waiting): two
-    runs into one folder would otherwise interleave their files.
+    The lock is ``flock`` on the folder itself, opened as a directory: no lock
+    file is created, so none is left behind and none can be planted (a symlink
+    named like a lock file would otherwise be opened and truncated). A second
+    writer gets :class:`OutputLockedError` at once (no waiting): two runs into
+    one folder would otherwise interleave their files. ``what`` names the
+    holder in the error a waiting writer would see, were it to wait.
     """
     folder = ensure_folder(folder)
-    lock = folder / LOCK_NAME
     try:
-        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+        fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     except OSError as exc:
-        raise OutputError(f"{lock}: cannot create the lock file: {_why(exc)}") from None
+        raise OutputError(f"{folder}: cannot open the output folder: {_why(exc)}") from None
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError as exc:
             if exc.errno not in (errno.EAGAIN, errno.EACCES, errno.EWOULDBLOCK):
-                raise OutputError(f"{lock}: cannot lock: {_why(exc)}") from None
-            holder = _read_holder(fd)
+                raise OutputError(f"{folder}: cannot lock the output folder: {_why(exc)}") from None
             raise OutputLockedError(
-                f"{folder}: another ctgplan process is writing here ({LOCK_NAME} is locked"
-                f"{', by ' + holder if holder else ''}); wait for it or choose another --out"
-            ) from None
-        os.ftruncate(fd, 0)
-        os.write(fd, f"pid {os.getpid()}: {what}\n".encode())
+                f"{folder}: another ctgplan process is writing here (the folder is locked); "
+                "wait for it or choose another --out") from None
         yield folder
     finally:
         os.close(fd)          # closing the descriptor releases the lock
 
 
-def _read_holder(fd: int) -> str:
+def check_output_file(out: Path, overwrite: bool) -> None:
+    """``out`` is a path a single-file output may take: missing, or (with ``overwrite``) a regular file.
+
+    A symbolic link, a folder, a FIFO or a device is refused whatever
+    ``overwrite`` says: replacing it would break what the user has there.
+    Call it with the folder locked (:func:`locked_file`) so the answer holds
+    until the file is written.
+    """
     try:
-        return os.pread(fd, 200, 0).decode("utf-8", "replace").strip()
-    except OSError:
-        return ""
+        st = os.lstat(out)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(f"{out}: cannot check the output: {_why(exc)}") from None
+    if stat.S_ISLNK(st.st_mode):
+        raise OutputError(f"{out}: is a symbolic link; name the file itself or another --out")
+    if not stat.S_ISREG(st.st_mode):
+        raise OutputError(f"{out}: is not a regular file ({_kind(st.st_mode)}); choose another --out")
+    if not overwrite:
+        raise OutputError(f"{out}: already exists; use --overwrite to replace it")
+
+
+@contextmanager
+def locked_file(out: Path, overwrite: bool, what: str) -> Iterator[Path]:
+    """Lock ``out``'s folder, check ``out`` may be written, and hold the lock while the block runs.
+
+    The check and the final rename happen under one lock, so two commands
+    writing the same file cannot both pass the check.
+    """
+    out = Path(out)
+    if out.name in ("", ".", "..") or str(out) == "-":
+        raise OutputError(f"{out}: not a file name; choose another --out")
+    folder = out.parent if str(out.parent) else Path(".")
+    if len(os.fsencode(out.name)) > NAME_MAX:
+        raise OutputError(f"{out}: the file name is longer than {NAME_MAX} bytes")
+    with locked_folder(folder, what):
+        check_output_file(out, overwrite)
+        yield out
+
+
+def _kind(mode: int) -> str:
+    for test, name in ((stat.S_ISDIR, "a folder"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISCHR, "a device"),
+                       (stat.S_ISBLK, "a device"), (stat.S_ISSOCK, "a socket")):
+        if test(mode):
+            return name
+    return "not a file"
+
+
+def new_file(folder: Path) -> tuple[int, Path]:
+    """A new, empty file of ours in ``folder``: a random short hidden name, created exclusively.
+
+    ``O_EXCL | O_NOFOLLOW`` means nothing already there (a planted symlink,
+    a FIFO) is ever opened; mode 0666 less the umask, as any tool's output.
+    """
+    for _ in range(100):
+        path = Path(folder) / f".ctgplan-{secrets.token_hex(8)}.part"
+        try:
+            return os.open(path, _NEW_FILE, 0o666), path
+        except FileExistsError:
+            continue
+        except OSError as exc:
+            raise OutputError(f"{folder}: cannot create a file: {_why(exc)}") from None
+    raise OutputError(f"{folder}: cannot create a file: every temporary name is taken")
+
+
+def open_new(path: Path):
+    """``path`` opened for writing as a new file of ours (binary); whatever was there is removed first.
+
+    Removing a symlink removes the link, never what it points to; a folder,
+    FIFO or device at ``path`` is an :class:`OutputError`.
+    """
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+        if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
+            raise OutputError(f"{path}: is not a regular file ({_kind(st.st_mode)})")
+        path.unlink()
+    except FileNotFoundError:
+        pass
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot replace: {_why(exc)}") from None
+    try:
+        return os.fdopen(os.open(path, _NEW_FILE, 0o666), "wb")
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot create: {_why(exc)}") from None
 
 
 def write_bytes(path: Path, data: bytes | str) -> Path:
-    """Write ``data`` to ``path`` whole: a temporary file in the same folder, then a rename."""
+    """Write ``data`` to ``path`` whole: a new file of ours in the same folder, then a rename.
+
+    The rename replaces a regular file or a symlink at ``path`` (the link,
+    not its target); a folder, FIFO or device there is an :class:`OutputError`.
+    """
     path = Path(path)
     blob = data.encode("utf-8") if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".part")
+    _replaceable(path)
+    fd, tmp = new_file(path.parent if str(path.parent) else Path("."))
     try:
         with os.fdopen(fd, "wb") as f:
             f.write(blob)
         os.replace(tmp, path)
     except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
+        tmp.unlink(missing_ok=True)
         raise OutputError(f"{path}: cannot write: {_why(exc)}") from None
     return path
+
+
+def _replaceable(path: Path) -> None:
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot check: {_why(exc)}") from None
+    if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
+        raise OutputError(f"{path}: is not a regular file ({_kind(st.st_mode)}); not replaced")
 
 
 @contextmanager

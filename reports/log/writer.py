@@ -36,6 +36,7 @@ from ...planner.records import (
     TransitionRecord,
 )
 from ...terrain.world import World
+from ..files.outputs import open_new
 from . import foxglove as fg
 from . import messages as lm
 from . import scene as sc
@@ -51,7 +52,7 @@ class RunLog:
     def __init__(self, path: Path, world: World, meta: dict[str, Any], flush_every_s: float = 5.0):
         self.path = Path(path)
         self.part = self.path.with_name(self.path.name + ".part")
-        self._file = open(self.part, "wb")
+        self._file = open_new(self.part)
         self._w = Writer(self._file, compression=CompressionType.ZSTD, chunk_size=1 << 20)
         self._w.start(profile=lt.PROFILE, library=f"ctgplan {meta.get('ctgplan', '')}")
         self._channels: dict[str, int] = {}

@@ -17,7 +17,7 @@ from typer.testing import CliRunner
 
 from ctgplan.cli.app import app
 from ctgplan.reports.commands.batch import plan_runs
-from ctgplan.reports.files.outputs import LOCK_NAME, locked_folder, slug
+from ctgplan.reports.files.outputs import locked_folder, slug
 from ctgplan.reports.log.reader import read_log
 
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
@@ -118,7 +118,7 @@ def test_batch_runs_of_missions_with_one_file_name_get_their_own_folders(tmp_pat
         ["u_trap-s0-x-..-y"]
 
 
-def test_a_second_writer_is_refused_naming_the_lock_and_the_run_survives(tmp_path):
+def test_a_second_writer_is_refused_and_the_run_survives(tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     first = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "fly",
@@ -131,10 +131,10 @@ def test_a_second_writer_is_refused_naming_the_lock_and_the_run_survives(tmp_pat
     for args in ([], ["--overwrite"]):
         r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(out), *args])
         assert r.exit_code == 2, r.output
-        assert LOCK_NAME in r.output and "another ctgplan process" in r.output
+        assert "folder is locked" in r.output and "another ctgplan process" in r.output
         assert len(r.output.strip().splitlines()) == 1
     r = runner.invoke(app, ["report", str(out), "--out", str(out)])
-    assert r.exit_code == 2 and LOCK_NAME in r.output
+    assert r.exit_code == 2 and "folder is locked" in r.output
     _, err = first.communicate(timeout=120)
     assert first.returncode == 0, err.decode()
     s = json.loads((out / "summary.json").read_text())
@@ -165,7 +165,7 @@ def test_overwrite_keeps_the_previous_run_until_the_new_one_is_complete(tmp_path
     r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(out), "--overwrite"])
     assert r.exit_code == 0
     assert json.loads((out / "summary.json").read_text())["mission"] == "city-block"
-    assert sorted(p.name for p in out.iterdir()) == [LOCK_NAME, "run.mcap", "summary.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["run.mcap", "summary.json"]
 
 
 def test_a_report_that_fails_half_way_leaves_nothing_and_the_next_one_is_not_refused(
@@ -180,7 +180,7 @@ def test_a_report_that_fails_half_way_leaves_nothing_and_the_next_one_is_not_ref
     monkeypatch.setattr(rh, "_summary_table", broken)
     r = runner.invoke(app, ["report", str(out), "--out", str(tmp_path / "rep")])
     assert r.exit_code == 1 and "internal error" in r.output
-    assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == [LOCK_NAME]
+    assert sorted(p.name for p in (tmp_path / "rep").iterdir()) == []
     monkeypatch.undo()
     r = runner.invoke(app, ["report", str(out), "--out", str(tmp_path / "rep")])
     assert r.exit_code == 0, r.output

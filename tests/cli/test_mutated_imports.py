@@ -75,8 +75,7 @@ def test_mutated_plans_never_crash(text):
         r = CliRunner().invoke(app, ["import-plan", str(plan), "--out", str(out)])
         _check(r, t0, 10.0)
         assert r.exit_code in (0, 2), r.output
-        lock = out.parent / ".ctgplan.lock"          # the output folder's lock (flock) stays
-        _no_strays(root, {plan, out, lock} if r.exit_code == 0 else {plan, lock})
+        _no_strays(root, {plan, out} if r.exit_code == 0 else {plan})   # no lock file either
 
 
 @settings(max_examples=EXAMPLES_N, deadline=None, suppress_health_check=[HealthCheck.too_slow])
