@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import typer
 
-from . import batch, ctg_map, export, fly, import_plan, layout, report, sysid, validate
+from . import batch, ctg_map, export, fly, import_osm, import_plan, layout, report, sysid, validate
 from .context import RunContext, configure_logging
 
 app = typer.Typer(
@@ -62,6 +62,7 @@ app.command("report")(report.report)
 app.command("validate")(validate.validate)
 app.command("batch")(batch.batch)
 app.command("import-plan")(import_plan.import_plan)
+app.command("import-osm")(import_osm.import_osm)
 app.command("export")(export.export)
 app.command("layout")(layout.layout)
 app.add_typer(sysid.app, name="sysid")

@@ -26,7 +26,7 @@ class ExitCode(IntEnum):
     REFUSED = 4             # refused by the checks before flight (validate; fly without --force)
     FLIGHT_FAILED = 5       # a flight aborted, timed out or trapped
     GATE = 6                # batch: a gate failed
-    DEGRADED = 7            # a flight completed, with fallbacks or incursions
+    DEGRADED = 7            # a flight completed, with fallbacks, incursions or clearance breaches
     INTERRUPTED = 130       # Ctrl-C (128 + SIGINT)
     TERMINATED = 143        # SIGTERM (128 + SIGTERM)
 
@@ -51,10 +51,11 @@ def for_signal(signum: int) -> int:
 
 
 def for_flight(summary: dict[str, Any]) -> ExitCode:
-    """OK completed cleanly, DEGRADED with fallbacks or incursions, FLIGHT_FAILED aborted,
-    timed out or trapped, INTERRUPTED interrupted."""
+    """OK completed cleanly, DEGRADED with fallbacks, incursions or a clearance breach deeper
+    than the tolerance, FLIGHT_FAILED aborted, timed out or trapped, INTERRUPTED interrupted."""
     if summary["outcome"] == "completed":
-        return ExitCode.DEGRADED if summary["fallbacks"] or summary["incursions"] else ExitCode.OK
+        degraded = summary["fallbacks"] or summary["incursions"] or summary.get("clearance_breaches")
+        return ExitCode.DEGRADED if degraded else ExitCode.OK
     if summary["outcome"] == "interrupted":
         return ExitCode.INTERRUPTED
     return ExitCode.FLIGHT_FAILED

@@ -158,8 +158,11 @@ def fly(
 
 
 def _one_line(s: dict, folder: Path) -> str:
+    from ..reports.analysis.clearance import breach_line
+
     st = s["solve_time_s"]
     clear = s["min_clearance"]
+    breach = breach_line(s.get("clearance"))
     def fmt(v):
         return ("-" if v is None else f"{v:.0f} ft")
     solve = "-" if st["p95"] is None else f"median {st['median']:.3f} s, p95 {st['p95']:.3f} s"
@@ -168,4 +171,5 @@ def _one_line(s: dict, folder: Path) -> str:
             f"{s['fallbacks']} fallbacks, {s['incursions']} incursions; clearance buildings "
             f"{fmt(clear['buildings_ft'])}, zones {fmt(clear['no_fly_zones_ft'])}, terrain "
             f"{fmt(clear['terrain_ft'])}; x{s['real_time_factor'] or 0:.1f} real time\n"
-            f"  wrote {folder / 'run.mcap'}\n  wrote {folder / 'summary.json'}")
+            f"  wrote {folder / 'run.mcap'}\n  wrote {folder / 'summary.json'}"
+            + (f"\n  DEGRADED: {breach}" if breach else ""))

@@ -23,6 +23,12 @@ def import_plan(
                                              "contour waypoints (4/5)."),
     obstacles: list[Path] = typer.Option([], "--obstacles", metavar="GEOJSON",
                                          help="GeoJSON of buildings (repeat for several)."),
+    default_height_ft: float | None = typer.Option(
+        None, "--default-height-ft", min=0.1, max=100_000.0,
+        help="Height of an --obstacles building with no height or building:levels [default: 30]."),
+    storey_height_ft: float | None = typer.Option(
+        None, "--storey-height-ft", min=0.1, max=1_000.0,
+        help="Height of one storey, for buildings with building:levels only [default: 10]."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing MISSION.yaml."),
     as_json: bool = typer.Option(False, "--json", help="Print what was imported as JSON."),
 ) -> None:
@@ -40,13 +46,17 @@ def import_plan(
 
         ctgplan import-plan survey.plan --out survey.yaml --obstacles city.geojson
 
+        ctgplan import-plan survey.plan --out survey.yaml --obstacles city.geojson \
+            --default-height-ft 45 --storey-height-ft 11
+
         ctgplan import-plan hills.waypoints --out hills.yaml -e terrain --terrain dem.tif
     """
     from ..reports.commands.import_plan import import_plan as run_import  # heavy: not for --help
 
     run = run_context(ctx)
     with guarded(run):
-        got = run_import(plan_file, out, environment, terrain, tuple(obstacles), overwrite)
+        got = run_import(plan_file, out, environment, terrain, tuple(obstacles), overwrite,
+                         default_height_ft, storey_height_ft)
     for w in got.warnings:
         typer.echo(f"{plan_file}: warning: {w}", err=True)
     if as_json:

@@ -12,9 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from .errors import MissionError, Problem
+from .errors import InputError, MissionError, Problem
 from .geodesy import LocalFrame
 from .geojson import HeightRules, read_obstacles
+from .inputs import read_text_capped
 from .model import (
     AddBuilding,
     AddNoFlyZone,
@@ -55,7 +56,7 @@ from .schema import (
     _Shaped,
     expected,
 )
-from .yamlsafe import load_yaml
+from .yamlsafe import MAX_BYTES, load_yaml
 
 Locate = Callable[[tuple], str]
 LineOf = Callable[[tuple], int | None]
@@ -211,12 +212,12 @@ def _params_file(ref: str, base_dir: Path, ctx: _Ctx) -> Params | None:
         ctx.add(("vehicle",), f"parameter file not found (looked for {path})", ref)
         return None
     try:
-        data = load_yaml(path.read_text(encoding="utf-8"), path)[0] or {}
+        data = load_yaml(read_text_capped(path, MAX_BYTES, "parameter file"), path)[0] or {}
     except MissionError as exc:
         ctx.add(("vehicle",), f"cannot read the parameter file: {exc}", ref)
         return None
-    except (OSError, UnicodeDecodeError) as exc:
-        ctx.add(("vehicle",), f"cannot read the parameter file: {exc}", ref)
+    except InputError as exc:
+        ctx.add(("vehicle",), str(exc).removeprefix(f"{path}: "), ref)
         return None
     if not isinstance(data, Mapping):
         ctx.add(("vehicle",), "the parameter file must hold a mapping", ref)

@@ -26,8 +26,9 @@ from typing import Any
 
 import numpy as np
 
-from .errors import Problem
+from .errors import InputError, Problem
 from .geodesy import FT_PER_M, LocalFrame
+from .inputs import read_text_capped
 from .model import Building, NoFlyZone
 from .outlines import OutlineError, building_from_outline, make_outline, zone_from_outline
 
@@ -100,20 +101,24 @@ def read_obstacles(path: Path, kind: str, frame: LocalFrame, rules: HeightRules,
 
 
 def _load(path: Path, where: str, out: Obstacles) -> Any:
-    try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            out.problems.append(Problem(where, f"{path.name} is {size:,} bytes; a GeoJSON file "
-                                               f"is at most {MAX_BYTES:,}"))
-            return None
-        return json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
+    if "\0" in str(path):
+        out.problems.append(Problem(where, "a file name cannot hold a NUL byte"))
+        return None
+    if not path.exists():
         out.problems.append(Problem(where, f"GeoJSON file not found (looked for {path})"))
-    except (OSError, UnicodeDecodeError) as exc:
-        out.problems.append(Problem(where, f"cannot read {path.name}: {exc}"))
-    except (json.JSONDecodeError, RecursionError) as exc:
-        out.problems.append(Problem(where, f"{path.name} is not JSON: {exc}"))
+        return None
+    try:
+        return json.loads(read_text_capped(path, MAX_BYTES, "GeoJSON file"))
+    except InputError as exc:
+        out.problems.append(Problem(where, str(exc).replace(f"{path}: ", f"{path.name}: ", 1)))
+    except (json.JSONDecodeError, RecursionError, ValueError) as exc:
+        out.problems.append(Problem(where, f"{path.name} is not JSON: {_short(exc)}"))
     return None
+
+
+def _short(exc: Exception, limit: int = 200) -> str:
+    text = str(exc)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _features(data: Any) -> list[Any] | None:

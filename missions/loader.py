@@ -17,7 +17,8 @@ from typing import Any
 from pydantic import ValidationError
 
 from . import convert
-from .errors import MissionError, Problem
+from .errors import InputError, MissionError, Problem
+from .inputs import read_text_capped
 from .schema import RawMission, all_field_names, expected
 from .yamlpos import LineIndex
 from .yamlsafe import MAX_BYTES, load_yaml
@@ -31,16 +32,12 @@ def load_mission(path: str | Path):
     Raises :class:`MissionError` listing every problem of the file.
     """
     path = Path(path)
+    if not path.exists() and "\0" not in str(path):
+        raise MissionError(path, [Problem("", "mission file not found")])
     try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:     # before reading it whole
-            raise MissionError(path, [Problem("", f"the file is {size:,} bytes; "
-                                                  f"a mission is at most {MAX_BYTES:,}")])
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise MissionError(path, [Problem("", "mission file not found")]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise MissionError(path, [Problem("", f"cannot read the mission file: {exc}")]) from None
+        text = read_text_capped(path, MAX_BYTES, "mission file")
+    except InputError as exc:
+        raise MissionError(path, [Problem("", str(exc).removeprefix(f"{path}: "))]) from None
     return parse_mission(text, file=path, base_dir=path.parent)
 
 

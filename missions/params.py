@@ -366,6 +366,10 @@ class SimulationParams:
         planner stuck in a pocket, not left to the time limit); 0 = never.
     fail_solves_at_s: fault injection for drills and tests: the solves of
         these planning times report a solver failure.
+    clearance_tolerance_ft: a flight whose truth comes closer than the
+        required clearance (``ctg.clearance_ft`` from buildings and zones,
+        ``ctg.terrain_clearance_ft`` above the ground) by more than this, ft,
+        is DEGRADED (exit 7); shallower breaches are counted in the summary.
     """
 
     substep_s: Annotated[float, Field(ge=0.001, le=10.0)] = 0.1
@@ -387,6 +391,7 @@ class SimulationParams:
     trapped_min_gain_ft: PosFt = 25.0
     trapped_min_distance_ft: PosFt = 200.0
     fail_solves_at_s: tuple[Annotated[float, Field(ge=0, le=604_800.0)], ...] = ()
+    clearance_tolerance_ft: Annotated[float, Field(ge=0, le=10_000.0)] = 2.0
 
 
 @dataclass(frozen=True, config=_CONFIG)

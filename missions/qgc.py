@@ -65,6 +65,9 @@ class ImportOptions:
     terrain_file: str | None = None      # as the mission will name it
     obstacle_files: tuple[str, ...] = ()  # GeoJSON of buildings, as the mission will name them
     name: str = "imported"
+    # heights of the obstacle files' buildings that have none (None: the loader's defaults)
+    default_height_ft: float | None = None
+    storey_height_ft: float | None = None
 
 
 @dataclass(frozen=True)
@@ -243,7 +246,9 @@ def to_mission(plan: Plan, o: ImportOptions) -> tuple[dict[str, Any], list[str]]
     doc["takeoff"] = "normal"
     _fence_items(plan, doc)
     if o.obstacle_files:
-        doc["obstacle_files"] = [{"file": f, "kind": "buildings"} for f in o.obstacle_files]
+        rules = {k: v for k, v in (("default_height_ft", o.default_height_ft),
+                                   ("storey_height_ft", o.storey_height_ft)) if v is not None}
+        doc["obstacle_files"] = [{"file": f, "kind": "buildings", **rules} for f in o.obstacle_files]
     doc["waypoints"] = waypoints
     doc["landing"] = "normal" if landing else "none"
     if takeoff_height is not None and takeoff_height > 0:

@@ -26,7 +26,7 @@ from .tasks import Corridor
 
 
 def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
-                clearance_ft: float) -> Corridor | None:
+                clearance_ft: float, aim_z_ft: float | None = None) -> Corridor | None:
     """The half-planes around the segment ``a_ft`` -> ``b_ft`` (3-D, ft) that keep the
     CTG clearance from every obstacle within ``reach_ft`` of ``a_ft`` reaching the
     segment's lower end (less the clearance); None when no obstacle is that near.
@@ -35,21 +35,34 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
     clearance pass through the segment's nearest point instead), so the region is
     never empty; an obstacle the segment crosses is left out (the sight line is
     checked clear before, with the same clearance).
+
+    The roofs passed over or beside give the region a floor (:func:`roof_floor`) where
+    a plan could come down to them: where a roof's clearance reaches within the
+    clearance of the lowest of the line's ends and ``aim_z_ft`` (the altitude the
+    plan aims at, when it is not ``b_ft``'s: a goal past a turn).
     """
     a, b = np.asarray(a_ft, float), np.asarray(b_ft, float)
     low = min(a[2], b[2]) - clearance_ft
-    _, oi, _ = env.near_pairs(a[None], reach_ft + clearance_ft)
-    oi = np.unique(oi[env.tops_ft[oi] >= low])
-    if not len(oi):
+    _, near, _ = env.near_pairs(a[None], reach_ft + clearance_ft)
+    near = np.unique(near)
+    if not len(near):
         return None
     parts, owner = env.convex_parts()
     seg = shapely.LineString([a[:2], b[:2]]) if np.any(a[:2] != b[:2]) else shapely.Point(a[:2])
-    arr = parts[np.isin(owner, oi)]
+    mine = np.isin(owner, near)
+    arr, tops = parts[mine], env.tops_ft[owner[mine]]
     dist = shapely.distance(seg, arr)
-    keep = (dist > 1e-6) & (dist <= reach_ft + clearance_ft)   # crossed: a sight line is clear of it
+    # the roofs flown over or beside (within the clearance), however far below the line: a
+    # plan aiming lower (a turn's goal past the corner) would otherwise descend onto them
+    lowest = min(a[2], b[2], np.inf if aim_z_ft is None else aim_z_ft) - clearance_ft
+    under = (dist < clearance_ft) & np.isfinite(tops) & (tops + clearance_ft > lowest)
+    floor = roof_floor(a, b, arr[under], tops[under], clearance_ft) if under.any() else None
+    # the walls: obstacles reaching the line's lower end (less the clearance), not crossed
+    # (a sight line is clear of those it crosses, with the clearance)
+    keep = (tops >= low) & (dist > 1e-6) & (dist <= reach_ft + clearance_ft)
     arr, dist = arr[keep], dist[keep]
     if not len(arr):
-        return None
+        return None if floor is None else Corridor(np.zeros((0, 2)), np.zeros(0), floor)
     corners, of = shapely.get_coordinates(arr, return_index=True)
     starts = np.flatnonzero(np.r_[True, of[1:] != of[:-1]])
     near = shapely.get_coordinates(shapely.shortest_line(seg, arr)).reshape(-1, 2, 2)
@@ -65,4 +78,38 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
         normals.append(n)
         offsets.append(off)
         out |= np.minimum.reduceat(corners @ n, starts) >= off + clearance_ft - 1e-6
-    return Corridor(np.array(normals), np.array(offsets))
+    return Corridor(np.array(normals), np.array(offsets), floor)
+
+
+def roof_floor(a: NDArray, b: NDArray, parts: NDArray, tops_ft: NDArray, clearance_ft: float
+               ) -> tuple[NDArray, float]:
+    """The floor the plan keeps above the roofs the sight line ``a`` -> ``b`` passes over or
+    beside (within the clearance): the half-space above the sight line's vertical plane
+    profile, z >= z(s) - delta, extended across it (s: the distance along the line).
+
+    ``delta`` lowers the floor as far as it can while every roof, over the whole length
+    its footprint (grown by the clearance) spans along the line, stays ``clearance_ft``
+    under it; never below 0, so the sight line itself always lies on or above the floor
+    (it was checked clear with the same clearance, and the plan starts on it). Returns
+    (c, offset) for c . (north, east, up) <= offset. Beyond the thesis: its MILP has no
+    obstacles and its CTG map keeps the clearance only at its nodes.
+    """
+    d = b[:2] - a[:2]
+    length = float(np.hypot(*d))
+    need = tops_ft + clearance_ft
+    if length < 1e-6:                              # straight up or down over the roofs
+        z = float(min(a[2], b[2]))
+        return np.array([0.0, 0.0, -1.0]), -min(z, float(need.max()))
+    u = d / length
+    slope = (float(b[2]) - float(a[2])) / length
+    corners, of = shapely.get_coordinates(parts, return_index=True)
+    s = (corners - a[:2]) @ u
+    lo = np.full(len(parts), np.inf)
+    hi = np.full(len(parts), -np.inf)
+    np.minimum.at(lo, of, s)
+    np.maximum.at(hi, of, s)
+    lo, hi = np.clip(lo - clearance_ft, 0.0, length), np.clip(hi + clearance_ft, 0.0, length)
+    lowest = float(a[2]) + slope * np.where(slope < 0, hi, lo)     # the line's lowest over each span
+    delta = max(float((lowest - need).min()), 0.0)
+    # z >= a_z - delta + slope * u . (p - a)  <=>  slope u . p - z <= slope u . a - a_z + delta
+    return np.array([slope * u[0], slope * u[1], -1.0]), float(slope * (u @ a[:2]) - a[2] + delta)

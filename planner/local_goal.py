@@ -122,17 +122,23 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
     tc = _terrain_clearance_ft(env, p, terrain_clearance_ft)
     blocked = flown_way_blocked(env, p, pts, clearance_ft, tc, *climb, first_only=True)
     k = int(np.argmax(blocked)) if blocked.any() else len(pts)
-    goal = pts[max(k - 1, 0)]
+    goal, s_goal = pts[max(k - 1, 0)], float(s[max(k - 1, 0)])
+    if k == 0:      # not one step in sight (the route cuts a clearance): the nearer points
+        fine_s = np.arange(FINE_STEP_FT, step_ft, FINE_STEP_FT)
+        fine = along(path, np.minimum(fine_s, total))
+        seen = ~flown_way_blocked(env, p, fine, clearance_ft, tc, *climb, first_only=True)
+        j = len(seen) if seen.all() else int(np.argmin(seen))
+        if j:
+            goal, s_goal = fine[j - 1], float(fine_s[j - 1])
     final = k == len(pts) and s[-1] >= total
     dist = float(np.linalg.norm(goal - p))
-    run_on = straight_beyond_ft(path, p, goal, float(s[max(k - 1, 0)]), straight_tolerance_ft) \
+    run_on = straight_beyond_ft(path, p, goal, s_goal, straight_tolerance_ft) \
         if straight_tolerance_ft > 0 else 0.0
     bound = min(speed_limit(dist), stopping_speed_fps(dist + run_on, brake_accel_fps2, lag_s)) \
         if not final else speed_limit(dist)
     lg = LocalGoal(goal, bound, dist, np.nan, final, total)       # final: goal is path[-1]
     if not beyond or final:
         return lg
-    s_goal = float(s[max(k - 1, 0)])
     nxt = _beyond(env, path, goal, s_goal, total, reach_ft - dist, step_ft, clearance_ft, tc, climb)
     if nxt is None:
         return lg
@@ -146,6 +152,7 @@ def sight_local_goal(ctg: Route, env: Environment, position_ft: NDArray, reach_f
                    beyond_speed_fps=max(bound, lg.max_speed_fps))
 
 
+FINE_STEP_FT = 5.0      # the route searched this finely where its first step is out of sight
 MIN_BEYOND_FT = 50.0    # a point past the turn nearer than this to the goal is no way round
 
 

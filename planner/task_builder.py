@@ -228,7 +228,8 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     if sight and g.sight_corridor == "line":
         corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft)
     elif sight and g.sight_corridor == "region":
-        corridor = free_region(ctg.env, xp[POS], lg.goal_ft, reach, c.clearance_ft)
+        aim = None if lg.beyond_ft is None else float(lg.beyond_ft[2])
+        corridor = free_region(ctg.env, xp[POS], lg.goal_ft, reach, c.clearance_ft, aim)
     # a hover waypoint past the turn is approached as before: a plan that brakes and
     # turns at once overshot it (u_trap: 16 ft past, 2 s lost)
     if lg.beyond_ft is not None and not (lg.beyond_final and wp.type.hover):
@@ -249,8 +250,24 @@ def _turn_task(world: World, wp: Waypoint, margins: tuple[float, float], ctg: Ro
     after = after if after is not None else Corridor(np.zeros((0, 2)), np.zeros(0))
     # past the turn: the waypoint itself (a transition) or a local goal
     mh, mz = margins if lg.beyond_final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
-    return GoTask(lg.beyond_ft, lg.beyond_speed_fps, mh, mz, False, corridor=corridor,
-                  corridor_after=(after,))
+    return GoTask(_over_floor(lg.beyond_ft, lg.goal_ft, corridor), lg.beyond_speed_fps, mh, mz,
+                  False, corridor=corridor, corridor_after=(after,))
+
+
+def _over_floor(beyond_ft: NDArray, turn_ft: NDArray, corridor: Corridor | None) -> NDArray:
+    """The goal past a turn, raised to the height the sight line's floor keeps at the turn.
+
+    Beyond the thesis: where the way to the turn climbs over a roof the goal past it lies
+    below, the altitude error (eq. (2.27)) toward the lower goal would make a plan
+    rather fly away from the turn, where the floor is lower; the plan after the turn
+    aims lower again."""
+    if corridor is None or corridor.floor is None:
+        return beyond_ft
+    c, off = corridor.floor
+    floor_at_turn = float(np.asarray(c, float)[:2] @ np.asarray(turn_ft, float)[:2] - off)
+    out = np.array(beyond_ft, float)
+    out[2] = max(out[2], min(floor_at_turn, float(turn_ft[2])))
+    return out
 
 
 def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,

@@ -43,8 +43,8 @@ def solve_task(task: Task, vehicle: VehicleModel, vehicle2: VehicleModel, state0
         p = SingleGoal(veh, state0, np.asarray(task.goal_ft, float), task.max_speed_fps,
                        task.margin_h_ft, task.margin_z_ft, task.stay,
                        hover_input_rate_weight if _settling(task, state0) else 0.0, command,
-                       None if c is None else (c.normals_ne, c.offsets_ft),
-                       tuple((r.normals_ne, r.offsets_ft) for r in task.corridor_after) or None)
+                       None if c is None else c.rows(),
+                       tuple(r.rows() for r in task.corridor_after) or None)
         if task.obstacles:          # guidance.planner: obstacle-milp (eqs. 1.41-1.47)
             f = build_baseline(p, [list(o) for o in task.obstacles], settings)
             return _as_step((extract(f, solve_model(f.model, options)),))

@@ -30,6 +30,18 @@ class Corridor:
 
     normals_ne: NDArray           # (k, 2) unit normals, pointing out of the region
     offsets_ft: NDArray           # (k,)
+    # a floor under the region (soft): c . (north, east, up) <= b, c's up coefficient -1
+    floor: tuple[NDArray, float] | None = None
+
+    def rows(self) -> tuple[NDArray, NDArray]:
+        """(coefficients, offsets) of every half-space: (k, 2) horizontal ones alone, or
+        (k + 1, 3) with the floor last (the horizontal ones' up coefficient 0)."""
+        n, b = np.asarray(self.normals_ne, float).reshape(-1, 2), np.asarray(self.offsets_ft, float)
+        if self.floor is None:
+            return n, b
+        c, off = self.floor
+        return (np.vstack([np.column_stack([n, np.zeros(len(n))]), np.asarray(c, float)[None]]),
+                np.r_[b, float(off)])
 
     @classmethod
     def band(cls, origin_ne_ft: NDArray, direction: NDArray, half_width_ft: float) -> Corridor:

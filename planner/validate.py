@@ -1,12 +1,14 @@
 """Checks before flight (``ctgplan validate``): every problem of a mission at once.
 
 Each :class:`Finding` names the waypoint or the leg and the field. Errors:
-a waypoint (or the start) inside a building or no-fly zone, below the ground,
+a waypoint (or the start) inside a building or no-fly zone, a waypoint nearer
+one than ``planner.ctg.clearance_ft``, below the ground,
 outside the terrain's coverage or on a void; a straight leg (types 0 and 3,
 which ignore obstacles) that crosses an obstacle or the terrain; a goal that no
 CTG node can reach, or whose window is larger than allowed; a take-off from
 the air or a flight that starts on the ground without one; an altitude above
-the vehicle's ceiling. Warnings: legs
+the vehicle's ceiling. Warnings: a waypoint lower over the ground than
+``planner.ctg.terrain_clearance_ft``; legs
 whose clearance to obstacles and terrain falls under a threshold (not within a
 buffer of the take-off and landing points, where the ground is meant to be
 close); legs whose ground comes from heights below sea level (flown as the sea
@@ -72,6 +74,27 @@ def _point_findings(world: World, where: str, item) -> tuple[list[Finding], np.n
         out.append(Finding("error", where, "alt_ft", f"{p[2] - ground:.0f} ft below the ground "
                            f"({ground:.0f} ft MSL)"))
     return out, p
+
+
+def _clearance_findings(world: World, where: str, p: np.ndarray, landing: bool) -> list[Finding]:
+    """A waypoint nearer an obstacle than ``planner.ctg.clearance_ft`` (an error: no
+    plan can reach it keeping the clearance), or lower over the ground than
+    ``terrain_clearance_ft`` (a warning: the leg is held to the waypoint's own height
+    above the ground instead; not the landing waypoint)."""
+    ctg = world.mission.params.ctg
+    c = clearances(world.env, p[None])
+    out = []
+    for kind, dist, name in (("building", c.building_ft[0], c.building[0]),
+                             ("no-fly zone", c.zone_ft[0], c.zone[0])):
+        if 0 < dist < ctg.clearance_ft - 1e-6:
+            out.append(Finding("error", where, "position", f"{dist:.1f} ft from {kind} {name}, "
+                               f"nearer than planner.ctg.clearance_ft ({ctg.clearance_ft:g} ft)"))
+    agl = float(c.terrain_ft[0])
+    if not landing and np.isfinite(agl) and agl < ctg.terrain_clearance_ft - 1e-6:
+        out.append(Finding("warning", where, "alt_ft", f"{agl:.0f} ft above the ground, lower than "
+                           f"planner.ctg.terrain_clearance_ft ({ctg.terrain_clearance_ft:g} ft): "
+                           "the leg is held to this height above the ground instead"))
+    return out
 
 
 def _leg_samples(a: np.ndarray, b: np.ndarray, step_ft: float) -> np.ndarray:
@@ -170,6 +193,8 @@ def validate(world: World, o: ValidateOptions = ValidateOptions(),
     for k, w in enumerate(m.waypoints):
         f, p = _point_findings(world, _label(k, w), w)
         found += f
+        landing = k == len(m.waypoints) - 1 and m.landing != LandingMode.NONE
+        found += _clearance_findings(world, _label(k, w), p, landing) if p is not None and not f else []
         positions.append(p)
     if start is not None:
         agl = float(start[2] - world.terrain.height_ft(m.start.north_ft, m.start.east_ft))

@@ -298,34 +298,46 @@ def add_input_rate(mb: ModelBuilder, name: str, inp: NDArray, prev: NDArray, abs
                 0.0, INF)
 
 
-def add_corridor(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray, normals: NDArray,
-                 offsets_ft: NDArray, slack: NDArray) -> None:
-    """Steps 1..H inside the convex region n_k . (north, east) <= b_k of every half-plane k
-    (soft: n_k . p[t] - slack[t] <= b_k, ``slack`` >= 0 the step's worst excess).
+def add_corridor(mb: ModelBuilder, name: str, pos: tuple[NDArray, NDArray, NDArray],
+                 normals: NDArray, offsets_ft: NDArray, slack: NDArray) -> None:
+    """Steps 1..H inside the convex region n_k . p <= b_k of every half-space k (soft:
+    n_k . p[t] - slack[t] <= b_k, ``slack`` >= 0 the step's worst excess). ``normals``
+    (k, 2) bound (north, east); (k, 3) rows with an up coefficient bound (north, east, up)
+    and are a floor: the ground a plan may not go under above roofs.
 
     Beyond the thesis, for a local waypoint chosen in sight: the region is free
     space around the sight line (``planner.free_region``), and a plan that swings
-    wide to turn at speed, or cannot stop before the obstacles past its goal, may
-    leave it. A convex region holds the straight way between two planned
-    positions as well as the positions.
+    wide to turn at speed, cannot stop before the obstacles past its goal, or
+    descends early across a roof, may leave it. A convex region holds the
+    straight way between two planned positions as well as the positions.
     """
-    cols, coefs, rhs = _region_rows(pn, pe, (normals, offsets_ft), slack)
-    mb.rows(name, cols, coefs, -INF, rhs)
+    for tag, (cols, coefs, rhs) in _region_rows(pos, (normals, offsets_ft), slack):
+        mb.rows(name + tag, cols, coefs, -INF, rhs)
 
 
-def _region_rows(pn: NDArray, pe: NDArray, region: tuple[NDArray, NDArray], slack: NDArray
-                 ) -> tuple[NDArray, NDArray, NDArray]:
-    """(cols, coefs, rhs) of n_k . p[t] - slack[t] <= b_k for steps 1..H and every
-    half-plane k of ``region`` (half-plane-major)."""
-    nrm = np.atleast_2d(np.asarray(region[0], float)).reshape(-1, 2)
+def _region_rows(pos: tuple[NDArray, NDArray, NDArray], region: tuple[NDArray, NDArray],
+                 slack: NDArray) -> list[tuple[str, tuple[NDArray, NDArray, NDArray]]]:
+    """(tag, (cols, coefs, rhs)) of n_k . p[t] - slack[t] <= b_k for steps 1..H and every
+    half-space k of ``region`` (half-space-major): the horizontal ones (tag ''), then
+    those with an up coefficient (tag '-floor')."""
+    raw = np.asarray(region[0], float)
+    nrm = raw.reshape(-1, raw.shape[-1] if raw.ndim == 2 and raw.shape[-1] == 3 else 2)
+    if nrm.shape[1] == 2:
+        nrm = np.column_stack([nrm, np.zeros(len(nrm))])
     b = np.asarray(region[1], float).ravel()
-    h = len(pn) - 1
-    cols = np.tile(np.stack([pn[1:], pe[1:], slack[1:]], 1), (len(b), 1))
-    coefs = np.column_stack([np.repeat(nrm[:, 0], h), np.repeat(nrm[:, 1], h), -np.ones(h * len(b))])
-    return cols, coefs, np.repeat(b, h)
+    h = len(pos[0]) - 1
+    out = []
+    for tag, sel, axes in (("", nrm[:, 2] == 0, 2), ("-floor", nrm[:, 2] != 0, 3)):
+        if not sel.any():
+            continue
+        n, k = nrm[sel], int(sel.sum())
+        cols = np.tile(np.stack([*(p[1:] for p in pos[:axes]), slack[1:]], 1), (k, 1))
+        coefs = np.column_stack([*(np.repeat(n[:, i], h) for i in range(axes)), -np.ones(h * k)])
+        out.append((tag, (cols, coefs, np.repeat(b[sel], h))))
+    return out
 
 
-def add_corridor_chain(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
+def add_corridor_chain(mb: ModelBuilder, name: str, pos: tuple[NDArray, NDArray, NDArray],
                        regions: list[tuple[NDArray, NDArray]], slack: NDArray, big_m: BigM,
                        start_stage: int) -> NDArray:
     """Steps 1..H inside ``regions[0]``, then ``regions[1]``, ... in order (each a convex
@@ -340,7 +352,7 @@ def add_corridor_chain(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
     positions lies inside one convex region. The stage at step 0 is at most
     ``start_stage`` (the last region the start lies in). Two regions: a corner.
     """
-    h, n = len(pn) - 1, len(regions)
+    h, n = len(pos[0]) - 1, len(regions)
     w = mb.binary(f"{name}Bin", (n - 1, h + 1))
     if start_stage < n - 1:
         mb.rows(f"{name}-start", w[start_stage:, 0][:, None], 1.0, -INF, 0.0)
@@ -351,27 +363,31 @@ def add_corridor_chain(mb: ModelBuilder, name: str, pn: NDArray, pe: NDArray,
                 -INF, 0.0)
     steps = np.arange(1, h + 1)
     for j, region in enumerate(regions):
-        cols, coefs, rhs = _region_rows(pn, pe, region, slack)
-        k = len(rhs) // h if h else 0
-        if not k:
-            continue
-        # the stage of the way into position t (t - 1) and of the way out of it (t); in the
-        # first region only the first matters (s_t = 0 implies s_{t-1} = 0), in the last
-        # only the second
-        for tag, at in (("in", steps - 1), ("out", steps)):
-            if (j == 0 and tag == "out") or (j == n - 1 and tag == "in" and n > 1):
+        for kind, (cols, coefs, rhs) in _region_rows(pos, region, slack):
+            k = len(rhs) // h if h else 0
+            if not k:
                 continue
-            on = (np.tile(w[j - 1, at], k),) if j > 0 else ()
-            off = (np.tile(w[j, at], k),) if j < n - 1 else ()
-            add_indicator_rows(mb, f"{name}-{j}-{tag}", cols, coefs, rhs, big_m, on=on, off=off)
+            # the stage of the way into position t (t - 1) and of the way out of it (t); in
+            # the first region only the first matters (s_t = 0 implies s_{t-1} = 0), in the
+            # last only the second
+            for tag, at in (("in", steps - 1), ("out", steps)):
+                if (j == 0 and tag == "out") or (j == n - 1 and tag == "in" and n > 1):
+                    continue
+                on = (np.tile(w[j - 1, at], k),) if j > 0 else ()
+                off = (np.tile(w[j, at], k),) if j < n - 1 else ()
+                add_indicator_rows(mb, f"{name}-{j}-{tag}{kind}", cols, coefs, rhs, big_m, on=on,
+                                   off=off)
     return w
 
 
 def corridor_excess(corridor: tuple[NDArray, NDArray], positions_ne: NDArray) -> NDArray:
-    """Per position, how far it lies outside the corridor's worst half-plane (0 inside), ft."""
-    normals = np.atleast_2d(np.asarray(corridor[0], float)).reshape(-1, 2)
+    """Per position ((N, 2) or (N, 3)), how far it lies outside the corridor's worst
+    half-space (0 inside), ft; a floor's (up coefficient) needs the positions' altitude."""
+    raw = np.asarray(corridor[0], float)
+    normals = raw.reshape(-1, 3 if raw.ndim == 2 and raw.shape[-1] == 3 else 2)
     offsets = np.asarray(corridor[1], float).ravel()
-    return (positions_ne @ normals.T - offsets).max(axis=1, initial=0.0)
+    pos = np.asarray(positions_ne, float)[:, :normals.shape[1]]
+    return (pos @ normals.T - offsets).max(axis=1, initial=0.0)
 
 
 def corridor_chain_excess(regions: list[tuple[NDArray, NDArray]], positions_ne: NDArray,

@@ -58,7 +58,8 @@ class SingleGoal:
     stay: bool = False
     input_rate_weight: float = 0.0
     prev_input: NDArray | None = None
-    corridor: tuple[NDArray, NDArray] | None = None   # half-planes n . (north, east) <= b: (n, b)
+    # half-spaces n . (north, east) <= b, (n, b); (k, 3) normals with a floor: n . (n, e, up) <= b
+    corridor: tuple[NDArray, NDArray] | None = None
     # the regions the plan may turn into from ``corridor``, in order (street corners)
     corridor_after: tuple[tuple[NDArray, NDArray], ...] | None = None
 
@@ -69,7 +70,7 @@ class SingleGoal:
         assert self.corridor_after
         first = self.corridor if self.corridor is not None else (np.zeros((0, 2)), np.zeros(0))
         regions = [first, *self.corridor_after]
-        start = np.asarray(self.state0, float)[None, :2]
+        start = np.asarray(self.state0, float)[None, :3]
         inside = [j for j in range(1, len(regions)) if corridor_excess(regions[j], start)[0] <= 1e-6]
         return regions, max(inside, default=0)
 
@@ -106,11 +107,11 @@ def build_single_goal(p: SingleGoal, s: Settings = Settings(), extra=None,
     if p.corridor_after:
         crerr = mb.var("crerr", h + 1, 0.0)
         regions, start_stage = p.turn_regions()
-        add_corridor_chain(mb, "turn", pn, pe, regions, crerr, big_m, start_stage)
+        add_corridor_chain(mb, "turn", (pn, pe, pu), regions, crerr, big_m, start_stage)
         mb.minimize(crerr[1:], CORRIDOR_WEIGHT * s.big_m)
     elif p.corridor is not None:
         crerr = mb.var("crerr", h + 1, 0.0)
-        add_corridor(mb, "corridor", pn, pe, *p.corridor, crerr)
+        add_corridor(mb, "corridor", (pn, pe, pu), *p.corridor, crerr)
         mb.minimize(crerr[1:], CORRIDOR_WEIGHT * s.big_m)
     if extra is not None:
         extra(mb, v, big_m, s)
@@ -136,11 +137,11 @@ def complete_single_goal(p: SingleGoal, s: Settings, f: Formulation, inputs: NDA
     put_block(m, x, "Zerr", d_z)
     if "turnBin" in m.var_blocks and p.corridor_after:
         regions, start_stage = p.turn_regions()
-        exc, w = corridor_chain_excess(regions, states[:, :2], start_stage)
+        exc, w = corridor_chain_excess(regions, states[:, :3], start_stage)
         put_block(m, x, "crerr", exc + 1e-9)
         put_block(m, x, "turnBin", w)
     elif "crerr" in m.var_blocks and p.corridor is not None:
-        put_block(m, x, "crerr", corridor_excess(p.corridor, states[:, :2]) + 1e-9)
+        put_block(m, x, "crerr", corridor_excess(p.corridor, states[:, :3]) + 1e-9)
     # within the solvers' feasibility tolerance: the re-simulated states of a plan that
     # arrives may sit 1e-7 ft off the goal
     at = (d_h <= p.margin_h_ft + 1e-6) & (d_z <= p.margin_z_ft + 1e-6)

@@ -32,6 +32,7 @@ from ...planner.events import apply_event
 from ...terrain.world import World
 from ..log import topics as lt
 from ..log.reader import RunData
+from .clearance import lowest_waypoint_agl_ft
 from .summary import summarize, track
 
 
@@ -157,8 +158,19 @@ def run_view(data: RunData) -> RunView:
         params = json.loads(raw) if raw is not None else None
     except ValueError:
         params = None
-    summary = summarize(topics, meta, truncated=data.truncated,
-                        params=params if isinstance(params, dict) and "vehicle" in params else None)
     world, why = load_world(data)
+    summary = summarize(topics, meta, truncated=data.truncated,
+                        params=params if isinstance(params, dict) and "vehicle" in params else None,
+                        lowest_waypoint_agl_ft=_lowest(world))
     name = meta.get("mission", data.path.stem)
     return RunView(name, data, summary, tr.t, tr.x, tr.phase, tr.clear, steps, wall, world, why)
+
+
+def _lowest(world: World | None) -> float | None:
+    """The lowest waypoint height of a log's world (None: no world, or not computable)."""
+    if world is None:
+        return None
+    try:
+        return lowest_waypoint_agl_ft(world)
+    except (CtgplanError, ValueError, TypeError, AttributeError):
+        return None

@@ -16,6 +16,7 @@ import numpy as np
 from ..log import messages
 from ..log import topics as lt
 from . import limits as lm
+from .clearance import Required, account
 
 GROUND_PHASES = ("takeoff", "landing")     # near the ground by design: not en-route terrain clearance
 
@@ -171,9 +172,10 @@ def _planner(params: dict[str, Any] | None) -> str | None:
 
 def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: float | None = None,
               interrupted: bool = False, truncated: bool = False,
-              params: dict[str, Any] | None = None) -> dict[str, Any]:
+              params: dict[str, Any] | None = None,
+              lowest_waypoint_agl_ft: float | None = None) -> dict[str, Any]:
     """The summary of a run; ``params`` (the resolved parameters as a dict) adds the limit
-    accounting."""
+    and clearance accounting (``lowest_waypoint_agl_ft``: see :mod:`.clearance`)."""
     outcomes = topics.get(lt.OUTCOME, [])
     outcome = outcomes[-1] if outcomes else None
     states = topics.get(lt.STATE, [])
@@ -204,7 +206,10 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
     # an operator's stop (stop_planner: the vehicle holds until launched) is not the
     # planner's time: such a leg keeps its ratio but is not the worst leg's
     ratios = [r["time_ratio"] for r in known if r["time_ratio"] is not None and not r["interrupted"]]
-    limits = limit_summary(topics, lim, track(topics)) if lim is not None else None
+    tr = track(topics)
+    limits = limit_summary(topics, lim, tr) if lim is not None else None
+    req = Required.from_params(params, lowest_waypoint_agl_ft)
+    clear = account(tr.t, tr.x, tr.clear, tr.near_ground, req) if req is not None else None
     summary = {
         "mission": meta.get("mission"),
         "outcome": status,
@@ -220,6 +225,8 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "events": len(topics.get(lt.EVENT, [])),
         "ctg_maps": len(topics.get(lt.MAP, [])),
         "min_clearance": clearances(topics),
+        "clearance": clear,
+        "clearance_breaches": clear["deep_breaches"] if clear is not None else 0,
         "legs": leg_rows,
         "lower_bound_s": bound_total if known else None,
         "time_ratio": (sum(r["duration_s"] for r in known) / bound_total) if bound_total else None,

@@ -29,6 +29,8 @@ from typing import Any
 from xml.sax.saxutils import escape, quoteattr
 
 from ...missions.errors import InputError
+from ...missions.inputs import read_text_capped
+from ...missions.yamlsafe import MAX_BYTES as MAX_GATE_BYTES
 from ...missions.yamlsafe import load_yaml
 from ..files.outputs import locked_folder, slug, write_bytes
 from .fly import FlyOptions
@@ -226,20 +228,39 @@ def run_and_gate(specs: list[RunSpec], out: Path, fly: FlyRun, gates: dict[str, 
 
 # -- gates ------------------------------------------------------------------------------------
 GATE_KEYS = ("completion_required", "max_incursions", "max_fallbacks", "solve_time_p95_s",
-             "solve_time_max_s", "mission_time_ratio", "max_limit_ratio", "max_time_ratio")
+             "solve_time_max_s", "mission_time_ratio", "max_limit_ratio", "max_time_ratio",
+             "min_clearance_ft")
+CLEARANCE_CLASSES = ("buildings", "no_fly_zones", "terrain")
 
 
 def load_gates(path: Path) -> dict[str, Any]:
     try:
-        gates = load_yaml(path.read_text(encoding="utf-8"), path)[0] or {}
-    except (OSError, UnicodeDecodeError, InputError) as exc:
+        gates = load_yaml(read_text_capped(path, MAX_GATE_BYTES, "gate file"), path)[0] or {}
+    except InputError as exc:
         raise InputError(f"{path}: cannot read the gate file: {exc}") from exc
     if not isinstance(gates, dict):
         raise InputError(f"{path}: the gate file must hold a mapping of gate: limit")
     unknown = sorted(set(gates) - set(GATE_KEYS))
     if unknown:
         raise InputError(f"{path}: unknown gate {unknown[0]!r}; the gates are {', '.join(GATE_KEYS)}")
+    if "min_clearance_ft" in gates:
+        gates = {**gates, "min_clearance_ft": _clearance_gate(path, gates["min_clearance_ft"])}
     return gates
+
+
+def _clearance_gate(path: Path, value: Any) -> dict[str, float]:
+    """``min_clearance_ft``: one number (buildings and no-fly zones) or a limit per class."""
+    limits = value if isinstance(value, dict) else {"buildings": value, "no_fly_zones": value}
+    out = {}
+    for k, v in limits.items():
+        if k not in CLEARANCE_CLASSES:
+            raise InputError(f"{path}: min_clearance_ft.{k}: unknown class; the classes are "
+                             f"{', '.join(CLEARANCE_CLASSES)}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not v == v or v < 0:
+            raise InputError(f"{path}: min_clearance_ft{'.' + k if isinstance(value, dict) else ''}: "
+                             f"a clearance in ft >= 0, not {v!r}")
+        out[str(k)] = float(v)
+    return out
 
 
 def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> list[dict]:
@@ -273,6 +294,10 @@ def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> l
         for gate in ("max_limit_ratio", "max_time_ratio"):
             if gate in gates and s.get(gate) is not None and s[gate] > gates[gate]:
                 fail(gate, s[gate], gates[gate])
+        for cls, limit in (gates.get("min_clearance_ft") or {}).items():
+            least = ((s.get("clearance") or {}).get(cls) or {}).get("min_ft")
+            if least is not None and least < limit:
+                fail(f"min_clearance_ft.{cls}", least, limit)
         if ratio and baseline.get(r["run"]):
             value = s["mission_time_s"] / baseline[r["run"]]
             if value > ratio["max"]:

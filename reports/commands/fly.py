@@ -36,6 +36,7 @@ from ...planner.ctg_cache import CtgCache
 from ...planner.records import Outcome, StepRecord
 from ...planner.validate import validate
 from ...terrain.world import World
+from ..analysis.clearance import lowest_waypoint_agl_ft
 from ..analysis.decisions import LOG, log_record
 from ..analysis.summary import summarize
 from ..files.outputs import locked_folder, write_bytes
@@ -173,7 +174,8 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
         log.write(Outcome("interrupted" if interrupted is not None else "error", last, reason))
     log.json(lt.TIMING, _last_time(log), {"t_s": _last_time(log), "source": "run", "run_s": wall})
     log.finish()
-    summary = summarize(log.topics, meta, wall, params=params_to_dict(mission.params))
+    summary = summarize(log.topics, meta, wall, params=params_to_dict(mission.params),
+                        lowest_waypoint_agl_ft=lowest_waypoint_agl_ft(world))
     write_bytes(out / SUMMARY_NAME, json.dumps(summary, indent=2) + "\n")
     if interrupted is not None:
         raise interrupted

@@ -16,6 +16,7 @@ from pathlib import Path
 import yaml
 
 from ...missions.errors import InputError
+from ...missions.inputs import read_text_capped
 from ...missions.loader import parse_mission
 from ...missions.qgc import ImportOptions, read_plan, to_mission
 from ..files.outputs import check_output_file, ensure_folder, locked_file, slug, write_bytes
@@ -34,7 +35,8 @@ class Imported:
 
 def import_plan(plan_file: Path, out: Path, environment: str = "urban",
                 terrain: Path | None = None, obstacles: tuple[Path, ...] = (),
-                overwrite: bool = False) -> Imported:
+                overwrite: bool = False, default_height_ft: float | None = None,
+                storey_height_ft: float | None = None) -> Imported:
     plan_file, out = Path(plan_file), Path(out)
     check_output_file(out, overwrite)               # refused before the plan is read
     text = _read(plan_file)
@@ -45,7 +47,8 @@ def import_plan(plan_file: Path, out: Path, environment: str = "urban",
     opts = ImportOptions(environment=environment,
                          terrain_file=_relative(terrain, folder) if terrain else None,
                          obstacle_files=tuple(_relative(f, folder) for f in obstacles),
-                         name=slug(plan_file.stem))
+                         name=slug(plan_file.stem), default_height_ft=default_height_ft,
+                         storey_height_ft=storey_height_ft)
     doc, warnings = to_mission(read_plan(text, plan_file.name), opts)
     body = _yaml(doc, plan_file, warnings)
     parse_mission(body, file=out, base_dir=folder)          # what we write must load
@@ -56,15 +59,7 @@ def import_plan(plan_file: Path, out: Path, environment: str = "urban",
 
 
 def _read(path: Path) -> str:
-    try:
-        size = path.stat().st_size
-        if size > MAX_PLAN_BYTES:
-            raise InputError(f"{path}: {size:,} bytes; a plan is at most {MAX_PLAN_BYTES:,}")
-        return path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"{path}: plan file not found") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read the plan: {exc}") from None
+    return read_text_capped(path, MAX_PLAN_BYTES, "plan file")
 
 
 def _relative(path: Path, folder: Path) -> str:

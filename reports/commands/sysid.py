@@ -29,6 +29,7 @@ import yaml
 
 from ...missions.errors import InputError
 from ...missions.geodesy import FT_PER_M
+from ...missions.inputs import read_text_capped
 from ...missions.loader import load_mission
 from ...missions.params import PARAMETER_SETS
 from ...planner.sysid import (
@@ -117,10 +118,18 @@ def _column(table: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray |
     return table[metric] * FT_PER_M if metric in table else None
 
 
+MIN_ROWS = 20            # fewer samples than a lag's settling: nothing to fit
+
+
+def printable(name: str, limit: int = 120) -> str:
+    """A name as it may be printed or written into a comment: control characters as
+    ``?``, at most ``limit`` characters."""
+    clean = "".join(c if c.isprintable() else "?" for c in name)
+    return clean if len(clean) <= limit else clean[:limit] + "..."
+
+
 def _from_csv(path: Path, vlim_fps: float) -> FlightData:
-    if path.stat().st_size > MAX_CSV_BYTES:
-        raise InputError(f"{path}: larger than {MAX_CSV_BYTES >> 20} MB")
-    text = path.read_text(encoding="utf-8")
+    text = read_text_capped(path, MAX_CSV_BYTES, "CSV file")
     reader = csv.reader(io.StringIO(text))
     head = [h.strip() for h in next(reader, [])]
     try:
@@ -133,6 +142,14 @@ def _from_csv(path: Path, vlim_fps: float) -> FlightData:
     if "t_s" not in table:
         raise InputError(f"{path}: no t_s column")
     t = table["t_s"]
+    if len(t) < MIN_ROWS:
+        raise InputError(f"{path}: {len(t)} rows: too short, a fit needs at least {MIN_ROWS}")
+    if not np.isfinite(values).all():
+        raise InputError(f"{path}: a value is not a finite number (nan or inf)")
+    if not (np.diff(t) > 0).all():
+        k = int(np.argmax(np.diff(t) <= 0)) + 2
+        raise InputError(f"{path}: t_s must increase from row to row (data row {k}: "
+                         f"{t[k - 1]:g} after {t[k - 2]:g})")
     u = _triple(table, "u_{}_fps2", path)
     if u is None:
         raise InputError(f"{path}: needs u_north_fps2, u_east_fps2, u_up_fps2 (or _mps2)")
@@ -183,10 +200,12 @@ def sysid_fit(data: Path, out: Path, report: Path | None = None, axes: tuple[str
     overrides = vehicle_overrides(fit)
     if envelope:                       # the observed envelope as the vehicle's limits
         overrides |= observed_envelope(s.accel_fps2, s.speed_h_fps, s.speed_z_fps, s.vlim_fps)
+    overrides = {str(k): float(v) for k, v in overrides.items()}     # numpy scalars: plain floats
     header = "".join(f"# {f.axis} {f.mode}: tau {f.tau_s:.3f} s (95 % {f.ci95_s[0]:.3f}-{f.ci95_s[1]:.3f}), "
                      f"{f.samples} samples\n" for f in fit.lags if f.tau_s is not None and f.ci95_s)
     header += "".join(f"# R2 {k}: {v:.4f}\n" for k, v in fit.r2.items())
-    text = (f"# ctgplan sysid fit of {data.name}: a vehicle parameter file (vehicle: {out.name})\n"
+    text = (f"# ctgplan sysid fit of {printable(data.name)}: a vehicle parameter file "
+            f"(vehicle: {printable(out.name)})\n"
             + header + yaml.safe_dump({"vehicle": overrides}, sort_keys=False))
     with locked_file(out, overwrite, "sysid fit"):   # checked again, held until the rename
         write_bytes(out, text)

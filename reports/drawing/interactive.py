@@ -18,7 +18,7 @@ from bokeh.layouts import column
 from bokeh.models import ColumnDataSource, HoverTool, Range1d
 from bokeh.models.annotations.arrows import Arrow, NormalHead
 from bokeh.models.annotations.dimensional import ImperialLength
-from bokeh.models.annotations.geometry import Span
+from bokeh.models.annotations.geometry import BoxAnnotation, Span
 from bokeh.models.annotations.labels import Label
 from bokeh.models.annotations.legends import ScaleBar
 from bokeh.plotting import figure
@@ -26,6 +26,7 @@ from bokeh.plotting import figure
 from ...missions.model import AddBuilding, AddNoFlyZone
 from ...missions.outlines import outline_geometry
 from ...terrain.obstacles import building_footprint, zone_footprint
+from ..analysis.clearance import breaches
 from ..analysis.run_data import RunView
 from .report_figures import STATUS_COLOURS, step_status
 from .shapes import parts
@@ -119,6 +120,15 @@ def plan_view(v: RunView) -> Any:
             tips.insert(2, ("lat, lon", "@lat{0.000000}, @lon{0.000000}"))
         p.add_tools(HoverTool(renderers=[dots], tooltips=tips))
         p.scatter([x[0, 1]], [x[0, 0]], marker="triangle", size=12, color="#1a9641", legend_label="start")
+    found = breaches(v.summary)
+    if found:
+        src = ColumnDataSource({"east": [b["position_ft"][1] for b in found],
+                                "north": [b["position_ft"][0] for b in found],
+                                "what": [f"{b['class']}: {b['deepest_ft']:.1f} ft below {b['required_ft']:.0f} ft, "
+                                         f"t {b['from_s']:.1f}-{b['until_s']:.1f} s" for b in found]})
+        r = p.scatter("east", "north", source=src, marker="x", size=16, line_width=3, color="#d7191c",
+                      legend_label="clearance breach")
+        p.add_tools(HoverTool(renderers=[r], tooltips=[("breach", "@what")]))
     if v.mission is not None:
         wps = v.mission.waypoints
         src = ColumnDataSource({"east": [w.east_ft for w in wps], "north": [w.north_ft for w in wps],
@@ -197,7 +207,7 @@ def time_plots(v: RunView) -> list[Any]:
             _limit(vz, lim, "limits")
         _limit(acc, veh.max_accel_h_cruise_fps2, "cruise accel limit")
         _limit(acc, veh.max_accel_h_hover_fps2, "hover accel limit", "dotted")
-    out = [alt, agl, sp, vz, acc, _solve_times(v, xr), _clearances(src, xr)]
+    out = [alt, agl, sp, vz, acc, _solve_times(v, xr), _clearances(src, xr, v.summary)]
     for p in out:
         _legend(p, "top_left")
     return out
@@ -224,13 +234,24 @@ def _solve_times(v: RunView, xr) -> Any:
     return p
 
 
-def _clearances(src: ColumnDataSource, xr) -> Any:
+def _clearances(src: ColumnDataSource, xr, summary: dict | None = None) -> Any:
     p = _time_figure("clearances (ft)", "ft", xr, "clearances", 200)
     if np.isfinite(src.data["building"]).any():
         p.line("t", "building", source=src, color="#636363", legend_label="nearest building")
     if np.isfinite(src.data["zone"]).any():
         p.line("t", "zone", source=src, color="#d7191c", legend_label="nearest no-fly zone")
     p.line("t", "agl", source=src, color="#5e3c99", alpha=0.5, legend_label="AGL")
+    need = ((summary or {}).get("clearance") or {}).get("buildings") or {}
+    if need.get("required_ft") is not None:
+        p.add_layout(Span(location=need["required_ft"], dimension="width", line_color="#636363",
+                          line_dash="dashed"))       # the required clearance (buildings, zones)
+    found = breaches(summary)
+    for b in found:                    # the time below the clearance, shaded
+        p.add_layout(BoxAnnotation(left=b["from_s"], right=max(b["until_s"], b["from_s"] + 0.1),
+                                   fill_color="#d7191c", fill_alpha=0.25))
+    if found:
+        p.scatter([b["at_s"] for b in found], [b["required_ft"] - b["deepest_ft"] for b in found],
+                  marker="x", size=12, line_width=2, color="#d7191c", legend_label="clearance breach")
     return p
 
 

@@ -17,6 +17,7 @@ from ...missions.model import AddBuilding, AddNoFlyZone
 from ...missions.outlines import outline_geometry
 from ...terrain.dem import FlatTerrain
 from ...terrain.obstacles import building_footprint, zone_footprint
+from ..analysis.clearance import breaches
 from ..analysis.run_data import RunView, wind_fps, wind_push
 from .shapes import MAX_LABELS, footprint_patch, label_point, rings
 
@@ -101,6 +102,10 @@ def plan_view(v: RunView) -> Figure:
         fig.colorbar(sc, ax=ax, label="altitude (ft MSL)", shrink=0.8)
         ax.plot(v.x[0, 1], v.x[0, 0], "g^", ms=10, label="start", zorder=5)
         ax.plot(v.x[-1, 1], v.x[-1, 0], "ks", ms=8, label="end", zorder=5)
+    marks = np.array([b["position_ft"] for b in breaches(v.summary)]).reshape(-1, 3)
+    if len(marks):
+        ax.scatter(marks[:, 1], marks[:, 0], s=90, marker="X", color="#d7191c", edgecolor="white",
+                   label="clearance breach (deepest point)", zorder=6)
     if v.mission is not None:
         for w in v.mission.waypoints:
             ax.plot(w.east_ft, w.north_ft, "r*", ms=11, zorder=5)

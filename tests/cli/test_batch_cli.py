@@ -129,6 +129,32 @@ def test_limit_and_time_ratio_gates_read_the_summaries():
         ("b", "max_limit_ratio", 2.41), ("b", "max_time_ratio", 1.7)]
 
 
+def test_the_clearance_gate_reads_the_least_3d_clearance_per_class(tmp_path):
+    from ctgplan.missions.errors import InputError
+    from ctgplan.reports.commands.batch import check_gates, load_gates
+
+    def summary(b, z, t):
+        return {"outcome": "completed", "clearance": {"buildings": {"min_ft": b},
+                                                      "no_fly_zones": {"min_ft": z},
+                                                      "terrain": {"min_ft": t}}}
+    rows = [{"run": "a", "summary": summary(21.0, None, 40.0)},
+            {"run": "b", "summary": summary(17.5, 12.0, 28.0)}]
+    (tmp_path / "one.yaml").write_text("min_clearance_ft: 18\n")
+    (tmp_path / "per.yaml").write_text("min_clearance_ft: {buildings: 20, terrain: 30}\n")
+    one, per = load_gates(tmp_path / "one.yaml"), load_gates(tmp_path / "per.yaml")
+    assert one["min_clearance_ft"] == {"buildings": 18.0, "no_fly_zones": 18.0}
+    assert [(f["run"], f["gate"], f["value"]) for f in check_gates(rows, one, None)] == [
+        ("b", "min_clearance_ft.buildings", 17.5), ("b", "min_clearance_ft.no_fly_zones", 12.0)]
+    assert [(f["run"], f["gate"], f["value"]) for f in check_gates(rows, per, None)] == [
+        ("b", "min_clearance_ft.buildings", 17.5), ("b", "min_clearance_ft.terrain", 28.0)]
+    for bad, message in (("{roofs: 3}", "min_clearance_ft.roofs: unknown class"),
+                         ("-1", "min_clearance_ft: a clearance in ft >= 0, not -1"),
+                         ("{terrain: yes}", "min_clearance_ft.terrain: a clearance in ft >= 0")):
+        (tmp_path / "bad.yaml").write_text(f"min_clearance_ft: {bad}\n")
+        with pytest.raises(InputError, match=message):
+            load_gates(tmp_path / "bad.yaml")
+
+
 def _segfault(mission: str, folder: str, options) -> tuple[int, str]:
     import faulthandler
 

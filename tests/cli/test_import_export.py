@@ -245,3 +245,25 @@ def test_plan_altitude_frames_say_the_same_altitudes(flown, tmp_path):
     assert np.allclose(alts["terrain"], alts["relative"], atol=2e-3)      # flat ground at home
     r = invoke("export", run, "--format", "plan", "--out", tmp_path / "x.plan", "--alt-frame", "agl")
     assert r.exit_code == 2 and "expected one of msl, relative, terrain" in r.output
+
+
+def test_import_plan_sets_the_heights_of_obstacle_buildings_without_one(tmp_path):
+    def square(lon, lat, props):
+        d = 0.0002
+        ring = [[lon, lat], [lon + d, lat], [lon + d, lat + d], [lon, lat + d], [lon, lat]]
+        return {"type": "Feature", "properties": props, "geometry": {"type": "Polygon", "coordinates": [ring]}}
+    city = tmp_path / "city.geojson"
+    city.write_text(json.dumps({"type": "FeatureCollection", "features": [
+        square(-117.305, 34.605, {"building": "yes", "name": "BARE"}),
+        square(-117.306, 34.606, {"building": "yes", "name": "LEVELS", "building:levels": 3}),
+        square(-117.307, 34.607, {"building": "yes", "name": "TAGGED", "height": 20})]}))
+    out = tmp_path / "m.yaml"
+    r = invoke("import-plan", DATA / "mojave.plan", "--out", out, "--obstacles", city,
+               "--default-height-ft", 45, "--storey-height-ft", 11)
+    assert r.exit_code == 0, r.output
+    m = load_mission(out)
+    heights = {b.name: round(b.height_ft, 2) for b in m.buildings}
+    assert heights == {"BARE": 45.0, "LEVELS": 33.0, "TAGGED": round(20 * FT_PER_M, 2)}
+    bad = invoke("import-plan", DATA / "mojave.plan", "--out", tmp_path / "n.yaml", "--obstacles", city,
+                 "--default-height-ft", 0)
+    assert bad.exit_code == 2 and not (tmp_path / "n.yaml").exists()

@@ -209,3 +209,21 @@ def test_a_sight_turn_that_cannot_take_effect_is_a_warning(tmp_path):
                   "{local_goal: disc}"):
         fine = _edit(tmp_path, "u_trap.yaml", extra=f"\nplanner:\n  guidance: {extra}\n")
         assert _findings(fine) == (0, []), extra
+
+
+def test_a_waypoint_nearer_a_building_than_the_clearance_and_one_below_the_terrain_clearance(tmp_path):
+    # BASE's north face is at 1240 ft: 10 ft short of the 20 ft clearance
+    near = _edit(tmp_path, "u_trap.yaml", ("north_ft: 1600, east_ft: 0, alt_ft: 60",
+                                           "north_ft: 1250, east_ft: 0, alt_ft: 60"))
+    code, f = _findings(near)
+    assert code == 4
+    assert [(x["severity"], x["where"], x["field"], x["message"]) for x in f] == [
+        ("error", "waypoints[0] (GOAL)", "position",
+         "10.0 ft from building BASE, nearer than planner.ctg.clearance_ft (20 ft)")]
+    low = _edit(tmp_path, "u_trap.yaml", ("north_ft: 1600, east_ft: 0, alt_ft: 60",
+                                          "north_ft: 1600, east_ft: 0, alt_ft: 22"))
+    code, f = _findings(low)
+    assert code == 0
+    assert [(x["severity"], x["field"], x["message"]) for x in f if x["where"] == "waypoints[0] (GOAL)"] == [
+        ("warning", "alt_ft", "22 ft above the ground, lower than planner.ctg.terrain_clearance_ft "
+         "(30 ft): the leg is held to this height above the ground instead")]

@@ -115,6 +115,30 @@ def test_the_fitted_file_flies_the_city_block(tmp_path):
     assert json.loads(r.stdout)["outcome"] == "completed"
     flown = json.loads(read_log(tmp_path / "run" / "run.mcap").attachments["params.json"])["vehicle"]
     assert flown["tau_h_s"] == got["tau_h_s"] and flown["tau_z_s"] == got["tau_z_s"]
+    # the same flight as a noisy CSV saved by Excel (a byte-order mark, CRLF): one lag per axis
+    excel = tmp_path / "excel.csv"
+    excel.write_bytes(b"\xef\xbb\xbf" + _csv(base, 0.3).read_text().replace("\n", "\r\n").encode())
+    r = runner.invoke(app, ["sysid", "fit", str(excel), "--out", str(tmp_path / "v2.yaml")])
+    assert r.exit_code == 0, r.output
+    noisy = _fitted(tmp_path / "v2.yaml")
+    assert set(noisy) == {"tau_h_s", "tau_z_s"} and all(type(v) is float for v in noisy.values())
+    assert noisy["tau_h_s"] == pytest.approx(0.7, rel=0.05)
+
+
+@pytest.mark.parametrize("rows, encoding, message", [
+    ([f"{k * 0.1:.1f},1,0,0,0,0,0" for k in range(40)][::-1], "utf-8", "t_s must increase"),
+    (["1.0,1,0,0,0,0,0"] * 40, "utf-8", "t_s must increase"),
+    ([f"{k * 0.1:.1f},1,0,0,0,0,0" for k in range(3)], "utf-8", "too short"),
+    ([f"{k * 0.1:.1f},nan,0,0,0,0,0" for k in range(40)], "utf-8", "not a finite number"),
+    ([f"{k * 0.1:.1f},1,0,0,0,0,0" for k in range(40)] + ["# café"], "latin-1", "not UTF-8"),
+])
+def test_csvs_a_fit_cannot_use_are_one_line_and_exit_2(tmp_path, rows, encoding, message):
+    bad = tmp_path / "bad.csv"
+    bad.write_bytes(("t_s,u_north_fps2,u_east_fps2,u_up_fps2,a_north_fps2,a_east_fps2,a_up_fps2\n"
+                     + "\n".join(rows) + "\n").encode(encoding))
+    r = runner.invoke(app, ["sysid", "fit", str(bad), "--out", str(tmp_path / "p.yaml")])
+    assert r.exit_code == 2 and message in r.stderr, r.output
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "p.yaml").exists()
 
 
 def test_data_that_cannot_support_a_fit_says_so_and_writes_nothing(tmp_path):

@@ -229,10 +229,10 @@ def test_two_waypoint_warm_start_is_a_feasible_assignment_and_keeps_the_optimum(
     assert warm.objective == pytest.approx(cold.objective * f.scale, rel=1e-6, abs=1e-4)
 
 
-def test_a_two_waypoint_model_scips_lp_gives_up_on_is_solved_again_with_its_scaling():
-    # a receding-horizon run through two waypoints: at the seventh step SCIP 9 stopped on
-    # "unresolved numerical troubles in LP" and dropped its incumbent (no solution in
-    # 0.2 s of a 3 s budget); solved again with aggressive LP scaling it has HiGHS's optimum
+def test_a_two_waypoint_receding_run_has_highs_optimum_at_every_step():
+    # a receding-horizon run through two waypoints, where some SCIP releases stop on
+    # "unresolved numerical troubles in LP" and drop their incumbent: every step
+    # ends optimal, with HiGHS's optimum
     rng = np.random.default_rng(0)
     goals = np.array([[rng.uniform(300, 700), rng.uniform(-300, 300), 100.0],
                       [rng.uniform(900, 1300), rng.uniform(-500, 500), 120.0]])
@@ -242,11 +242,33 @@ def test_a_two_waypoint_model_scips_lp_gives_up_on_is_solved_again_with_its_scal
                                                5.0, 5.0), s)
         r = solve_model(f.model, SolverOptions(time_limit_s=3.0))
         assert r.status == SolveStatus.OPTIMAL, r.message
+        highs = solve_model(f.model, SolverOptions("highs", time_limit_s=3.0))
+        assert r.objective == pytest.approx(highs.objective, rel=1e-6)
         plan = extract(f, r)
         x = RENEGADE.step(x, plan.inputs[0], bool(plan.hover[0]))
-    highs = solve_model(f.model, SolverOptions("highs", time_limit_s=3.0))
-    assert r.objective == pytest.approx(highs.objective, rel=1e-6)
+
+
+def test_a_scip_solve_that_stops_early_without_a_plan_is_solved_again_with_its_scaling(monkeypatch):
+    from ctgplan.planner.milp import solve as solve_mod
+
+    f = build_multi_waypoint(MultiWaypoint(RENEGADE, start(100.0), np.array([[500.0, 0.0, 100.0],
+                                           [1000.0, 300.0, 120.0]]), 50.0, 5.0, 5.0), Settings(horizon=8))
+    real = solve_mod._solve_model_builder
+    seen = []
+
+    def first_fails(model, o, hint):
+        seen.append(model.scip_settings)
+        if len(seen) == 1:
+            return SolveStatus.NO_SOLUTION, None, None, "numerical trouble: LP", False
+        return real(model, o, hint)
+
+    monkeypatch.setattr(solve_mod, "_solve_model_builder", first_fails)
+    r = solve_model(f.model, SolverOptions(time_limit_s=3.0))
+    assert r.status == SolveStatus.OPTIMAL
+    assert solve_mod.RESCUE_SCALING in seen[1] and solve_mod.RESCUE_SCALING not in seen[0]
     assert "solved again with 'lp/scaling = 2'" in r.message
+    cold = solve_model(f.model, SolverOptions("highs", time_limit_s=3.0))
+    assert r.objective == pytest.approx(cold.objective, rel=1e-6)
 
 
 def test_fixing_the_arrival_sets_timebin_once_or_from_then_on():
