@@ -28,7 +28,7 @@ import numpy as np
 
 from .errors import InputError, Problem
 from .geodesy import FT_PER_M, LocalFrame
-from .inputs import read_text_capped
+from .inputs import printable, read_text_capped
 from .model import Building, NoFlyZone
 from .outlines import OutlineError, building_from_outline, make_outline, zone_from_outline
 
@@ -75,7 +75,7 @@ def read_obstacles(path: Path, kind: str, frame: LocalFrame, rules: HeightRules,
                                            f"{MAX_FEATURES:,}"))
         return out
     defaulted = 0
-    names: set[str] = set()
+    names: dict[str, int] = {}
     for i, feat in enumerate(features):
         label = _label(path, i, feat)
         try:
@@ -141,27 +141,39 @@ def _props(feat: Any) -> Mapping[str, Any]:
 
 def _label(path: Path, i: int, feat: Any) -> str:
     fid = feat.get("id") if isinstance(feat, Mapping) else None
-    return f"{path.name} feature {i}" + (f" (id {fid})" if isinstance(fid, (str, int)) else "")
+    return f"{printable(path.name)} feature {i}" + (
+        f" (id {printable(str(fid), 80)})" if isinstance(fid, (str, int)) else "")
 
 
 def _name(path: Path, i: int, feat: Any) -> str:
     if isinstance(feat, Mapping):
         fid = feat.get("id")
         if isinstance(fid, (str, int)) and not isinstance(fid, bool) and str(fid).strip():
-            return str(fid)[:200]
+            return printable(str(fid), NAME_CHARS)
         for key in ("@id", "osm_id", "name"):
             value = _props(feat).get(key)
             if isinstance(value, (str, int)) and not isinstance(value, bool) and str(value).strip():
-                return str(value)[:200]
-    return f"{path.stem}[{i}]"
+                return printable(str(value), NAME_CHARS)
+    return printable(f"{path.stem}[{i}]", NAME_CHARS)
 
 
-def _unique(name: str, seen: set[str]) -> str:
-    out, k = name, 2
-    while out in seen:
-        out, k = f"{name}#{k}", k + 1
-    seen.add(out)
-    return out
+NAME_CHARS = 100         # a name longer than this is cut (and marked "...")
+
+
+def _unique(name: str, seen: dict[str, int]) -> str:
+    """``name``, or ``name#k`` with the next k not taken: constant time per name (``seen``
+    counts the suffixes tried per base name)."""
+    if name not in seen:
+        seen[name] = 1
+        return name
+    k = seen[name]
+    while True:
+        k += 1
+        out = f"{name}#{k}"
+        if out not in seen:
+            seen[name] = k
+            seen[out] = 1
+            return out
 
 
 def _outline(geom: Any, frame: LocalFrame, kind: str, props: Mapping[str, Any]):

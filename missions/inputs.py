@@ -16,6 +16,14 @@ from pathlib import Path
 from .errors import InputError
 
 
+def printable(text: str, limit: int = 120) -> str:
+    """A name from a file as it may be printed or written: control and other
+    non-printing characters (newlines, terminal escapes) as ``?``, at most ``limit``
+    characters."""
+    clean = "".join(c if c.isprintable() else "?" for c in str(text)[:limit + 1])
+    return clean if len(clean) <= limit else clean[:limit] + "..."
+
+
 def read_capped(path: Path | str, max_bytes: int, what: str = "file") -> bytes:
     """The bytes of the regular file ``path`` (InputError naming the file: missing,
     not a regular file, unreadable, or over ``max_bytes``)."""

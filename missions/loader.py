@@ -18,7 +18,7 @@ from pydantic import ValidationError
 
 from . import convert
 from .errors import InputError, MissionError, Problem
-from .inputs import read_text_capped
+from .inputs import printable, read_text_capped
 from .schema import RawMission, all_field_names, expected
 from .yamlpos import LineIndex
 from .yamlsafe import MAX_BYTES, load_yaml
@@ -83,7 +83,7 @@ def _label(loc: Iterable[str | int], data: Any) -> str:
             out += f"[{part}]"
             item = node[part] if isinstance(node, list) and part < len(node) else None
             if isinstance(item, Mapping) and isinstance(item.get("name"), str):
-                out += f" ({item['name']})"
+                out += f" ({printable(item['name'], 60)})"
             node = item
         else:
             out += ("." if out else "") + str(part)
@@ -101,7 +101,11 @@ def _schema_problem(err: Mapping[str, Any], data: Any, lines: LineIndex) -> Prob
     if kind == "missing":
         return Problem(_label(loc, data), "missing required field", lines.line_of(loc[:-1]))
     value = err.get("input")
-    shown = "" if isinstance(value, (Mapping, list)) or "input" not in err else f" = {value!r}"
+    shown = "" if isinstance(value, (Mapping, list)) or "input" not in err else \
+        f" = {printable(repr(value), 80)}"
+    if kind == "string_pattern_mismatch" and "x1f" in str(err.get("ctx", {}).get("pattern", "")):
+        msg = "a name cannot hold control characters (newlines, tabs, escapes)"
+        return Problem(_label(loc, data) + shown, msg, lines.line_of(loc))
     return Problem(_label(loc, data) + shown, expected(msg), lines.line_of(loc))
 
 
@@ -119,7 +123,7 @@ def _duplicate_names(data: Mapping[str, Any], lines: LineIndex) -> list[Problem]
                     continue
                 here = f"{key}[{i}]"
                 if name in seen:
-                    problems.append(Problem(f"{here} ({name}).name = {name!r}",
+                    problems.append(Problem(f"{here} ({printable(name, 60)}).name = {printable(repr(name), 80)}",
                                             f"duplicate name: already used by {seen[name]}",
                                             lines.line_of((key, i, "name"))))
                 else:

@@ -96,9 +96,9 @@ def read_plan(text: str, file: str) -> Plan:
         return _read_wpl(text, file)
     try:
         doc = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as exc:
-        raise InputError(f"{file}: neither a QGroundControl plan (JSON) nor a QGC WPL file: {exc}") \
-            from None
+    except (json.JSONDecodeError, RecursionError, ValueError) as exc:  # ValueError: 4,300+ digits
+        raise InputError(f"{file}: neither a QGroundControl plan (JSON) nor a QGC WPL file: "
+                         f"{str(exc)[:200]}") from None
     if not isinstance(doc, Mapping) or doc.get("fileType") != "Plan":
         raise InputError(f"{file}: not a QGroundControl plan (no \"fileType\": \"Plan\")")
     return _read_plan_json(doc, file)
@@ -147,9 +147,12 @@ def _read_wpl(text: str, file: str) -> Plan:
         if len(cols) != 12:
             raise InputError(f"{file}:{n}: a QGC WPL line has 12 columns, this one {len(cols)}")
         try:
-            rows.append([float(c) for c in cols])
+            row = [float(c) for c in cols]
         except ValueError:
             raise InputError(f"{file}:{n}: a column is not a number") from None
+        if not all(math.isfinite(v) and abs(v) <= 1e12 for v in row):
+            raise InputError(f"{file}:{n}: a column is not a finite number of a sensible size")
+        rows.append(row)
     if not rows or int(rows[0][0]) != 0:
         raise InputError(f"{file}: the first line after the header must be the home position (index 0)")
     home = _position([rows[0][8], rows[0][9], rows[0][10]], f"{file}:2: home")

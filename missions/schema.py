@@ -26,7 +26,7 @@ PositiveFt = Annotated[float, Field(gt=0.0, le=100_000.0)]
 Coord = Annotated[float, Field(ge=-MAX_EXTENT_FT, le=MAX_EXTENT_FT)]
 Alt = Annotated[float, Field(ge=-2_000.0, le=100_000.0)]
 Heading = Annotated[float, Field(ge=-360.0, le=720.0)]
-Name = Annotated[str, Field(min_length=1, max_length=200)]
+Name = Annotated[str, Field(min_length=1, max_length=200, pattern=r"^[^\x00-\x1f\x7f-\x9f]*$")]  # no control characters
 
 WAYPOINT_TYPES_HELP = (f"expected a waypoint type {min(WaypointType)}-{max(WaypointType)} ("
                        + ", ".join(f"{int(t)} {t.label}" for t in WaypointType) + ")")

@@ -36,10 +36,10 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
     never empty; an obstacle the segment crosses is left out (the sight line is
     checked clear before, with the same clearance).
 
-    The roofs passed over or beside give the region a floor (:func:`roof_floor`) where
-    a plan could come down to them: where a roof's clearance reaches within the
-    clearance of the lowest of the line's ends and ``aim_z_ft`` (the altitude the
-    plan aims at, when it is not ``b_ft``'s: a goal past a turn).
+    The roofs in the region give it a floor (:func:`roof_floor`) where a plan could
+    come down to them: where a roof's clearance reaches within the clearance of the
+    lowest of the line's ends and ``aim_z_ft`` (the altitude the plan aims at, when it
+    is not ``b_ft``'s: a goal past a turn).
     """
     a, b = np.asarray(a_ft, float), np.asarray(b_ft, float)
     low = min(a[2], b[2]) - clearance_ft
@@ -52,23 +52,42 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
     mine = np.isin(owner, near)
     arr, tops = parts[mine], env.tops_ft[owner[mine]]
     dist = shapely.distance(seg, arr)
-    # the roofs flown over or beside (within the clearance), however far below the line: a
-    # plan aiming lower (a turn's goal past the corner) would otherwise descend onto them
+    normals, offsets = _walls(seg, arr, dist, (tops >= low) & (dist > 1e-6)
+                              & (dist <= reach_ft + clearance_ft), clearance_ft)
+    # the roofs a plan in the region could come down to, however far from the line (a
+    # plan aiming lower, at a turn's goal past the corner, cuts across them): below the
+    # walls' height or crossed by the line, their clearance above the lowest the plan aims
+    # at less the clearance, and not beyond a wall by the clearance
     lowest = min(a[2], b[2], np.inf if aim_z_ft is None else aim_z_ft) - clearance_ft
-    under = (dist < clearance_ft) & np.isfinite(tops) & (tops + clearance_ft > lowest)
+    under = (np.isfinite(tops) & (tops + clearance_ft > lowest) & ((tops < low) | (dist <= 1e-6))
+             & (dist <= reach_ft + clearance_ft))
+    if under.any() and len(normals):
+        corners, of = shapely.get_coordinates(arr[under], return_index=True)
+        starts = np.flatnonzero(np.r_[True, of[1:] != of[:-1]])
+        beyond = np.zeros(int(under.sum()), bool)
+        for n, off in zip(normals, offsets):
+            beyond |= np.minimum.reduceat(corners @ n, starts) >= off + clearance_ft - 1e-6
+        under[np.flatnonzero(under)[beyond]] = False
     floor = roof_floor(a, b, arr[under], tops[under], clearance_ft) if under.any() else None
-    # the walls: obstacles reaching the line's lower end (less the clearance), not crossed
-    # (a sight line is clear of those it crosses, with the clearance)
-    keep = (tops >= low) & (dist > 1e-6) & (dist <= reach_ft + clearance_ft)
-    arr, dist = arr[keep], dist[keep]
-    if not len(arr):
+    if not len(normals):
         return None if floor is None else Corridor(np.zeros((0, 2)), np.zeros(0), floor)
+    return Corridor(np.array(normals), np.array(offsets), floor)
+
+
+def _walls(seg: shapely.Geometry, parts: NDArray, dist: NDArray, keep: NDArray,
+           clearance_ft: float) -> tuple[list[NDArray], list[float]]:
+    """The half-planes of the ``keep`` parts, nearest first, each through the part's point
+    nearest the line moved toward it by the clearance (or through the line's nearest
+    point), skipping parts already beyond one by the clearance."""
+    arr, dist = parts[keep], dist[keep]
+    normals: list[NDArray] = []
+    offsets: list[float] = []
+    if not len(arr):
+        return normals, offsets
     corners, of = shapely.get_coordinates(arr, return_index=True)
     starts = np.flatnonzero(np.r_[True, of[1:] != of[:-1]])
     near = shapely.get_coordinates(shapely.shortest_line(seg, arr)).reshape(-1, 2, 2)
     out = np.zeros(len(arr), bool)        # beyond a half-plane by the clearance already
-    normals: list[NDArray] = []
-    offsets: list[float] = []
     for k in np.argsort(dist, kind="stable"):
         if out[k]:
             continue
@@ -78,14 +97,49 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
         normals.append(n)
         offsets.append(off)
         out |= np.minimum.reduceat(corners @ n, starts) >= off + clearance_ft - 1e-6
-    return Corridor(np.array(normals), np.array(offsets), floor)
+    return normals, offsets
+
+
+MAX_FLOOR_SLOPE = 2.0           # ft per ft: a floor steeper than this is no plane to fly over
 
 
 def roof_floor(a: NDArray, b: NDArray, parts: NDArray, tops_ft: NDArray, clearance_ft: float
                ) -> tuple[NDArray, float]:
-    """The floor the plan keeps above the roofs the sight line ``a`` -> ``b`` passes over or
-    beside (within the clearance): the half-space above the sight line's vertical plane
-    profile, z >= z(s) - delta, extended across it (s: the distance along the line).
+    """The floor the plan keeps over the roofs ``parts`` (tops ``tops_ft``) beside or under
+    the sight line ``a`` -> ``b``: a plane z >= g . (north, east) + c, returned as
+    (c3, offset) for c3 . (north, east, up) <= offset.
+
+    The lowest plane (in the mean over the roofs' corners) that lies on or under both
+    ends of the line, so that the line and the plan's start hold it, and ``clearance_ft``
+    over every roof, at every corner of its footprint grown by the clearance: so over
+    the whole grown footprint, wherever the plan crosses it (behind the line's start
+    too, as a plan cutting a corner does). A small linear programme (HiGHS, through
+    SciPy); where no plane does it, :func:`line_floor`. Beyond the thesis: its MILP has
+    no obstacles and its CTG map keeps the clearance only at its nodes.
+    """
+    from scipy.optimize import linprog
+
+    grown = shapely.buffer(parts, clearance_ft, join_style="mitre")
+    corners, of = shapely.get_coordinates(grown, return_index=True)
+    need = (np.asarray(tops_ft, float) + clearance_ft)[of]
+    # variables (g_n, g_e, c): floor(p) = g . p + c
+    ends = np.array([[a[0], a[1], 1.0], [b[0], b[1], 1.0]])
+    rows = np.vstack([ends, -np.column_stack([corners, np.ones(len(corners))])])
+    rhs = np.r_[a[2], b[2], -need]
+    cost = np.r_[corners.mean(axis=0), 1.0]
+    bounds = [(-MAX_FLOOR_SLOPE, MAX_FLOOR_SLOPE)] * 2 + [(None, None)]
+    res = linprog(cost, A_ub=rows, b_ub=rhs, bounds=bounds, method="highs")
+    if res.status != 0:
+        return line_floor(a, b, parts, tops_ft, clearance_ft)
+    gn, ge, c = (float(v) for v in res.x)
+    return np.array([gn, ge, -1.0]), -c
+
+
+def line_floor(a: NDArray, b: NDArray, parts: NDArray, tops_ft: NDArray, clearance_ft: float
+               ) -> tuple[NDArray, float]:
+    """A floor through the sight line ``a`` -> ``b`` over the roofs it passes over or beside
+    (within the clearance): the half-space above the line's vertical plane profile,
+    z >= z(s) - delta, extended across it (s: the distance along the line).
 
     ``delta`` lowers the floor as far as it can while every roof, over the whole length
     its footprint (grown by the clearance) spans along the line, stays ``clearance_ft``

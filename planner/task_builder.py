@@ -26,6 +26,7 @@ import shapely
 from numpy.typing import NDArray
 
 from ..missions.model import LandingMode, TakeoffMode, Waypoint, WaypointType
+from ..terrain.obstacles import convex_pieces
 from ..terrain.world import World
 from .contour_speed import climb_bound_fps
 from .free_region import free_region
@@ -39,7 +40,7 @@ from .local_goal import (
     stopping_speed_fps,
     straight_local_goal,
 )
-from .milp.baseline import Face, building_faces, zone_faces
+from .milp.baseline import Face, building_faces, polygon_faces, zone_faces
 from .phases import Phases
 from .tasks import ContourTask, Corridor, GoTask, NoTask, Task, ThroughTask
 from .vehicle import NE, POS, VNE, E, N, U, VehicleModel, vehicle_lag_s
@@ -288,13 +289,19 @@ def _obstacle_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleMode
 def obstacles_within(world: World, xp: NDArray, reach_ft: float, clearance_ft: float
                      ) -> tuple[tuple[Face, ...], ...]:
     """The faces (grown by ``clearance_ft``) of every building and zone whose footprint lies
-    within ``reach_ft`` of the predicted position, horizontally."""
+    within ``reach_ft`` of the predicted position, horizontally; the operating area's
+    outside within that reach as convex pieces (its triangles), each an obstacle of its own."""
     m, env = world.mission, world.env
     here = shapely.Point(float(xp[N]), float(xp[E]))
     out = []
     for k, (fp, top) in enumerate(zip(env.footprints, env.tops_ft)):
-        if k >= len(m.buildings) + len(m.no_fly_zones) or fp.distance(here) > reach_ft:
-            continue            # (the operating area's outside is not an obstacle of the thesis)
+        if fp.distance(here) > reach_ft:
+            continue
+        if k >= len(m.buildings) + len(m.no_fly_zones):       # the operating area's outside
+            near = fp.intersection(here.buffer(reach_ft + clearance_ft, quad_segs=2))
+            out += [tuple(Face(f.normal, f.offset + clearance_ft) for f in polygon_faces(piece))
+                    for piece in convex_pieces(near) if piece.area > 1e-6]
+            continue
         faces = (building_faces(m.buildings[k], float(top) - m.buildings[k].height_ft)
                  if k < len(m.buildings) else zone_faces(m.no_fly_zones[k - len(m.buildings)]))
         out.append(tuple(Face(f.normal, f.offset + clearance_ft) for f in faces))

@@ -84,6 +84,15 @@ class VisibilityRoute:
             else float("inf")
 
 
+def hole_corners(ring: shapely.LinearRing) -> NDArray:
+    """The vertices of a hole's ring where the obstacle around it juts into the hole (the
+    ring's reflex vertices, taken counter-clockwise)."""
+    pts = np.asarray(shapely.orient_polygons(shapely.Polygon(ring)).exterior.coords)[:-1]
+    prev, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+    u, v = pts - prev, nxt - pts
+    return pts[u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0] < 0].reshape(-1, 2)
+
+
 def build_route(env: Environment, from_ft: NDArray, goal_ft: NDArray, clearance_ft: float) -> VisibilityRoute:
     """The visibility graph toward ``goal_ft`` around the obstacles near the leg."""
     a, g = np.asarray(from_ft, float), np.asarray(goal_ft, float)
@@ -95,12 +104,19 @@ def build_route(env: Environment, from_ft: NDArray, goal_ft: NDArray, clearance_
         if tall else shapely.Polygon()
     polys = [q for q in (grown.geoms if hasattr(grown, "geoms") else [grown])
              if isinstance(q, shapely.Polygon) and not q.is_empty]
-    shells = [shapely.Polygon(q.exterior) for q in polys]
+    # courtyards are filled (no way in or out of them), but not a hole holding the leg's
+    # ends: the free space inside an operating area (its outside is one obstacle with a hole)
+    ends = shapely.points(np.vstack([a[:2], g[:2]]))
+    shells = [shapely.Polygon(q.exterior, [h for h in q.interiors
+                                           if shapely.Polygon(h).contains(ends).any()])
+              for q in polys]
     if any(s.contains(shapely.Point(g[:2])) for s in shells):
         raise CtgplanError(f"the goal at north {g[0]:.0f} ft, east {g[1]:.0f} ft lies inside an "
                            "obstacle grown by the clearance: no visibility route")
     cores = tuple(s.buffer(-1e-3) for s in shells)
-    corners = np.vstack([convex_corners(s) for s in shells]) if shells else np.zeros((0, 2))
+    corners = np.vstack([np.vstack([convex_corners(shapely.Polygon(s.exterior)),
+                                    *(hole_corners(h) for h in s.interiors)]) for s in shells]) \
+        if shells else np.zeros((0, 2))
     if len(corners):                      # corners inside another obstacle are no way through
         inside = np.zeros(len(corners), bool)
         inside[shapely.STRtree(shapely.points(corners)).query(list(cores), predicate="contains")[1]] = True

@@ -35,7 +35,12 @@ class Face:
 def hull_faces(outline: Outline) -> list[Face]:
     """The vertical faces of the convex hull of a polygon outline (conservative: the
     obstacle MILP of eqs. 1.41-1.45 needs convex obstacles; holes and notches are filled)."""
-    hull = shapely.convex_hull(outline_geometry(outline))
+    return polygon_faces(outline_geometry(outline))
+
+
+def polygon_faces(poly: shapely.Geometry) -> list[Face]:
+    """The vertical faces of the convex hull of a footprint (the whole column)."""
+    hull = shapely.convex_hull(poly)
     c = np.asarray(shapely.orient_polygons(hull).exterior.coords)      # counter-clockwise
     faces = []
     for (n0, e0), (n1, e1) in zip(c[:-1], c[1:]):

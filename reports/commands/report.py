@@ -48,4 +48,11 @@ def _render(logs: list[Path], out: Path) -> Report:
             views.append(run_view(read_log(log_path(Path(p)))))
         except LogError as exc:
             errors.append(str(exc))
+        except (KeyError, TypeError, ValueError, IndexError, AttributeError) as exc:
+            # a log whose messages are not what ctgplan writes: reported as such, the
+            # other logs still reported
+            errors.append(f"{p}: a message of the log is malformed ({type(exc).__name__}: "
+                          f"{str(exc)[:200]})")
+    if not views:          # nothing to report: no page at all, so the next report is not refused
+        raise InputError("; ".join(errors) or "no log to report")
     return render_report(views, errors, out)

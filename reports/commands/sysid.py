@@ -29,7 +29,7 @@ import yaml
 
 from ...missions.errors import InputError
 from ...missions.geodesy import FT_PER_M
-from ...missions.inputs import read_text_capped
+from ...missions.inputs import printable, read_text_capped
 from ...missions.loader import load_mission
 from ...missions.params import PARAMETER_SETS
 from ...planner.sysid import (
@@ -119,13 +119,6 @@ def _column(table: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray |
 
 
 MIN_ROWS = 20            # fewer samples than a lag's settling: nothing to fit
-
-
-def printable(name: str, limit: int = 120) -> str:
-    """A name as it may be printed or written into a comment: control characters as
-    ``?``, at most ``limit`` characters."""
-    clean = "".join(c if c.isprintable() else "?" for c in name)
-    return clean if len(clean) <= limit else clean[:limit] + "..."
 
 
 def _from_csv(path: Path, vlim_fps: float) -> FlightData:

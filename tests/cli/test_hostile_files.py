@@ -282,3 +282,41 @@ def test_positions_and_sizes_out_of_bounds_are_schema_errors(tmp_path, old, new)
     r = runner.invoke(app, ["validate", str(m)])
     assert r.exit_code == 2, r.output
     assert len(r.output.strip().splitlines()) == 1 and "Traceback" not in r.output
+
+
+def test_a_report_of_files_that_are_not_logs_writes_nothing_and_the_next_one_is_not_refused(tmp_path):
+    bad = tmp_path / "x.mcap"
+    bad.write_text("hello\n")
+    out = tmp_path / "rep"
+    r = runner.invoke(app, ["report", str(bad), "--out", str(out)])
+    assert r.exit_code == 2 and "not an MCAP file" in r.output
+    assert not (out / "index.html").exists()
+    fifo = tmp_path / "fifo.mcap"
+    os.mkfifo(fifo)
+    r = runner.invoke(app, ["report", str(fifo), "--out", str(out)])
+    assert r.exit_code == 2 and not (out / "index.html").exists()
+
+
+def test_names_from_a_geojson_are_cleaned_where_they_are_printed(tmp_path):
+    # a feature id with a newline (forging a line of output), a terminal escape and 1 MB
+    d = 0.001
+    ring = [[24.94, 60.17], [24.94 + 2 * d, 60.17], [24.94 + 2 * d, 60.17 + d], [24.94, 60.17 + d],
+            [24.94, 60.17]]
+    feats = [{"type": "Feature", "id": fid, "properties": {"height": 30},
+              "geometry": {"type": "Polygon", "coordinates": [[[x + 0.01 * k, y] for x, y in ring]]}}
+             for k, fid in enumerate(["A\nerror: forged line", "B\x1b[31mred", "C" * 1_000_000])]
+    (tmp_path / "b.geojson").write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
+    waypoints = "".join(f"  - {{name: W{k}, type: 1, north_ft: 180, east_ft: {110 + 1823 * k}, "
+                        "alt_ft: 50, alt_ref: agl}\n" for k in range(3))
+    (tmp_path / "m.yaml").write_text(
+        "name: m\norigin: {lat: 60.17, lon: 24.94}\nterrain: {flat_alt_ft: 0}\nvehicle: renegade\n"
+        "start: {north_ft: -500, east_ft: -500, alt_ft: 100, alt_ref: agl}\n"
+        "obstacle_files: [{file: b.geojson, kind: buildings}]\nwaypoints:\n" + waypoints)
+    r = runner.invoke(app, ["validate", str(tmp_path / "m.yaml")])
+    assert r.exit_code == 4, r.output
+    lines = r.output.strip().splitlines()
+    inside = [x for x in lines if "inside building" in x]
+    assert len(inside) == 3, r.output
+    assert not any(x.startswith("error: forged") for x in lines)
+    assert "\x1b" not in r.output and max(len(x) for x in lines) < 400
+    assert "A?error: forged line" in inside[0] and "B?[31mred" in inside[1]

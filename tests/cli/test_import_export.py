@@ -114,6 +114,9 @@ def test_above_terrain_items_with_a_terrain_file_become_contour_waypoints(tmp_pa
     ('{"fileType": "Plan", "mission": {"plannedHomePosition": [100, 2, 3], "items": []}}',
      "out of range"),
     ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t1\t2\n", "12 columns"),
+    ('{"fileType": "Plan", "version": ' + "9" * 5000 + "}", "4300 digits"),
+    ("QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t34.6\t-117.3\t850\t1\n"
+     "1\t0\t3\t16\tnan\t0\t0\t0\tinf\t-117.3\t30\t1\n", "3: a column is not a finite number"),
 ])
 def test_bad_plans_are_one_line_and_exit_2(tmp_path, content, expected):
     src = tmp_path / "bad.plan"

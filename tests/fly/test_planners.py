@@ -103,3 +103,35 @@ def test_a_batch_over_planners_gives_one_table_and_every_planner_flies_within_th
     assert 15 * 5 < runs["obstacle-milp"]["summary"]["model_size"]["n_binaries"]["max"] <= 16 + 15 * 25
     log = read_log(tmp_path / "b" / runs["obstacle-milp"]["run"] / "run.mcap")
     assert "obstacle_baseline" in {q["formulation"] for m in log.messages("/ctgplan/step") for q in m["solves"]}
+
+
+L_AREA = """name: l-area
+origin: {lat: 40.0, lon: -75.0}
+terrain: {flat_alt_ft: 0}
+vehicle: renegade
+start: {north_ft: 100, east_ft: 100, alt_ft: 80, alt_ref: agl}
+operating_area:
+  - {outline_ft: [[0, 0], [0, 1200], [300, 1200], [300, 300], [1200, 300], [1200, 0]]}
+waypoints:
+  - {name: FAR, type: 1, north_ft: 1100, east_ft: 150, alt_ft: 80, alt_ref: agl}
+  - {name: BACK, type: 1, north_ft: 150, east_ft: 1100, alt_ft: 80, alt_ref: agl}
+"""
+
+
+@pytest.mark.parametrize("planner", ["visibility", "obstacle-milp"])
+def test_the_alternative_planners_keep_inside_an_l_shaped_operating_area(tmp_path, planner):
+    # the straight way from FAR to BACK cuts the L's inner corner: outside the area
+    (tmp_path / "l.yaml").write_text(L_AREA)
+    r = runner.invoke(app, ["fly", str(tmp_path / "l.yaml"), "--out", str(tmp_path / "o"),
+                            "--planner", planner, *FAST_TRAP])
+    s = json.loads((tmp_path / "o" / "summary.json").read_text())
+    # the obstacle MILP keeps its faces at the steps only, so it may cut a corner between
+    # two closer than the clearance (exit 7, the breach named); it never leaves the area
+    assert r.exit_code in ((0,) if planner == "visibility" else (0, 5, 7)), r.output
+    assert s["incursions"] == 0, s.get("reason")
+    if planner == "visibility":
+        assert s["outcome"] == "completed" and s["clearance_breaches"] == 0
+    x = np.concatenate([np.c_[m["north_ft"], m["east_ft"]] for m in read_log(tmp_path / "o" / "run.mcap")
+                        .messages("/ctgplan/state")])
+    area = shapely.Polygon([(0, 0), (0, 1200), (300, 1200), (300, 300), (1200, 300), (1200, 0)])
+    assert shapely.contains_xy(area, x[:, 0], x[:, 1]).all()

@@ -179,3 +179,20 @@ def test_nan_anywhere_is_refused():
     # and in a planner parameter, an infinity too
     got = problems(GOOD.replace("fast_speed_fps: 80", "fast_speed_fps: .inf"))
     assert any("planner.ctg.fast_speed_fps" in g for g in got), got
+
+
+def test_names_with_control_characters_are_refused_and_never_printed_raw(tmp_path):
+    from typer.testing import CliRunner
+
+    from ctgplan.cli.app import app
+    m = tmp_path / "n.yaml"
+    m.write_text('name: "a\\e[31mb"\norigin: {lat: 60.17, lon: 24.94}\nterrain: {flat_alt_ft: 0}\n'
+                 'vehicle: renegade\nstart: {north_ft: 0, east_ft: 0, alt_ft: 100, alt_ref: agl}\n'
+                 'waypoints:\n  - {name: "W\\nerror: x", type: 1, north_ft: 100, east_ft: 0, '
+                 'alt_ft: 100, alt_ref: agl}\n')
+    r = CliRunner().invoke(app, ["validate", str(m)])
+    assert r.exit_code == 2
+    lines = r.output.strip().splitlines()
+    assert len(lines) == 2 and "\x1b" not in r.output
+    assert all("a name cannot hold control characters" in x for x in lines)
+    assert "waypoints[0] (W?error: x).name" in lines[1]

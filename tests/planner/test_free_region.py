@@ -42,10 +42,15 @@ def test_the_region_between_two_walls_is_the_gap_less_the_clearance():
     assert r is not None and len(r.offsets_ft) == 3
     assert _inside(r, np.array([[500.0, 179.0], [500.0, -179.0], [1129.0, 0.0]])).all()
     assert not _inside(r, np.array([[500.0, 181.0], [500.0, -181.0], [1131.0, 0.0]])).any()
-    # obstacles below the line's lower end (less the clearance), or out of reach, are not in it
+    # obstacles below the line's lower end (less the clearance) are no walls: a floor 20 ft
+    # over their 300 ft roofs, level (the lowest plane over them under both ends)
     low = free_region(env, np.array([0.0, 0.0, 400.0]), np.array([800.0, 0.0, 330.0]), 2000.0,
                       CLEARANCE_FT)
-    assert low is None
+    assert low is not None and len(low.offsets_ft) == 0 and low.floor is not None
+    assert np.allclose(low.floor[0], [0.0, 0.0, -1.0]) and low.floor[1] == pytest.approx(-320.0)
+    # and roofs far enough below what the plan comes down to are not in it at all
+    assert free_region(env, np.array([0.0, 0.0, 400.0]), np.array([800.0, 0.0, 350.0]), 2000.0,
+                       CLEARANCE_FT) is None
     assert free_region(env, np.array([0.0, 0.0, 100.0]), np.array([10.0, 0.0, 100.0]), 50.0,
                        CLEARANCE_FT) is None
 
