@@ -119,6 +119,8 @@ def _column(table: dict[str, np.ndarray], name: str, path: Path) -> np.ndarray |
 
 
 MIN_ROWS = 20            # fewer samples than a lag's settling: nothing to fit
+MAX_TIME_S = 1e10        # a Unix time in seconds fits
+MAX_VALUE = 1e5          # ft/s, ft/s^2 (or m): no helicopter's
 
 
 def _from_csv(path: Path, vlim_fps: float) -> FlightData:
@@ -139,6 +141,10 @@ def _from_csv(path: Path, vlim_fps: float) -> FlightData:
         raise InputError(f"{path}: {len(t)} rows: too short, a fit needs at least {MIN_ROWS}")
     if not np.isfinite(values).all():
         raise InputError(f"{path}: a value is not a finite number (nan or inf)")
+    others = [i for i, h in enumerate(head) if h != "t_s"]
+    if np.abs(t).max() > MAX_TIME_S or (others and np.abs(values[:, others]).max() > MAX_VALUE):
+        raise InputError(f"{path}: a value is out of any sensible range (time within "
+                         f"{MAX_TIME_S:g} s, the others within {MAX_VALUE:g})")
     if not (np.diff(t) > 0).all():
         k = int(np.argmax(np.diff(t) <= 0)) + 2
         raise InputError(f"{path}: t_s must increase from row to row (data row {k}: "

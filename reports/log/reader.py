@@ -9,6 +9,7 @@ not an MCAP log written by ctgplan raises :class:`LogError` naming it.
 
 from __future__ import annotations
 
+import io
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,6 +22,7 @@ from mcap.records import Attachment, Channel, Header, Message, Metadata
 from mcap.stream_reader import StreamReader
 
 from ...missions.errors import InputError
+from . import limits
 from . import topics as lt
 
 
@@ -52,14 +54,22 @@ def read_log(path: Path) -> RunData:
     if not path.is_file():
         raise LogError(f"{path}: no such log file")
     data = RunData(path, bytes_total=path.stat().st_size)
-    with open(path, "rb") as f:
-        head = f.read(8)
+    with open(path, "rb") as raw:
+        head = raw.read(8)
         if head[:5] != b"\x89MCAP":
             raise LogError(f"{path}: not an MCAP file")
+        try:
+            found = limits.scan(raw, data.bytes_total)
+        except limits.LogLimitError as exc:
+            raise LogError(f"{path}: not a log ctgplan reads: {exc}") from None
+        f = io.BufferedReader(limits.Bounded(raw, found.end))
         f.seek(0)
         try:
+            if not found.complete:
+                raise EOFError("cut")
             _read_complete(f, data)
-        except (McapError, EOFError, ValueError, KeyError, AssertionError, OSError):
+        except (McapError, EOFError, ValueError, KeyError, AssertionError, OSError, MemoryError,
+                OverflowError):
             data.topics.clear()
             data.metadata.clear()
             data.attachments.clear()

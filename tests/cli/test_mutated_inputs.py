@@ -13,6 +13,7 @@ import csv
 import io
 import json
 import os
+import struct
 import tempfile
 import time
 from pathlib import Path
@@ -63,6 +64,7 @@ def mutated_table(draw, rows: list[list[str]], sep: str) -> str:
 WPL = [line.split("\t") for line in (DATA / "mojave.waypoints").read_text().splitlines()]
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")
 @settings(max_examples=EXAMPLES_N, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(text=mutated_table(WPL, "\t"))
 def test_mutated_wpl_files_never_crash(text):
@@ -86,6 +88,7 @@ def _sysid_rows() -> list[list[str]]:
     return out
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")      # no library warning reaches a user
 @settings(max_examples=EXAMPLES_N, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(text=mutated_table(_sysid_rows(), ","))
 def test_mutated_sysid_csvs_never_crash(text):
@@ -171,3 +174,49 @@ def test_the_csv_mutations_parse_as_csv():
     # the strategy's tables stay tables a reader can split (what the fit then refuses is its own)
     rows = list(csv.reader(io.StringIO("\n".join(",".join(r) for r in _sysid_rows()))))
     assert len(rows) == 61 and rows[0][0] == "t_s"
+
+
+def _records(data: bytes):
+    pos = 8
+    while pos + 9 <= len(data):
+        op, length = data[pos], struct.unpack("<Q", data[pos + 1:pos + 9])[0]
+        yield op, pos, length
+        pos += 9 + length
+        if op == 0x02:
+            return
+
+
+def _bombs(src: bytes) -> dict[str, bytes]:
+    import zstandard
+
+    op, p, ln = next(r for r in _records(src) if r[0] == 0x06)
+    huge = bytearray(src)
+    huge[p + 9 + 16:p + 9 + 24] = struct.pack("<Q", 2**40)
+    chunk = src[p + 9:p + 9 + ln]
+    name_len = struct.unpack("<I", chunk[28:32])[0]
+    head = bytearray(chunk[:32 + name_len])
+    head[16:24] = struct.pack("<Q", 1 << 20)                # declares 1 MB, expands to 300 MB
+    z = zstandard.ZstdCompressor(level=19).compressobj()
+    zeros = b"\0" * (1 << 20)
+    bomb = b"".join(z.compress(zeros) for _ in range(300)) + z.flush()
+    body = bytes(head) + struct.pack("<Q", len(bomb)) + bomb
+    expands = src[:p] + bytes([0x06]) + struct.pack("<Q", len(body)) + body + src[p + 9 + ln:]
+    claims = src[:p] + bytes([0x09]) + struct.pack("<Q", 2**62) + src[p:]
+    return {"a chunk declaring 1 TB": bytes(huge), "a 10 KB zstd bomb": expands,
+            "an attachment claiming 2^62 bytes": claims}
+
+
+def test_logs_that_claim_or_expand_to_gigabytes_are_refused_within_bounded_memory(small_log, tmp_path):
+    import resource
+
+    for what, data in _bombs(small_log.read_bytes()).items():
+        log = tmp_path / "bad.mcap"
+        log.write_bytes(data)
+        before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        t0 = time.perf_counter()
+        r = CliRunner().invoke(app, ["report", str(log), "--out", str(tmp_path / "rep"), "--overwrite"])
+        _check(r, t0, 60.0)
+        grown_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before) / 1024
+        assert grown_mb < 200, (what, grown_mb)
+        if "attachment" not in what:          # cut there: the log before it, or nothing
+            assert r.exit_code == 2 and "not a log ctgplan reads" in r.output, (what, r.output)
