@@ -108,7 +108,7 @@ FtPair = tuple[Coord, Coord]                      # [north_ft, east_ft]
 LatLonPair = tuple[Lat, Lon]                      # [lat, lon]
 FtRing = Annotated[list[FtPair], Field(min_length=3, max_length=20_000)]
 LatLonRing = Annotated[list[LatLonPair], Field(min_length=3, max_length=20_000)]
-Holes = Annotated[list[Annotated[list[tuple[float, float]], Field(min_length=3, max_length=20_000)]],
+Holes = Annotated[list[Annotated[list[tuple[Coord, Coord]], Field(min_length=3, max_length=20_000)]],
                   Field(max_length=1_000)]
 
 

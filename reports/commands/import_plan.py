@@ -15,7 +15,7 @@ from pathlib import Path
 
 import yaml
 
-from ...missions.errors import InputError
+from ...missions.errors import InputError, MissionError
 from ...missions.inputs import read_text_capped
 from ...missions.loader import parse_mission
 from ...missions.qgc import ImportOptions, read_plan, to_mission
@@ -51,7 +51,15 @@ def import_plan(plan_file: Path, out: Path, environment: str = "urban",
                          storey_height_ft=storey_height_ft)
     doc, warnings = to_mission(read_plan(text, plan_file.name), opts)
     body = _yaml(doc, plan_file, warnings)
-    parse_mission(body, file=out, base_dir=folder)          # what we write must load
+    try:
+        parse_mission(body, file=out, base_dir=folder)      # what we write must load
+    except MissionError as exc:         # the plan's fault: named by the plan, not the YAML
+        first = exc.problems[0] if exc.problems else None
+        what = f"{first.where}: {first.message}" if first is not None and first.where else \
+            (first.message if first is not None else str(exc))
+        more = f" (and {len(exc.problems) - 1} more)" if len(exc.problems) > 1 else ""
+        raise InputError(f"{plan_file}: the plan gives a mission that does not load: "
+                         f"{what}{more}") from None
     with locked_file(out, overwrite, "import-plan"):   # checked again, held until the rename
         write_bytes(out, body)
     return Imported(out, len(doc["waypoints"]), len(doc.get("no_fly_zones", [])),

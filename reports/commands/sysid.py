@@ -42,7 +42,7 @@ from ...planner.sysid import (
     vehicle_overrides,
 )
 from ...terrain.world import World
-from ..files.outputs import check_output_file, locked_file, locked_folder, write_bytes
+from ..files.outputs import check_output_file, ensure_folder, locked_file, locked_folder, write_bytes
 from ..log import topics as lt
 from ..log.messages import rows
 from ..log.reader import read_log
@@ -186,6 +186,8 @@ def sysid_fit(data: Path, out: Path, report: Path | None = None, axes: tuple[str
     if not data.is_file():
         raise InputError(f"{data}: no such file")
     check_output_file(out, overwrite)               # refused before the data is read
+    if report is not None:                          # and the report's folder, before the fit
+        ensure_folder(Path(report), "--report")
     s = _from_csv(data, vlim_fps or PARAMETER_SETS["renegade"].vehicle.vlim_fps) \
         if data.suffix.lower() == ".csv" else _from_log(data)
     if vlim_fps is not None:

@@ -55,11 +55,12 @@ def slug(name: str, taken: set[str] | None = None, max_len: int = 60) -> str:
     return out
 
 
-def ensure_folder(folder: Path) -> Path:
-    """Create ``folder`` (and its parents); an existing file or a refusal is an :class:`OutputError`."""
+def ensure_folder(folder: Path, option: str = "--out") -> Path:
+    """Create ``folder`` (and its parents); an existing file or a refusal is an
+    :class:`OutputError` (naming ``option``, the command-line option that gave it)."""
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
-        raise OutputError(f"{folder}: is a file, not a folder (choose another --out)")
+        raise OutputError(f"{folder}: is a file, not a folder (choose another {option})")
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -270,3 +270,16 @@ def test_import_plan_sets_the_heights_of_obstacle_buildings_without_one(tmp_path
     bad = invoke("import-plan", DATA / "mojave.plan", "--out", tmp_path / "n.yaml", "--obstacles", city,
                  "--default-height-ft", 0)
     assert bad.exit_code == 2 and not (tmp_path / "n.yaml").exists()
+
+
+def test_a_plan_whose_mission_does_not_load_is_named_by_the_plan_and_its_item(tmp_path):
+    plan = json.loads((DATA / "mojave.plan").read_text())
+    item = next(it for it in plan["mission"]["items"] if it.get("command") == 16 and "params" in it)
+    item["params"][6] = 1e9                                  # 1e9 m above home
+    src = tmp_path / "alt.plan"
+    src.write_text(json.dumps(plan))
+    r = invoke("import-plan", src, "--out", tmp_path / "m.yaml")
+    assert r.exit_code == 2 and not (tmp_path / "m.yaml").exists()
+    line = r.output.strip()
+    assert line.startswith(f"error: {src}: the plan gives a mission that does not load: waypoints[0] (WP")
+    assert "m.yaml" not in line and "alt_ft" in line

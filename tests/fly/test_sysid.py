@@ -156,3 +156,12 @@ def test_data_that_cannot_support_a_fit_says_so_and_writes_nothing(tmp_path):
     short.write_text(lines[0] + "\n0,1,0,0,0,0,0,0,0,0\n")
     r = runner.invoke(app, ["sysid", "fit", str(short), "--out", str(tmp_path / "p.yaml")])
     assert r.exit_code == 2 and "too short" in r.stderr
+
+
+def test_a_report_path_that_is_a_file_is_refused_before_the_fit_and_named_as_report(test_flight, tmp_path):
+    (tmp_path / "x.txt").write_text("kept\n")
+    out = tmp_path / "v.yaml"
+    r = runner.invoke(app, ["sysid", "fit", str(test_flight / "test" / "run.mcap"), "--out", str(out),
+                            "--report", str(tmp_path / "x.txt")])
+    assert r.exit_code == 2 and "choose another --report" in r.stderr
+    assert not out.exists() and (tmp_path / "x.txt").read_text() == "kept\n"
