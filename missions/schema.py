@@ -27,6 +27,7 @@ Coord = Annotated[float, Field(ge=-MAX_EXTENT_FT, le=MAX_EXTENT_FT)]
 Alt = Annotated[float, Field(ge=-2_000.0, le=100_000.0)]
 Heading = Annotated[float, Field(ge=-360.0, le=720.0)]
 Name = Annotated[str, Field(min_length=1, max_length=200, pattern=r"^[^\x00-\x1f\x7f-\x9f]*$")]  # no control characters
+FileName = Annotated[str, Field(min_length=1, max_length=4096, pattern=r"^[^\x00-\x1f\x7f-\x9f]*$")]
 
 WAYPOINT_TYPES_HELP = (f"expected a waypoint type {min(WaypointType)}-{max(WaypointType)} ("
                        + ", ".join(f"{int(t)} {t.label}" for t in WaypointType) + ")")
@@ -69,7 +70,7 @@ class RawOrigin(_Model):
 
 
 class RawTerrain(_Model):
-    file: str | None = None
+    file: FileName | None = None
     flat_alt_ft: Alt | None = None
     vertical_units: Literal["m", "ft"] | None = None
     sea_level_floor: bool | None = None
@@ -197,7 +198,7 @@ class RawArea(_CircleOrPolygon):
 class RawObstacleFile(_Model):
     """A GeoJSON file of buildings or no-fly zones (``missions/geojson.py``)."""
 
-    file: Annotated[str, Field(min_length=1, max_length=4096)]
+    file: FileName
     kind: Literal["buildings", "no_fly_zones"]
     storey_height_ft: PositiveFt = 10.0
     default_height_ft: PositiveFt = 30.0

@@ -196,3 +196,16 @@ def test_names_with_control_characters_are_refused_and_never_printed_raw(tmp_pat
     assert len(lines) == 2 and "\x1b" not in r.output
     assert all("a name cannot hold control characters" in x for x in lines)
     assert "waypoints[0] (W?error: x).name" in lines[1]
+
+
+def test_a_nul_byte_in_a_file_name_is_one_problem_not_a_crash(tmp_path):
+    from typer.testing import CliRunner
+
+    from ctgplan.cli.app import app
+    m = tmp_path / "z.yaml"
+    m.write_text('name: z\norigin: {lat: 60.17, lon: 24.94}\nterrain: {flat_alt_ft: 0}\nvehicle: renegade\n'
+                 'start: {north_ft: 0, east_ft: 0, alt_ft: 100, alt_ref: agl}\n'
+                 'obstacle_files: [{file: "a\\0b.geojson", kind: buildings}]\n'
+                 'waypoints:\n  - {name: W, type: 1, north_ft: 100, east_ft: 0, alt_ft: 100, alt_ref: agl}\n')
+    r = CliRunner().invoke(app, ["validate", str(m)])
+    assert r.exit_code == 2 and "obstacle_files[0].file" in r.output and "control characters" in r.output
