@@ -134,7 +134,23 @@ def solve_model(model: MilpModel, options: SolverOptions = SolverOptions(),
     except Exception as exc:  # noqa: BLE001 - a solver failure must never crash a run
         status, x, obj, msg, hinted = (SolveStatus.ABNORMAL, None, np.nan,
                                        f"{type(exc).__name__}: {exc}", False)
-    return SolveResult(status, x, obj, time.perf_counter() - t0, options.solver, msg, hinted)
+    wall = time.perf_counter() - t0
+    if status in (SolveStatus.FEASIBLE, SolveStatus.NO_SOLUTION) and \
+            wall >= WALL_LIMITED_SHARE * options.time_limit_s:
+        msg = (f"{msg}; " if msg else "") + WALL_LIMITED.format(limit=options.time_limit_s)
+    return SolveResult(status, x, obj, wall, options.solver, msg, hinted)
+
+
+# A solve that ends without proving its plan after this share of its wall-clock limit was
+# stopped by the clock, not by its node limit: its plan depends on the machine's speed.
+WALL_LIMITED_SHARE = 0.95
+WALL_LIMITED = ("stopped at the wall-clock limit ({limit:g} s), not the node limit: the plan depends on "
+                "this machine's speed")
+
+
+def wall_limited(message: str) -> bool:
+    """Whether a solve's message says the wall-clock limit stopped it."""
+    return "stopped at the wall-clock limit" in (message or "")
 
 
 _FAILED = (SolveStatus.NO_SOLUTION, SolveStatus.ABNORMAL)

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from ...planner.milp.solve import wall_limited
 from ..log import messages
 from ..log import topics as lt
 from . import limits as lm
@@ -31,6 +32,13 @@ def _stats(values: list[float]) -> dict[str, float | None]:
 def _min_or_none(values) -> float | None:
     vals = [v for v in values if np.isfinite(v)]
     return float(min(vals)) if vals else None
+
+
+def wall_limited_solves(steps: list[Any]) -> int:
+    """The solves the wall-clock limit stopped (not the node limit): the plans that depend
+    on the machine's speed."""
+    return sum(1 for st in steps for q in st.get("solves", [])
+               if isinstance(q, dict) and wall_limited(str(q.get("message", ""))))
 
 
 def step_solve_times(topics: dict[str, list[Any]]) -> list[float]:
@@ -227,6 +235,7 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "min_clearance": clearances(topics),
         "clearance": clear,
         "clearance_breaches": clear["deep_breaches"] if clear is not None else 0,
+        "wall_limited_solves": wall_limited_solves(topics.get(lt.STEP, [])),
         "legs": leg_rows,
         "lower_bound_s": bound_total if known else None,
         "time_ratio": (sum(r["duration_s"] for r in known) / bound_total) if bound_total else None,

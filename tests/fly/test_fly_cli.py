@@ -236,3 +236,23 @@ def test_verbose_logs_each_step_decision_and_very_verbose_each_solve(tmp_path):
     vv = runner.invoke(app, ["-vv", *args])
     solves = [line for line in vv.stderr.splitlines() if line.startswith("DEBUG ctgplan.fly:   single_goal")]
     assert len(solves) == 3 and all("rows" in line and "binary" in line for line in solves)
+
+
+def test_a_loaded_cpu_gives_the_same_flight(tmp_path):
+    # the same mission and seed flown alone and beside busy neighbours (two processes
+    # spinning on both cores): every deterministic topic the same, no solve stopped by
+    # the clock (the node limit, a work limit, is what ends a long solve)
+    mission = EXAMPLES / "u_trap.yaml"
+    ra, sa, _ = _fly_file(tmp_path / "alone", mission)
+    burn = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(2)]
+    try:
+        rb, sb, _ = _fly_file(tmp_path / "loaded", mission)
+    finally:
+        for p in burn:
+            p.kill()
+            p.wait()
+    assert ra.exit_code == rb.exit_code == 0, rb.output
+    assert sa["wall_limited_solves"] == sb["wall_limited_solves"] == 0
+    la, lb = read_log(tmp_path / "alone" / "run.mcap"), read_log(tmp_path / "loaded" / "run.mcap")
+    for topic in lt.DETERMINISTIC_TOPICS:
+        assert la.messages(topic) == lb.messages(topic), topic

@@ -701,3 +701,20 @@ def test_the_chain_completion_is_the_least_excess_over_every_stage_sequence(seed
     assert stage[0] <= start_stage and (np.diff(stage) >= 0).all()
     np.testing.assert_allclose(exc[1:], np.maximum(e[stage[:-1], np.arange(1, h + 1)],
                                                    e[stage[1:], np.arange(1, h + 1)]))
+
+
+def test_a_solve_the_clock_stops_says_so_and_one_the_node_limit_stops_does_not():
+    from ctgplan.planner.milp.solve import wall_limited
+    from ctgplan.reports.analysis.summary import wall_limited_solves
+
+    goals = np.array([[500.0, 200.0, 100.0], [1000.0, -300.0, 120.0]])
+    f = build_multi_waypoint(MultiWaypoint(RENEGADE, start(100.0), goals, 60.0, 5.0, 5.0),
+                             Settings(horizon=15))
+    clock = solve_model(f.model, SolverOptions(time_limit_s=0.001, node_limit=10**9))
+    assert clock.status != SolveStatus.OPTIMAL and wall_limited(clock.message), clock
+    nodes = solve_model(f.model, SolverOptions(time_limit_s=60.0, node_limit=1))
+    assert nodes.wall_time_s < 0.95 * 60.0 and not wall_limited(nodes.message)
+    steps = [{"t_s": 0.0, "solves": [{"status": "feasible", "message": clock.message},
+                                     {"status": "feasible", "message": nodes.message}]},
+             {"t_s": 1.0, "solves": [{"status": "optimal", "message": ""}]}]
+    assert wall_limited_solves(steps) == 1
