@@ -31,6 +31,7 @@ from .test_mutated_missions import _check
 DATA = Path(__file__).resolve().parents[1] / "missions" / "data"
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
 EXAMPLES_N = int(os.environ.get("CTGPLAN_FUZZ_EXAMPLES", "40"))    # 1,000 once by hand
+KEEP = b"an earlier output, kept byte for byte when a command is refused\n"
 CELLS = st.one_of(st.sampled_from(["nan", "inf", "-inf", "1e999", "9" * 5000, "", " ", "x", "\x1b[31m",
                                    "1\n2", "0x10", "1,5", "-0", "\x00", "é"]),
                   st.floats(allow_nan=True, allow_infinity=True).map(repr),
@@ -72,11 +73,13 @@ def test_mutated_wpl_files_never_crash(text):
         root = Path(tmp)
         plan, out = root / "p.waypoints", root / "m.yaml"
         plan.write_text(text, encoding="utf-8")
+        out.write_bytes(KEEP)
         t0 = time.perf_counter()
-        r = CliRunner().invoke(app, ["import-plan", str(plan), "--out", str(out)])
+        r = CliRunner().invoke(app, ["import-plan", str(plan), "--out", str(out), "--overwrite"])
         _check(r, t0, 10.0)
         assert r.exit_code in (0, 2), r.output
-        _no_strays(root, {plan, out} if r.exit_code == 0 else {plan})
+        assert r.exit_code == 0 or out.read_bytes() == KEEP        # refused: kept byte for byte
+        _no_strays(root, {plan, out})
 
 
 def _sysid_rows() -> list[list[str]]:
@@ -96,11 +99,13 @@ def test_mutated_sysid_csvs_never_crash(text):
         root = Path(tmp)
         data, out = root / "d.csv", root / "v.yaml"
         data.write_text(text, encoding="utf-8", errors="surrogateescape")
+        out.write_bytes(KEEP)
         t0 = time.perf_counter()
-        r = CliRunner().invoke(app, ["sysid", "fit", str(data), "--out", str(out)])
+        r = CliRunner().invoke(app, ["sysid", "fit", str(data), "--out", str(out), "--overwrite"])
         _check(r, t0, 20.0)
         assert r.exit_code in (0, 2), r.output
-        _no_strays(root, {data, out} if r.exit_code == 0 else {data})
+        assert r.exit_code == 0 or out.read_bytes() == KEEP
+        _no_strays(root, {data, out})
 
 
 @pytest.fixture(scope="module")
@@ -147,7 +152,7 @@ def _rewrite(src: Path, dst: Path, index: int, how: str, value) -> None:
         w.finish()
 
 
-@settings(max_examples=max(EXAMPLES_N // 4, 5), deadline=None,
+@settings(max_examples=max(EXAMPLES_N // 4, 5) if EXAMPLES_N < 1000 else EXAMPLES_N, deadline=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(frac=st.floats(0.0, 1.0), how=st.sampled_from(["replace", "drop"]), value=BAD_MESSAGES,
        command=st.sampled_from(["report", "export", "sysid"]))
@@ -162,12 +167,18 @@ def test_logs_with_malformed_messages_never_crash(small_log, frac, how, value, c
         _rewrite(small_log, log, int(frac * (n - 1)), how, value)
         out = {"report": root / "rep", "export": root / "t.csv", "sysid": root / "v.yaml"}[command]
         args = {"report": ["report", str(log), "--out", str(out)],
-                "export": ["export", str(log), "--format", "csv", "--out", str(out)],
-                "sysid": ["sysid", "fit", str(log), "--out", str(out)]}[command]
+                "export": ["export", str(log), "--format", "csv", "--out", str(out), "--overwrite"],
+                "sysid": ["sysid", "fit", str(log), "--out", str(out), "--overwrite"]}[command]
+        kept = out / "index.html" if command == "report" else out
+        kept.parent.mkdir(exist_ok=True)
+        kept.write_bytes(KEEP)
+        if command == "report":
+            args.append("--overwrite")
         t0 = time.perf_counter()
         r = CliRunner().invoke(app, args)
         _check(r, t0, 60.0)
         assert r.exit_code in (0, 2), r.output
+        assert r.exit_code == 0 or kept.read_bytes() == KEEP
 
 
 def test_the_csv_mutations_parse_as_csv():
