@@ -111,3 +111,26 @@ def test_helsinki_threads_between_real_blocks_below_their_roofs(flown):
     over = h == 0.0
     assert (legs[pi[over], 2] > env.tops_ft[oi[over]] + 10.0).all()
     assert f.summary["min_clearance"]["buildings_ft"] > 5.0
+
+
+@pytest.mark.parametrize("mission", ALL)
+def test_example_keeps_the_building_clearance_in_3d_measured_from_the_log(flown, mission):
+    # every truth sample's 3-D distance to every building prism, computed here from the
+    # footprints and tops (not the monitor's figure), >= the clearance less the tolerance
+    from ctgplan.missions.citygen import prism_distance_ft
+    from ctgplan.terrain.world import World
+
+    f = flown(mission)
+    world = World.from_mission(load_mission(EXAMPLES / mission))
+    n = len(world.mission.buildings)
+    if not n:
+        pytest.skip(f"{mission} has no buildings")
+    prisms = list(zip(world.env.footprints[:n], world.env.tops_ft[:n]))
+    x = f.states()
+    phase = f.phases()
+    en_route = ~np.isin(np.char.partition(phase.astype(str), ":")[:, 0], ("takeoff", "landing"))
+    least = float(prism_distance_ft(prisms, x[en_route, :3]).min())
+    p = world.mission.params
+    assert least >= p.ctg.clearance_ft - p.simulation.clearance_tolerance_ft, (mission, least)
+    assert abs(least - f.summary["clearance"]["buildings"]["min_ft"]) < 0.5 or \
+        least > f.summary["clearance"]["buildings"]["min_ft"]
