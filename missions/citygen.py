@@ -20,6 +20,7 @@ import shapely
 STREET_FT = (15.0, 80.0)
 HEIGHT_FT = (15.0, 200.0)
 ALT_AGL_FT = (20.0, 150.0)
+MIN_PART_FT = 10.0           # the narrowest part of a split block
 
 
 @dataclass(frozen=True)
@@ -100,8 +101,11 @@ def _block(rng: np.random.Generator, lot: tuple[float, float, float, float], nam
         out = []
         for k in range(parts):
             a, b = bounds[k] + (gap / 2 if k else 0.0), bounds[k + 1] - (gap / 2 if k < parts - 1 else 0.0)
+            height = _height(rng, low_roof_share)
+            if b - a < MIN_PART_FT:          # two cuts that close: open ground there instead
+                continue
             sub = (a, e0, b, e1) if along_north else (n0, a, n1, b)
-            out.append(_building(f"{name}-{k + 1}", _rect(*sub), None, _height(rng, low_roof_share)))
+            out.append(_building(f"{name}-{k + 1}", _rect(*sub), None, height))
         return out
     ring = _rect(n0, e0, n1, e1)
     holes = None

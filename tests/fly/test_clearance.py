@@ -114,3 +114,14 @@ def test_a_random_city_is_flown_keeping_the_clearance_in_3d(tmp_path, seed):
     assert least >= 20.0 - tolerance, (seed, least)
     assert abs(least - s["clearance"]["buildings"]["min_ft"]) < 1e-6      # the monitor agrees
     assert x[:, 2].min() > 0.0
+
+
+def test_the_generator_gives_cities_that_load(tmp_path):
+    # generated cities load: two close cuts of a split block leave open ground there, never a
+    # building of two corners (small seed 287 has such cuts)
+    from ctgplan.missions.loader import parse_mission
+
+    for size, seeds in (("small", range(270, 300)), ("medium", range(10))):
+        for seed in seeds:
+            parse_mission(yaml.safe_dump(random_city(seed, size)), file=tmp_path / f"{size}-{seed}.yaml",
+                          base_dir=tmp_path)
