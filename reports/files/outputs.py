@@ -108,12 +108,9 @@ def check_output_file(out: Path, overwrite: bool) -> None:
     Call it with the folder locked (:func:`locked_file`) so the answer holds
     until the file is written.
     """
-    try:
-        st = os.lstat(out)
-    except FileNotFoundError:
+    st = _lstat(out)
+    if st is None:
         return
-    except OSError as exc:
-        raise OutputError(f"{out}: cannot check the output: {_why(exc)}") from None
     if stat.S_ISLNK(st.st_mode):
         raise OutputError(f"{out}: is a symbolic link; name the file itself or another --out")
     if not stat.S_ISREG(st.st_mode):
@@ -207,13 +204,20 @@ def write_bytes(path: Path, data: bytes | str) -> Path:
     return path
 
 
-def _replaceable(path: Path) -> None:
+def _lstat(path: Path) -> os.stat_result | None:
+    """The entry at ``path`` itself (a link not followed); None when there is none."""
     try:
-        st = os.lstat(path)
+        return os.lstat(path)
     except FileNotFoundError:
-        return
+        return None
     except OSError as exc:
-        raise OutputError(f"{path}: cannot check: {_why(exc)}") from None
+        raise OutputError(f"{path}: cannot check the output: {_why(exc)}") from None
+
+
+def _replaceable(path: Path) -> None:
+    st = _lstat(path)
+    if st is None:
+        return
     if not (stat.S_ISREG(st.st_mode) or stat.S_ISLNK(st.st_mode)):
         raise OutputError(f"{path}: is not a regular file ({_kind(st.st_mode)}); not replaced")
 
