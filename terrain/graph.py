@@ -107,7 +107,7 @@ def build_graph(dec: Decomposition, idx: NDArray, slow_fps: float, fast_fps: flo
     """
     m = len(idx)
     if m <= NUMPY_MAX_NODES:
-        from ._slots import fill_slots_numpy as fill_slots
+        from ._slots_numpy import fill_slots_numpy as fill_slots
     else:
         from ._slots import fill_slots
     n_goal = len(goal_tails)
