@@ -28,6 +28,9 @@ from .errors import MissionError, Problem
 MAX_BYTES = 1_000_000
 MAX_DEPTH = 32
 MAX_VALUES = 200_000
+# libyaml's parser where PyYAML was built with it (about 20x faster on a city of buildings;
+# the same nodes, with the same line marks), else PyYAML's own
+LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 _OPEN = (yaml.BlockMappingStartToken, yaml.BlockSequenceStartToken,
          yaml.FlowMappingStartToken, yaml.FlowSequenceStartToken)
@@ -41,7 +44,7 @@ def load_yaml(text: str, file: Path | str | None = None) -> tuple[Any, yaml.Node
         _fail(file, f"the file is {size:,} bytes; at most {MAX_BYTES:,} are read", None)
     try:
         _check_depth(text, file)
-        loader = yaml.SafeLoader(text)
+        loader = LOADER(text)
         try:
             node = loader.get_single_node()
             if node is not None:
@@ -53,6 +56,8 @@ def load_yaml(text: str, file: Path | str | None = None) -> tuple[Any, yaml.Node
     except yaml.MarkedYAMLError as exc:
         mark = exc.problem_mark or exc.context_mark
         what = " ".join(s for s in (exc.context, exc.problem) if s)
+        if "nesting depth" in what:          # libyaml's own limit, met before ours
+            _fail(file, f"nesting deeper than {MAX_DEPTH} levels", mark.line + 1 if mark else None)
         _fail(file, f"YAML syntax error: {what}", mark.line + 1 if mark else None)
     except yaml.YAMLError as exc:
         _fail(file, f"YAML error: {exc}", None)
@@ -65,7 +70,7 @@ def _fail(file: Path | str | None, message: str, line: int | None) -> None:
 
 def _check_depth(text: str, file: Path | str | None) -> None:
     depth = 0
-    for tok in yaml.scan(text, Loader=yaml.SafeLoader):
+    for tok in yaml.scan(text, Loader=LOADER):
         if isinstance(tok, _OPEN):
             depth += 1
             if depth > MAX_DEPTH:
