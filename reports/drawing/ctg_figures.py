@@ -16,6 +16,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 import shapely
+from matplotlib.collections import PathCollection
 from matplotlib.colors import ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
@@ -106,16 +107,23 @@ def _finish(fig: Figure, axes, used: int, im, title: str) -> Figure:
 
 
 def _draw_obstacles_plan(ax, ctg: CtgMap, z: float) -> None:
+    """The footprints at altitude ``z``: one collection per style (zones; buildings reaching
+    ``z``, filled; lower ones, dashed), so a city of thousands draws as three artists."""
     env = ctg.env
     label = len(env.footprints) <= MAX_LABELS
-    for fp, top, name in zip(env.footprints, env.tops_ft, env.names):
-        zone = not np.isfinite(top)
-        reaches = z <= top
-        ax.add_patch(footprint_patch(fp, fill=reaches and not zone, facecolor="#404040",
-                                     edgecolor="red" if zone else "black",
-                                     linestyle="-" if reaches else "--", linewidth=1.2, alpha=0.9))
-        if label:
-            ax.annotate(name, label_point(fp), color="white" if reaches and not zone else "black",
+    tops = np.asarray(env.tops_ft, float)
+    zone, reaches = ~np.isfinite(tops), z <= tops
+    styles = ((zone, {"facecolor": "none", "edgecolor": "red", "linestyle": "-"}),
+              (reaches & ~zone, {"facecolor": "#404040", "edgecolor": "black", "linestyle": "-"}),
+              (~reaches & ~zone, {"facecolor": "none", "edgecolor": "black", "linestyle": "--"}))
+    for sel, style in styles:
+        paths = [footprint_patch(env.footprints[k]).get_path() for k in np.flatnonzero(sel)]
+        if paths:
+            ax.add_collection(PathCollection(paths, linewidths=1.2, alpha=0.9,
+                                             transform=ax.transData, **style), autolim=False)
+    if label:
+        for fp, name, r, zn in zip(env.footprints, env.names, reaches, zone):
+            ax.annotate(name, label_point(fp), color="white" if r and not zn else "black",
                         fontsize=7, ha="center", va="center")
 
 
