@@ -10,6 +10,7 @@ model sizes), and a comparison of several runs.
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.collections import PathCollection
 from matplotlib.colors import LightSource
 from matplotlib.figure import Figure
 
@@ -58,6 +59,13 @@ def _terrain(ax, v: RunView, b) -> None:
     ax.clabel(cs, fontsize=6, fmt="%.0f")
 
 
+def _collection(ax, footprints: list, colour: str, alpha: float, width: float) -> None:
+    if footprints:
+        ax.add_collection(PathCollection([footprint_patch(fp).get_path() for fp in footprints],
+                                         facecolor=colour, edgecolor=colour, alpha=alpha,
+                                         linewidths=width, transform=ax.transData), autolim=False)
+
+
 def _obstacles(ax, v: RunView) -> None:
     m = v.mission
     if m is None:
@@ -65,16 +73,15 @@ def _obstacles(ax, v: RunView) -> None:
     popups = [(ev.at_s, ev.action) for ev in m.events
               if isinstance(ev.action, (AddBuilding, AddNoFlyZone))]
     label = len(m.buildings) + len(m.no_fly_zones) + len(popups) <= MAX_LABELS
-    for bld in m.buildings:
-        fp = building_footprint(bld)
-        ax.add_patch(footprint_patch(fp, color="#636363", alpha=0.8, lw=0.5))
-        if label:
-            ax.annotate(bld.name, label_point(fp), fontsize=7, ha="center")
-    for z in m.no_fly_zones:
-        fp = zone_footprint(z)
-        ax.add_patch(footprint_patch(fp, color="#d7191c", alpha=0.25))
-        if label:
-            ax.annotate(z.name, label_point(fp), fontsize=7, ha="center")
+    # one collection per kind: a city of thousands draws as two artists
+    buildings = [building_footprint(b) for b in m.buildings]
+    zones = [zone_footprint(z) for z in m.no_fly_zones]
+    _collection(ax, buildings, "#636363", 0.8, 0.5)
+    _collection(ax, zones, "#d7191c", 0.25, 1.0)
+    if label:
+        for name, fp in zip([b.name for b in m.buildings] + [z.name for z in m.no_fly_zones],
+                            buildings + zones):
+            ax.annotate(name, label_point(fp), fontsize=7, ha="center")
     if m.operating_area is not None:        # the geofence: everything outside is blocked
         ax.add_patch(footprint_patch(outline_geometry(m.operating_area), fill=False, ls=":",
                                      edgecolor="#7b3294", lw=1.5, label="operating area"))
