@@ -112,13 +112,9 @@ def _load(path: Path, where: str, out: Obstacles) -> Any:
     except InputError as exc:
         out.problems.append(Problem(where, str(exc).replace(f"{path}: ", f"{path.name}: ", 1)))
     except (json.JSONDecodeError, RecursionError, ValueError) as exc:
-        out.problems.append(Problem(where, f"{path.name} is not JSON: {_short(exc)}"))
+        out.problems.append(Problem(where, f"{path.name} is not JSON: {printable(str(exc), 200)}"))
     return None
 
-
-def _short(exc: Exception, limit: int = 200) -> str:
-    text = str(exc)
-    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def _features(data: Any) -> list[Any] | None:
