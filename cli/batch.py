@@ -52,7 +52,8 @@ def batch(
     is printed with its run and gate).
 
     Gate file keys: completion_required (default true), max_incursions,
-    max_fallbacks, solve_time_p95_s, solve_time_max_s, max_limit_ratio,
+    max_fallbacks, solve_time_p95_s, solve_time_max_s, max_step_latency_s (the
+    slowest whole planning step: maps, task, builds, solves), max_limit_ratio,
     max_time_ratio, min_clearance_ft (the least 3-D clearance flown: one number
     for buildings and no-fly zones, or {buildings: 18, terrain: 25}),
     mission_time_ratio: {baseline: OTHER/summary.json, max: 1.1}.

@@ -235,6 +235,9 @@ class GuidanceParams:
         of transition waypoints (types 3, 5, 6, 7), ft.
     next_map_distance_ft: the next waypoint's CTG map is computed when the
         vehicle is this close to the current goal (thesis: 300 ft).
+    map_lead_s: a vehicle predicted to reach its map's window edge within this
+        time gets a larger map, computed off the step's critical path and used
+        from this time on, s (0: only once it has left the window).
     contour_lookahead_ft: the contour local goal is at most this far ahead on
         the line to the waypoint (thesis: 600 ft).
     contour_margin_plus_ft, contour_margin_minus_ft: the contour band around
@@ -316,6 +319,7 @@ class GuidanceParams:
     transition_margin_h_ft: PosFt = 60.0
     transition_margin_z_ft: PosFt = 20.0
     next_map_distance_ft: Ft = 300.0
+    map_lead_s: Annotated[float, Field(ge=0, le=60.0)] = 3.0
     contour_lookahead_ft: PosFt = 600.0
     contour_margin_plus_ft: Ft = 25.0
     contour_margin_minus_ft: Ft = 15.0

@@ -68,6 +68,10 @@ class StepRecord:
     disturbance_fps2: NDArray | None = None   # (2,) the push the plan carried (north, east)
     damp_first: bool | None = None    # contour: the motion across the plane damped first
     wind_error_fps: float | None = None   # the wind margin kept off the airspeed, ft/s
+    wall_task_s: float = 0.0          # the rest: local goal, free region, hint, fallback
+    wall_maps_s: float = 0.0          # CTG maps the step waited for
+    wall_total_s: float = 0.0         # the whole step: task, maps, builds, solves, fallback
+    wall_ahead_s: float = 0.0         # CTG maps computed ahead in the step (not in the total)
 
 
 @dataclass(frozen=True)

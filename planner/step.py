@@ -22,7 +22,8 @@ else is a bug and is not hidden.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -61,6 +62,18 @@ class Models:
 
 
 @dataclass(frozen=True)
+class StepWall:
+    """Wall-clock seconds of one step: the CTG maps it waited for, the rest outside the
+    model builds and solves (local goal, free region, hint, fallback), the whole step (its
+    latency) and the maps computed ahead in it (off its critical path: not in the total)."""
+
+    task_s: float
+    maps_s: float
+    total_s: float
+    ahead_s: float = 0.0
+
+
+@dataclass(frozen=True)
 class StepResult:
     """What one step decided: the command flown from t + dt, and why."""
 
@@ -72,6 +85,7 @@ class StepResult:
     fallback: str | None          # None, or: plan | hover
     push_fps2: NDArray | None = None   # (2,) the disturbance the plan's model carried
     wind_error_fps: float | None = None  # the wind margin kept off the airspeed (with a push)
+    wall: StepWall | None = None  # the step's wall-clock time, by part
 
     def record(self, phase: str, waypoint: str | None) -> StepRecord:
         bound = getattr(self.task, "max_speed_fps", None)
@@ -80,7 +94,15 @@ class StepResult:
                           self.plan.states, tuple(_solve_record(p) for p in self.plan.plans),
                           np.asarray(self.command, float), self.fallback, self.plan.message,
                           self.push_fps2, getattr(self.task, "damp_first", None),
-                          self.wind_error_fps)
+                          self.wind_error_fps,
+                          *((w.task_s, w.maps_s, w.total_s, w.ahead_s) if (w := self.wall) else ()))
+
+
+def turn_radius_ft(x: NDArray, vehicle: VehicleModel) -> float:
+    """The radius of a turn at the horizontal speed of ``x`` and the vehicle's least
+    horizontal acceleration limit, ft."""
+    a = min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2)
+    return float(np.linalg.norm(x[VEL][:2]) ** 2 / a)
 
 
 def predict(vehicle: VehicleModel, x: NDArray, command: NDArray) -> NDArray:
@@ -139,11 +161,23 @@ class PlanningStep:
     def plan(self, world: World, phases: Phases, x: NDArray, command: NDArray,
              t: float, k: int) -> StepResult:
         """Step ``k`` at time ``t`` from the measured state ``x``, flying ``command``."""
+        t0, maps0 = time.perf_counter(), len(self.cache.notes)
+        result = self._plan(world, phases, x, command, t, k)
+        notes = self.cache.notes[maps0:]
+        ahead_s = sum(n.wall_time_s for n in notes if n.background)
+        maps_s = sum(n.wall_time_s for n in notes if not n.background)
+        total_s = time.perf_counter() - t0 - ahead_s
+        solved_s = sum(p.build_time_s + p.solve_time_s for p in result.plan.plans)
+        return replace(result, wall=StepWall(max(total_s - maps_s - solved_s, 0.0), maps_s,
+                                             total_s, ahead_s))
+
+    def _plan(self, world: World, phases: Phases, x: NDArray, command: NDArray,
+              t: float, k: int) -> StepResult:
         vehicle = self._vehicle()
         push = None if vehicle.drift is None else vehicle.push_h_fps2
         margin = None if vehicle.drift is None else vehicle.wind_error_fps
         xp = predict(vehicle, x, command)                                 # 1. predict
-        task = self._task(world, phases, xp, vehicle)                     # 2. task
+        task = self._task(world, phases, xp, vehicle, k)                  # 2. task
         hint = self._hint(world, task, k)                                 # 3. hint
         plan = self._solve(world, task, xp, t, hint, command, vehicle)    # 4. solve
         if plan.ok and plan.inputs is not None:
@@ -210,13 +244,13 @@ class PlanningStep:
                                              world.mission.params.ctg.clearance_ft)
         return self._routes[name]
 
-    def _task(self, world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel
+    def _task(self, world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel, k: int
               ) -> Task | NoTask:
         phases.hold_point(xp, world.mission.params.guidance.rest_speed_fps)
         self.cache.retire(phases.behind(world))          # finished legs' maps: memory back
-        for req in map_requests(world, phases, xp):
+        for req in map_requests(world, phases, xp):      # needed later: off the critical path
             if not self.cache.has(world, req.waypoint) and not self._mapless(world, req.waypoint):
-                self.cache.get(world, req.waypoint, req.from_ft, req.reason)
+                self.cache.get(world, req.waypoint, req.from_ft, req.reason, background=True)
         name = leg_map(world, phases)
         sight = self._sight(world)
         if self._mapless(world, name):
@@ -225,15 +259,19 @@ class PlanningStep:
                 if world.mission.params.guidance.planner == "visibility" else None
             task = build_task(world, phases, xp, vehicle, route, sight)
             return no_route(name, xp) if isinstance(task, OffWindow) else task
-        ctg = None if name is None else self.cache.get(world, name, xp[POS], "leg")
+        ctg = None if name is None else self.cache.current(world, name, xp[POS], k)
         task = build_task(world, phases, xp, vehicle, ctg, sight)
         if isinstance(task, OffWindow) and name is not None:
             # off the map's window (after a detour or an event): map again from here
-            self.cache.drop(world, name)
-            ctg = self.cache.get(world, name, xp[POS], "vehicle outside the window")
+            ctg = self.cache.remap(world, name, xp[POS], turn_radius_ft(xp, vehicle))
             task = build_task(world, phases, xp, vehicle, ctg, sight)
         if isinstance(task, OffWindow):
             return no_route(name or "?", xp)
+        lead_s = world.mission.params.guidance.map_lead_s
+        if name is not None and self.cache.nearing_edge(world, name, xp[POS], xp[VEL], lead_s):
+            # the window's edge ahead: a larger map, used once the lead time has passed
+            steps = max(int(np.ceil(lead_s / self.models.vehicle.dt_s - 1e-9)), 1)
+            self.cache.ahead(world, name, xp[POS], turn_radius_ft(xp, vehicle), k + steps)
         return task
 
     # -- 3. hint, 4. solve ---------------------------------------------------------------------

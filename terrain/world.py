@@ -6,7 +6,7 @@ the rest of ctgplan works on the resulting frozen objects.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,11 +48,12 @@ class World:
         return self.position_ft(prev)
 
     def ctg_map(self, name: str, environment: str | None = None,
-                from_ft: NDArray | None = None) -> CtgMap:
+                from_ft: NDArray | None = None, margin_ft: float | None = None) -> CtgMap:
         """The CTG map toward waypoint ``name`` over the window of its leg.
 
         The window spans the leg's start (or ``from_ft``: the vehicle's position
-        when a map is computed mid-leg) and the waypoint.
+        when a map is computed mid-leg) and the waypoint, with the profile's
+        horizontal margin (or ``margin_ft``).
 
         ``environment`` ('urban' or 'terrain') defaults to the waypoint type's;
         simple and contour waypoints fly without a map, so asking for theirs
@@ -70,5 +71,7 @@ class World:
             ground = float(self.terrain.height_ft(wp.north_ft, wp.east_ft))
             env = Environment(FlatTerrain(ground), self.env.buildings, self.env.zones)
         start = self.leg_start_ft(name) if from_ft is None else np.asarray(from_ft, float)
-        return build_ctg_map(env, start, self.position_ft(wp),
-                             self.mission.params.ctg, kind)
+        ctg = self.mission.params.ctg
+        if margin_ft is not None:
+            ctg = replace(ctg, **{kind: replace(ctg.profile(kind), margin_ft=float(margin_ft))})
+        return build_ctg_map(env, start, self.position_ft(wp), ctg, kind)

@@ -44,7 +44,22 @@ def wall_limited_solves(steps: list[Any]) -> int:
 def step_solve_times(topics: dict[str, list[Any]]) -> list[float]:
     """Wall-clock build + solve time of every planning step that solved something."""
     return [float(m["build_s"]) + float(m["solve_s"]) for m in topics.get(lt.TIMING, [])
-            if m.get("source") == "step"]
+            if m.get("source") == "step" and m.get("solves")]
+
+
+def step_latencies(topics: dict[str, list[Any]]) -> list[float]:
+    """Wall-clock time of every planning step, whole (maps, task, builds, solves)."""
+    return [float(m["total_s"]) for m in topics.get(lt.TIMING, [])
+            if m.get("source") == "step" and isinstance(m.get("total_s"), (int, float))]
+
+
+def step_period_s(params: dict[str, Any] | None) -> float:
+    """The planning period (``milp.step_s``) of a log's parameters; 1 s when unreadable."""
+    try:
+        v = float((params or {})["milp"]["step_s"])
+    except (KeyError, TypeError, ValueError):
+        return 1.0
+    return v if np.isfinite(v) and v > 0 else 1.0
 
 
 def clearances(topics: dict[str, list[Any]]) -> dict[str, float | None]:
@@ -199,7 +214,8 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
                 for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] in
                 ("arrival", "touchdown")]
     incs = [m["incursion"] for m in topics.get(lt.INCURSION, [])]
-    times = step_solve_times(topics)
+    times, latency = step_solve_times(topics), step_latencies(topics)
+    period_s = step_period_s(params)
     if wall_time_s is None:
         runs = [m for m in topics.get(lt.TIMING, []) if m.get("source") == "run"]
         wall_time_s = float(runs[-1]["run_s"]) if runs else None
@@ -245,6 +261,9 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "incursions": len(incs),
         "incursion_list": incs[:100],
         "solve_time_s": _stats(times),
+        "step_latency_s": _stats(latency),
+        "step_period_s": period_s,
+        "steps_over_period": sum(1 for v in latency if v > period_s),
         "model_size": model_sizes(steps),
         "wall_time_s": wall_time_s,
         "real_time_factor": (mission_time / wall_time_s) if wall_time_s else None,

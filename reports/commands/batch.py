@@ -229,7 +229,7 @@ def run_and_gate(specs: list[RunSpec], out: Path, fly: FlyRun, gates: dict[str, 
 # -- gates ------------------------------------------------------------------------------------
 GATE_KEYS = ("completion_required", "max_incursions", "max_fallbacks", "solve_time_p95_s",
              "solve_time_max_s", "mission_time_ratio", "max_limit_ratio", "max_time_ratio",
-             "min_clearance_ft")
+             "min_clearance_ft", "max_step_latency_s")
 CLEARANCE_CLASSES = ("buildings", "no_fly_zones", "terrain")
 
 
@@ -290,6 +290,10 @@ def check_gates(rows: list[dict], gates: dict[str, Any], base: Path | None) -> l
         for gate, key in (("solve_time_p95_s", "p95"), ("solve_time_max_s", "max")):
             if gate in gates and st.get(key) is not None and st[key] > gates[gate]:
                 fail(gate, st[key], gates[gate])
+        latency = (s.get("step_latency_s") or {}).get("max")
+        if "max_step_latency_s" in gates and latency is not None \
+                and latency > gates["max_step_latency_s"]:
+            fail("max_step_latency_s", latency, gates["max_step_latency_s"])
         # flown / limit of speeds and accelerations; flown / lower bound of the leg times
         for gate in ("max_limit_ratio", "max_time_ratio"):
             if gate in gates and s.get(gate) is not None and s[gate] > gates[gate]:

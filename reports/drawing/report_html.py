@@ -67,14 +67,20 @@ def _fmt(v, unit: str = "") -> str:
     return f"{v}{unit}"
 
 
-def _maps_flown(v: RunView) -> list[tuple[float, str, str, list[float] | None]]:
-    """(t, waypoint, reason, from_ft) of every CTG map the flight computed; a log without
-    map records gives the mission's mapped waypoints before any event."""
-    maps = [(float(m["t_s"]), m["note"]["waypoint"], m["note"]["reason"], m["note"].get("from_ft"))
-            for m in v.data.messages(lt.MAP)]
+def _maps_flown(v: RunView) -> list[tuple[float, str, str, list[float] | None, float | None]]:
+    """(t, waypoint, reason, from_ft, margin_ft) of every CTG map the flight computed; a log
+    without map records gives the mission's mapped waypoints before any event."""
+    maps = [(float(m["t_s"]), m["note"]["waypoint"], m["note"]["reason"], m["note"].get("from_ft"),
+             _margin(m["note"].get("margin_ft"))) for m in v.data.messages(lt.MAP)]
     if maps or v.world is None:
         return maps
-    return [(0.0, w.name, "mission", None) for w in v.world.mission.waypoints if w.type.uses_ctg]
+    return [(0.0, w.name, "mission", None, None) for w in v.world.mission.waypoints if w.type.uses_ctg]
+
+
+def _margin(value: object) -> float | None:
+    """A logged window margin, if it is one (a log is untrusted input)."""
+    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value <= 1e6
+    return float(value) if ok else None
 
 
 def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path | None, str]]:
@@ -84,11 +90,11 @@ def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path | None, 
     if v.world is None:
         return out
     taken: set[str] = set()           # waypoint names as safe, unique file-name parts
-    for t, name, reason, from_ft in _maps_flown(v):
+    for t, name, reason, from_ft, margin_ft in _maps_flown(v):
         world = world_at(v.world, t)
         start = np.asarray(from_ft, float) if from_ft is not None else None
         try:
-            ctg = world.ctg_map(name, from_ft=start)
+            ctg = world.ctg_map(name, from_ft=start, margin_ft=margin_ft)
             origin = start if start is not None else world.leg_start_ft(name)
         except CtgplanError as exc:
             out.append((None, f"CTG map toward {name} at t = {t:g} s: {exc}"))
@@ -116,6 +122,14 @@ def _banner(v: RunView) -> str:
             f't = {last:.1f} s; the run did not finish writing it ({_e(tail)}).</div>')
 
 
+def _latency_text(s: dict) -> str:
+    lat = s.get("step_latency_s") or {}
+    if lat.get("max") is None:
+        return "-"
+    return (" / ".join(_fmt(lat.get(k), " s") for k in ("median", "p95", "max"))
+            + f"; {s.get('steps_over_period', 0)}")
+
+
 def _summary_table(v: RunView) -> str:
     s, c = v.summary, v.summary["min_clearance"]
     st = s["solve_time_s"]
@@ -125,6 +139,7 @@ def _summary_table(v: RunView) -> str:
             ("planning steps / solves", f"{s['planning_steps']} / {s['solves']}"),
             ("solve status", ", ".join(f"{k} {n}" for k, n in s["solve_status"].items()) or "-"),
             ("solve time median / p95 / max", " / ".join(_fmt(st[k], " s") for k in ("median", "p95", "max"))),
+            ("step latency median / p95 / max; steps over the period", _latency_text(s)),
             ("fallbacks", s["fallbacks"]), ("incursions", s["incursions"]),
             ("min clearance buildings / zones / terrain",
              " / ".join(_fmt(c[k], " ft") for k in ("buildings_ft", "no_fly_zones_ft", "terrain_ft"))),

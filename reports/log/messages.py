@@ -133,16 +133,16 @@ def step_message(r: StepRecord, truth: np.ndarray | None = None, agl_ft: float |
     return _compact(out)
 
 
-def step_timing(r: StepRecord) -> dict[str, Any] | None:
-    """The wall-clock side of a step: per solve and per formulation (None: nothing solved)."""
-    if not r.solves:
-        return None
+def step_timing(r: StepRecord) -> dict[str, Any]:
+    """The wall-clock side of a step: its total and parts, per solve and per formulation."""
     per: dict[str, dict[str, float]] = {}
     for s in r.solves:
         f = per.setdefault(s.formulation, {"build_s": 0.0, "solve_s": 0.0})
         f["build_s"] += s.wall_build_s
         f["solve_s"] += s.wall_solve_s
     return {"t_s": float(r.t_s), "source": "step",
+            "total_s": float(r.wall_total_s), "maps_s": float(r.wall_maps_s),
+            "task_s": float(r.wall_task_s), "ahead_s": float(r.wall_ahead_s),
             "build_s": float(sum(s.wall_build_s for s in r.solves)),
             "solve_s": float(sum(s.wall_solve_s for s in r.solves)),
             "solves": [{"formulation": s.formulation, "build_s": s.wall_build_s,
@@ -173,7 +173,9 @@ def record_message(r: Record) -> tuple[str, dict[str, Any], dict[str, Any] | Non
         n = r.note
         return (lt.MAP, {"t_s": r.t_s, "note": _compact({
             "waypoint": n.waypoint, "reason": n.reason, "n_nodes": n.n_nodes, "n_arcs": n.n_arcs,
-            "from_ft": None if n.from_ft is None else list(n.from_ft)})},
+            "from_ft": None if n.from_ft is None else list(n.from_ft),
+            "margin_ft": None if n.margin_ft is None else float(n.margin_ft),
+            "ahead": n.background or None})},
                 {"t_s": r.t_s, "source": "map", "map_s": n.wall_time_s, "waypoint": n.waypoint})
     if isinstance(r, IncursionRecord):
         i = r.incursion

@@ -145,6 +145,12 @@ def _timing() -> S:
     return obj("wall-clock measurements (the one topic that differs between runs)", {
         "t_s": num("simulated time, s"),
         "source": text("what was timed", ("step", "map", "run")),
+        "total_s": num("the whole planning step (its latency), wall s"),
+        "maps_s": num("CTG maps computed in the step, wall s"),
+        "task_s": num("the step outside maps, builds and solves (local goal, free region, "
+                      "hint, fallback), wall s"),
+        "ahead_s": num("CTG maps computed ahead in the step, off its critical path (not in "
+                       "total_s), wall s"),
         "build_s": num("model builds of the step, wall s"), "solve_s": num("solves of the step, wall s"),
         "solves": {"type": "array", "description": "per solve, in the step's order",
                    "items": obj("one solve's wall time", {"formulation": text("formulation"),
@@ -170,7 +176,11 @@ def _simple() -> dict[str, S]:
     note = obj("a CTG map computed", {"waypoint": text("its waypoint"), "reason": text("why"),
                                       "n_nodes": integer("graph nodes"), "n_arcs": integer("graph arcs"),
                                       "from_ft": array("the point its window was computed from (north, "
-                                                       "east, alt MSL), ft; absent: the leg's start", n=3)},
+                                                       "east, alt MSL), ft; absent: the leg's start", n=3),
+                                      "margin_ft": num("its window's horizontal margin, ft; absent: "
+                                                       "the profile's"),
+                                      "ahead": flag("computed ahead of need, off the step's "
+                                                    "critical path")},
                required=("waypoint", "reason", "n_nodes", "n_arcs"))
     incursion = obj("a safety-monitor incursion", {
         "at_s": num("simulated time, s"), "kind": text("building, no_fly_zone or terrain"),

@@ -76,11 +76,15 @@ def test_a_failing_gate_exits_6_and_names_the_run_in_junit(local, tmp_path):
     out = tmp_path / "gated"
     shutil.copytree(local[0], out)            # its finished u_trap-s0 is taken up, not flown
     gates = tmp_path / "gates.yaml"
-    gates.write_text("max_incursions: 0\nsolve_time_max_s: 0.000001\n")
+    gates.write_text("max_incursions: 0\nsolve_time_max_s: 0.000001\nmax_step_latency_s: 0.000001\n"
+                     "max_fallbacks: 1000\n")
     r = runner.invoke(app, ["batch", SHORT[0], "--seeds", "1", "--out", str(out), "--gate",
                             str(gates), "--no-report"])
     assert r.exit_code == 6
     assert "u_trap-s0: gate solve_time_max_s failed" in r.stderr
+    assert "u_trap-s0: gate max_step_latency_s failed" in r.stderr
+    failed = {f["gate"] for f in json.loads((out / "summary.json").read_text())["failures"]}
+    assert failed == {"solve_time_max_s", "max_step_latency_s"}
     case = ET.parse(out / "junit.xml").getroot().find("testcase")
     assert case.get("name") == "u_trap-s0"
     assert case.find("failure").get("message").startswith("u_trap-s0: gate solve_time_max_s failed")

@@ -122,6 +122,15 @@ def test_every_message_of_every_example_log_validates(flown, mission):
     timing = [m for m in f.log.messages(lt.TIMING) if m["source"] == "step"]
     assert all(m["solve_s"] == pytest.approx(sum(v["solve_s"] for v in m["formulations"].values()))
                for m in timing)
+    # every step's latency is timed, and its parts add up to it
+    assert [m["t_s"] for m in timing] == [s["t_s"] for s in f.log.messages(lt.STEP)]
+    for m in timing:
+        parts = m["maps_s"] + m["task_s"] + m["build_s"] + m["solve_s"]
+        assert m["total_s"] == pytest.approx(parts, abs=1e-9) or \
+            (m["task_s"] == 0 and m["total_s"] <= parts), m
+    lat = f.summary["step_latency_s"]
+    assert lat["max"] == pytest.approx(max(m["total_s"] for m in timing))
+    assert f.summary["steps_over_period"] == sum(m["total_s"] > 1.0 for m in timing)
 
 
 def test_fallbacks_events_and_incursions_validate_too(tmp_path):

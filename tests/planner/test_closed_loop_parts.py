@@ -19,7 +19,7 @@ from ctgplan.missions.model import (
     Waypoint,
 )
 from ctgplan.missions.params import Params, apply_overrides
-from ctgplan.planner.ctg_cache import CtgCache
+from ctgplan.planner.ctg_cache import CtgCache, window_box
 from ctgplan.planner.events import apply_event
 from ctgplan.planner.local_goal import (
     approach_speed_fps,
@@ -442,3 +442,42 @@ def test_the_turn_that_took_jacksboro_into_the_ground_is_seen_by_the_drift_check
     along = xp.copy()
     along[3:5] = (xp[3:5] @ d) * d
     assert drift_rise_ft(world, along, d, w, ground, calm) < 1.0
+
+
+def test_a_map_whose_edge_is_ahead_is_replaced_by_a_wider_one_a_fixed_step_later():
+    """The window's edge within the lead time: a larger map (margin: the profile's plus the
+    turn radius) is computed ahead, flagged off the critical path, and taken from its step
+    on, not before; a vehicle that leaves the window meanwhile takes it at once."""
+    world = World.from_mission(load_mission(EXAMPLES / "u_trap.yaml"))
+    cache = CtgCache()
+    old = cache.get(world, "GOAL", None, "leg")
+    n0, e0, n1, e1 = window_box(old).bounds
+    centre = np.array([(n0 + n1) / 2, (e0 + e1) / 2, 60.0])
+    near_east = np.array([(n0 + n1) / 2, e1 - 50.0, 60.0])
+    assert not cache.nearing_edge(world, "GOAL", centre, np.array([10.0, 0, 0]), 3.0)
+    assert not cache.nearing_edge(world, "GOAL", near_east, np.array([0, -40.0, 0]), 3.0)
+    assert not cache.nearing_edge(world, "GOAL", near_east, np.array([0, 40.0, 0]), 0.0)
+    assert cache.nearing_edge(world, "GOAL", near_east, np.array([0, 40.0, 0]), 3.0)
+    turn_ft = 250.0
+    cache.take_notes()
+    cache.ahead(world, "GOAL", near_east, turn_ft, ready_step=7)
+    [note] = cache.take_notes()
+    base = world.mission.params.ctg.urban.margin_ft
+    assert note.background and note.reason == "window edge ahead"
+    assert note.margin_ft == max(2 * base, base + turn_ft)
+    # one computed ahead at a time; the current map until its step, then the new one
+    assert not cache.nearing_edge(world, "GOAL", near_east, np.array([0, 40.0, 0]), 3.0)
+    assert cache.current(world, "GOAL", near_east, 6) is old
+    new = cache.current(world, "GOAL", near_east, 7)
+    new_east = window_box(new).bounds[3]
+    assert new_east >= near_east[1] + note.margin_ft - new.decomposition.window.fine_ft * 2
+    assert new_east > e1
+    assert cache.take_notes() == []                      # nothing computed again
+    # left before its step: the map computed ahead is taken at once, not computed again
+    cache2 = CtgCache()
+    cache2.get(world, "GOAL", None, "leg")
+    cache2.ahead(world, "GOAL", near_east, turn_ft, ready_step=50)
+    cache2.take_notes()
+    outside = near_east + np.array([0, 80.0, 0])
+    taken = cache2.remap(world, "GOAL", outside, turn_ft)
+    assert cache2.take_notes() == [] and cache2.current(world, "GOAL", outside, 1) is taken
