@@ -21,7 +21,7 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(BIN)/ctgplan fly $(DEMO_MISSION) --out $(OUT)/demo --overwrite
-	$(BIN)/ctgplan ctg-map $(DEMO_MISSION) --out $(OUT)/demo/ctg
+	$(BIN)/ctgplan ctg-map $(DEMO_MISSION) --out $(OUT)/demo/ctg --overwrite
 	$(BIN)/ctgplan report $(OUT)/demo --out $(OUT)/demo/report --overwrite
 
 # The report test opens a report in headless Chromium (Debian's package): install it

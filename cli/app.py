@@ -9,7 +9,19 @@ from __future__ import annotations
 
 import typer
 
-from . import batch, ctg_map, export, fly, import_osm, import_plan, layout, report, sysid, validate
+from . import (
+    batch,
+    ctg_map,
+    export,
+    fly,
+    import_osm,
+    import_plan,
+    layout,
+    report,
+    schema,
+    sysid,
+    validate,
+)
 from .context import RunContext, configure_logging
 
 app = typer.Typer(
@@ -20,7 +32,8 @@ app = typer.Typer(
          "  ctgplan fly missions/examples/city_block.yaml --out out/city\n\n"
          "  ctgplan ctg-map missions/examples/city_block.yaml --out out/ctg",
     no_args_is_help=True,
-    add_completion=False,
+    add_completion=True,
+    rich_markup_mode=None,
     pretty_exceptions_enable=False,
     context_settings={"help_option_names": ["-h", "--help"]},
 )
@@ -65,6 +78,7 @@ app.command("import-plan")(import_plan.import_plan)
 app.command("import-osm")(import_osm.import_osm)
 app.command("export")(export.export)
 app.command("layout")(layout.layout)
+app.command("schema")(schema.schema)
 app.add_typer(sysid.app, name="sysid")
 
 

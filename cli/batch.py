@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from enum import Enum
 from pathlib import Path
 from typing import TYPE_CHECKING, Optional
 
@@ -13,6 +14,14 @@ from .exit_codes import ExitCode, for_error, for_flight
 
 if TYPE_CHECKING:
     from ..reports.commands.fly import FlyOptions
+
+
+class ReportKind(str, Enum):
+    """What ``batch`` writes to OUT/report."""
+
+    summary = "summary"
+    full = "full"
+    none = "none"
 
 
 def fly_run(mission: str, folder: str, options: FlyOptions) -> tuple[int, str]:
@@ -42,12 +51,17 @@ def batch(
     timeout_s: float = typer.Option(1800.0, "--timeout-s", help="Per-run wall-clock timeout."),
     scheduler: Optional[str] = typer.Option(None, "--scheduler",
                                             help="Dask scheduler address, or 'local' for a LocalCluster."),
-    report: bool = typer.Option(True, "--report/--no-report", help="Write OUT/report (all runs)."),
+    report: ReportKind = typer.Option(
+        ReportKind.summary, "--report",
+        help="OUT/report: summary (one page comparing the runs, each linked to its folder), "
+             "full (every run's page too: slow for many runs) or none."),
+    no_report: bool = typer.Option(False, "--no-report", help="Write no report (--report none)."),
 ) -> None:
     """Fly every mission for seeds 0..K-1 (and each parameter set), in parallel.
 
     Writes OUT/<run>/run.mcap + summary.json, OUT/summary.json, OUT/summary.csv,
-    OUT/junit.xml and OUT/report/index.html. Rerunning with the same OUT skips
+    OUT/junit.xml and OUT/report/index.html (the runs compared; --report full
+    adds each run's page). Rerunning with the same OUT skips
     finished runs. Exit 0 when every gate holds, 6 when one fails (each failure
     is printed with its run and gate).
 
@@ -86,7 +100,8 @@ def batch(
                            f"about {left_s:.0f} s left", err=True)
 
         rows, fails = run_and_gate(specs, out, fly_run, gates, gate.parent if gate else None, jobs,
-                                   timeout_s, scheduler, progress, report)
+                                   timeout_s, scheduler, progress,
+                                   "none" if no_report else report.value)
         for f in fails:
             typer.echo(gate_message(f), err=True)
         completed = sum(r["summary"].get("outcome") == "completed" for r in rows)

@@ -31,6 +31,7 @@ def ctg_map(
                           "(default: 6 slices)."),
     environment: Optional[EnvironmentChoice] = typer.Option(
         None, "--environment", "-e", help="Decomposition profile (default: the waypoint type's)."),
+    overwrite: bool = typer.Option(False, "--overwrite", help="Replace a map already in --out."),
 ) -> None:
     """Compute a waypoint's cost-to-go map and render its layers.
 
@@ -42,6 +43,8 @@ def ctg_map(
         ctgplan ctg-map missions/examples/city_block.yaml
 
         ctgplan ctg-map missions/examples/jacksboro.yaml -w W2 --z 1400 --z 1500 -o out/w2
+
+    A folder that holds a map is replaced only with --overwrite.
     """
     from ..missions.loader import load_mission  # heavy: not for --help
     from ..reports.commands.ctg_map import default_out, default_waypoint, make_ctg_products
@@ -53,7 +56,8 @@ def ctg_map(
         name = waypoint or default_waypoint(mission)
         folder = out or default_out(mission, name)
         products = make_ctg_products(mission, folder, name,
-                                     environment.value if environment else None, z_ft, north_ft)
+                                     environment.value if environment else None, z_ft, north_ft,
+                                     overwrite)
         run.echo(f"{mission.name}: CTG map toward {products.waypoint}: {products.n_nodes} nodes, "
                  f"{products.n_arcs} arcs, {time.perf_counter() - t0:.1f} s")
         for path in (products.npz, products.tif, products.horizontal_png, products.vertical_png):

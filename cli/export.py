@@ -2,21 +2,43 @@
 
 from __future__ import annotations
 
+import sys
+from enum import Enum
 from pathlib import Path
 
 import typer
 
 from .context import guarded, run_context
 
+STDOUT = Path("-")
+
+
+class Format(str, Enum):
+    """What ``export`` writes (``reports.files.exports.FORMATS``)."""
+
+    plan = "plan"
+    geojson = "geojson"
+    kml = "kml"
+    csv = "csv"
+
+
+class AltFrame(str, Enum):
+    """The plan's altitude frame (``reports.files.exports.ALT_FRAMES``)."""
+
+    msl = "msl"
+    relative = "relative"
+    terrain = "terrain"
+
 
 def export(
     ctx: typer.Context,
     run_dir: Path = typer.Argument(..., metavar="RUN", help="A run folder (holding run.mcap) or a .mcap log."),
-    fmt: str = typer.Option(..., "--format", "-f", help="plan, geojson, kml or csv."),
-    out: Path = typer.Option(..., "--out", "-o", metavar="FILE", help="The file to write."),
+    fmt: Format = typer.Option(..., "--format", "-f", help="What to write."),
+    out: Path = typer.Option(..., "--out", "-o", metavar="FILE",
+                             help="The file to write; - for standard output."),
     tolerance_ft: float = typer.Option(10.0, "--tolerance-ft", min=0.1, max=10_000.0,
                                        help="plan: the route keeps every turn larger than this."),
-    alt_frame: str = typer.Option("relative", "--alt-frame",
+    alt_frame: AltFrame = typer.Option(AltFrame.relative, "--alt-frame",
                                   help="plan: altitudes msl (frame 0), relative to home (3) or "
                                        "above terrain (10)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing FILE."),
@@ -36,10 +58,16 @@ def export(
         ctgplan export runs/city_block --format plan --out city_block.plan
 
         ctgplan export runs/jacksboro/run.mcap -f kml -o jacksboro.kml
+
+        ctgplan export runs/city_block -f csv -o - | head
     """
-    from ..reports.commands.export import export_run  # heavy: not for --help
+    from ..reports.commands.export import export_run, export_string  # heavy: not for --help
 
     run = run_context(ctx)
     with guarded(run):
-        got = export_run(run_dir, fmt, out, tolerance_ft, alt_frame, overwrite)
-    run.echo(f"wrote {got.path} ({fmt}, {got.bytes:,} bytes, {got.samples} truth samples)")
+        if out == STDOUT:
+            sys.stdout.write(export_string(run_dir, fmt.value, tolerance_ft, alt_frame.value))
+            sys.stdout.flush()
+            return
+        got = export_run(run_dir, fmt.value, out, tolerance_ft, alt_frame.value, overwrite)
+    run.echo(f"wrote {got.path} ({fmt.value}, {got.bytes:,} bytes, {got.samples} truth samples)")

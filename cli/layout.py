@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import typer
@@ -12,7 +13,7 @@ from .context import guarded, run_context
 def layout(
     ctx: typer.Context,
     out: Path = typer.Option(Path("ctgplan-layout.json"), "--out", "-o", metavar="FILE",
-                             help="The layout file to write."),
+                             help="The layout file to write; - for standard output."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace an existing FILE."),
 ) -> None:
     """Write a Foxglove layout for ctgplan logs.
@@ -29,10 +30,15 @@ def layout(
         ctgplan layout --out ctgplan-layout.json
 
         ctgplan layout -o ~/layouts/ctgplan.json --overwrite
+
+        ctgplan layout -o - | jq '.configById | keys'
     """
-    from ..reports.commands.layout import write_layout
+    from ..reports.commands.layout import layout_text, write_layout
 
     run = run_context(ctx)
     with guarded(run):
+        if out == Path("-"):
+            sys.stdout.write(layout_text())
+            return
         path = write_layout(out, overwrite)
     run.echo(f"wrote {path} (Foxglove layout: Layouts > Import from file)")

@@ -101,6 +101,8 @@ class VehicleParams:
 
     tau_h_s, tau_z_s: first-order lags of the horizontal and vertical
         acceleration commands, s (the cruise mode may have its own).
+    tau_h_cruise_s, tau_z_cruise_s: the cruise mode's own lags, s (unset: the
+        hover mode's).
     vlim_fps: horizontal speed separating hover (below) from cruise, ft/s.
     max_speed_h_fps: maximum horizontal speed, ft/s.
     min_speed_z_fps, max_speed_z_fps: vertical speed range (up positive), ft/s.
@@ -144,6 +146,7 @@ class MilpParams:
     """The receding-horizon MILP (thesis §2.4.2).
 
     horizon_steps: H, planning steps of ``step_s`` seconds.
+    step_s: the planning period and the plans' time step dt, s (thesis: 1 s).
     polygon_sides: C, sides of the polygons standing for norms.
     big_m: K of the thesis (used as written; the fast build derives its own).
     solver: scip (default), highs, cbc or cp-sat.
@@ -183,7 +186,13 @@ class MilpParams:
 
 @dataclass(frozen=True, config=_CONFIG)
 class TakeoffParams:
-    """Take-off (thesis §4.3.1): climb rate and target height AGL of each mode."""
+    """Take-off (thesis §4.3.1): climb rate and target height AGL of each mode.
+
+    normal_climb_fps, normal_height_ft: the normal take-off's climb rate, ft/s, and
+        the height AGL it climbs to before the first leg, ft.
+    fast_climb_fps, fast_height_ft: the same for the fast take-off (the first leg's
+        CTG map computed while it climbs).
+    """
 
     normal_climb_fps: Fps = 2.0
     normal_height_ft: PosFt = 100.0
@@ -201,6 +210,8 @@ class LandingParams:
         final_height_ft the vehicle must stay within the radius, or climb back.
     climb_back_fps, climb_back_height_ft: the climb back and its height AGL.
     final_height_ft, final_descent_fps: the last, slow part of the descent.
+    fast_approach_height_ft, fast_descent_fps, fast_climb_back_fps: the fast
+        landing's approach height, descent rate and climb back.
     """
 
     approach_height_ft: PosFt = 200.0
@@ -273,6 +284,8 @@ class GuidanceParams:
         ``sight`` while the one-step prediction error (the larger of ft and ft/s,
         a peak decaying by 0.8 per step) stays at most ``sight_max_error``, the
         free disc otherwise (wind, a lag mismatch).
+    sight_max_error: the prediction error (ft and ft/s) up to which ``auto`` picks
+        ``sight``.
     sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach) and
         of a contour leg's approach to a hover waypoint (type 4), after the
         command lag, ft/s^2.
@@ -352,7 +365,8 @@ class SimulationParams:
     wind_speed_fps, wind_from_deg: steady wind, ft/s, blowing from this bearing
         (degrees clockwise from north).
     gust_fps: standard deviation of the gusts (first-order Gauss-Markov per
-        horizontal axis), ft/s; gust_tau_s their correlation time, s.
+        horizontal axis), ft/s.
+    gust_tau_s: the gusts' correlation time, s.
     drag_per_s: the wind pushes the vehicle with drag_per_s * wind ft/s^2.
     truth_tau_h_s, truth_tau_z_s: the truth's command lags when they differ
         from the planner's (model mismatch); None = the planner's values.
@@ -360,14 +374,18 @@ class SimulationParams:
         limits (horizontal and vertical acceleration, vertical speed), so the
         simulation never flies what the helicopter cannot; false gives the
         unlimited lagged model of earlier versions (a drill, not a flight).
-    max_accel_h_fps2, min_accel_z_fps2, max_accel_z_fps2, min_speed_z_fps,
-        max_speed_z_fps: the envelope's limits; None = the vehicle's
-        (``planner.vehicle``; horizontally the hover or cruise value by mode).
+    max_accel_h_fps2, min_accel_z_fps2, max_accel_z_fps2, min_speed_z_fps, max_speed_z_fps: the
+        envelope's limits; None = the vehicle's (``planner.vehicle``; horizontally
+        the hover or cruise value by mode).
     max_sim_s: simulated-time limit of a mission, s (then: timed out).
     trapped_after_s: a leg that gets no nearer its waypoint (3-D, by at least
         ``trapped_min_gain_ft``) for this long, while farther than
         ``trapped_min_distance_ft`` from it, ends the run as ``trapped`` (a
         planner stuck in a pocket, not left to the time limit); 0 = never.
+    trapped_min_gain_ft: the least 3-D gain toward the waypoint that counts as
+        getting nearer, ft.
+    trapped_min_distance_ft: nearer than this to its waypoint a leg is never
+        trapped, ft.
     fail_solves_at_s: fault injection for drills and tests: the solves of
         these planning times report a solver failure.
     clearance_tolerance_ft: a flight whose truth comes closer than the

@@ -43,13 +43,11 @@ def load_yaml(text: str, file: Path | str | None = None) -> tuple[Any, yaml.Node
     if size > MAX_BYTES:
         _fail(file, f"the file is {size:,} bytes; at most {MAX_BYTES:,} are read", None)
     try:
-        _check_depth(text, file)
         loader = LOADER(text)
         try:
             node = loader.get_single_node()
-            if node is not None:
+            if node is not None and _check_tree(node, file):
                 _check_expansion(node, file)
-                _check_duplicate_keys(node, file)
             data = loader.construct_document(node) if node is not None else None
         finally:
             loader.dispose()
@@ -61,22 +59,13 @@ def load_yaml(text: str, file: Path | str | None = None) -> tuple[Any, yaml.Node
         _fail(file, f"YAML syntax error: {what}", mark.line + 1 if mark else None)
     except yaml.YAMLError as exc:
         _fail(file, f"YAML error: {exc}", None)
+    except RecursionError:                   # PyYAML's own composer, without libyaml
+        _fail(file, f"nesting deeper than {MAX_DEPTH} levels", None)
     return data, node
 
 
 def _fail(file: Path | str | None, message: str, line: int | None) -> None:
     raise MissionError(file, [Problem("", message, line)]) from None
-
-
-def _check_depth(text: str, file: Path | str | None) -> None:
-    depth = 0
-    for tok in yaml.scan(text, Loader=LOADER):
-        if isinstance(tok, _OPEN):
-            depth += 1
-            if depth > MAX_DEPTH:
-                _fail(file, f"nesting deeper than {MAX_DEPTH} levels", tok.start_mark.line + 1)
-        elif isinstance(tok, _CLOSE):
-            depth -= 1
 
 
 def _children(node: yaml.Node) -> list[yaml.Node]:
@@ -114,23 +103,39 @@ def _check_expansion(root: yaml.Node, file: Path | str | None) -> None:
                 stack.append((child, False))
 
 
-def _check_duplicate_keys(root: yaml.Node, file: Path | str | None) -> None:
-    seen_nodes: set[int] = set()
-    stack = [root]
+def _check_tree(root: yaml.Node, file: Path | str | None) -> bool:
+    """One walk over the node graph: nesting depth, duplicate keys and, without aliases, the
+    number of values. True when a node is reached twice (aliases): the expansion is then
+    counted by :func:`_check_expansion`."""
+    seen: set[int] = set()
+    aliased, count = False, 0
+    stack = [(root, 1)]
     while stack:
-        node = stack.pop()
-        if id(node) in seen_nodes:
+        node, depth = stack.pop()
+        if id(node) in seen:
+            aliased = True
             continue
-        seen_nodes.add(id(node))
+        seen.add(id(node))
+        count += 1
+        if count > MAX_VALUES and not aliased:
+            _fail(file, f"the document holds more than {MAX_VALUES:,} values", node.start_mark.line + 1)
+        if isinstance(node, yaml.ScalarNode):
+            continue
+        if depth > MAX_DEPTH:
+            _fail(file, f"nesting deeper than {MAX_DEPTH} levels", node.start_mark.line + 1)
         if isinstance(node, yaml.MappingNode):
-            first: dict[tuple[str, str], int] = {}
-            for k, _ in node.value:
-                if not isinstance(k, yaml.ScalarNode) or k.tag == "tag:yaml.org,2002:merge":
-                    continue
-                line = k.start_mark.line + 1
-                ident = (k.tag, k.value)
-                if ident in first:
-                    _fail(file, f"duplicate key {k.value!r} (first on line {first[ident]}); "
-                          "a second one would silently replace the first", line)
-                first[ident] = line
-        stack.extend(_children(node))
+            _check_keys(node, file)
+        stack.extend((c, depth + 1) for c in _children(node))
+    return aliased
+
+
+def _check_keys(node: yaml.MappingNode, file: Path | str | None) -> None:
+    first: dict[tuple[str, str], int] = {}
+    for k, _ in node.value:
+        if not isinstance(k, yaml.ScalarNode) or k.tag == "tag:yaml.org,2002:merge":
+            continue
+        ident = (k.tag, k.value)
+        if ident in first:
+            _fail(file, f"duplicate key {k.value!r} (first on line {first[ident]}); "
+                  "a second one would silently replace the first", k.start_mark.line + 1)
+        first[ident] = k.start_mark.line + 1

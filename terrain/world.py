@@ -73,5 +73,6 @@ class World:
         start = self.leg_start_ft(name) if from_ft is None else np.asarray(from_ft, float)
         ctg = self.mission.params.ctg
         if margin_ft is not None:
-            ctg = replace(ctg, **{kind: replace(ctg.profile(kind), margin_ft=float(margin_ft))})
+            profile = replace(ctg.profile(kind), margin_ft=float(margin_ft))
+            ctg = replace(ctg, urban=profile) if kind == "urban" else replace(ctg, terrain=profile)
         return build_ctg_map(env, start, self.position_ft(wp), ctg, kind)

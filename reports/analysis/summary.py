@@ -211,8 +211,9 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         for solve in s["solves"]:
             statuses[solve["status"]] = statuses.get(solve["status"], 0) + 1
     arrivals = [{"waypoint": m["transition"]["name"], "t_s": float(m["t_s"])}
-                for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] in
-                ("arrival", "touchdown")]
+                for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] == "arrival"]
+    touchdowns = [{"at": m["transition"]["name"], "t_s": float(m["t_s"])}
+                  for m in topics.get(lt.TRANSITION, []) if m["transition"]["kind"] == "touchdown"]
     incs = [m["incursion"] for m in topics.get(lt.INCURSION, [])]
     times, latency = step_solve_times(topics), step_latencies(topics)
     period_s = step_period_s(params)
@@ -241,6 +242,7 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
                                                      else "log ends before the outcome"),
         "mission_time_s": mission_time,
         "arrivals": arrivals,
+        "touchdown": touchdowns[-1] if touchdowns else None,
         "planning_steps": len(steps),
         "solves": sum(statuses.values()),
         "solve_status": statuses,

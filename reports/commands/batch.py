@@ -1,6 +1,6 @@
 """``ctgplan batch``: many missions x seeds (x parameter sets) in parallel, with CI gates.
 
-Each run is the flight function (``reports.run.fly_mission``, typed
+Each run is the flight function (``reports.commands.fly.fly_mission``, typed
 ``FlyOptions``) in its own worker process (so a run that crashes or hangs past
 ``timeout_s`` is killed and recorded, and the batch goes on),
 writing ``OUT/<run>/run.mcap`` and ``summary.json``. Runs whose folder already
@@ -213,16 +213,17 @@ def run_batch(specs: list[RunSpec], out: Path, fly: FlyRun, jobs: int = 1, timeo
 def run_and_gate(specs: list[RunSpec], out: Path, fly: FlyRun, gates: dict[str, Any],
                  gate_base: Path | None, jobs: int = 1, timeout_s: float = 1800.0, scheduler: str | None = None,
                  progress: Callable[[int, int, int, float], None] | None = None,
-                 report: bool = False) -> tuple[list[dict], list[dict]]:
-    """The whole batch with OUT locked: the runs, the gates, the tables, the report."""
+                 report: str = "none") -> tuple[list[dict], list[dict]]:
+    """The whole batch with OUT locked: the runs, the gates, the tables, the report
+    (``report``: none, summary (the comparison of the runs) or full (every run's page too))."""
     with locked_folder(out, f"batch of {len(specs)} runs"):
         rows = run_batch(specs, out, fly, jobs, timeout_s, scheduler, progress)
         fails = check_gates(rows, gates, gate_base)
         write_outputs(out, rows, fails, gates)
-        if report:
+        if report != "none":
             from .report import write_report
             write_report([out / r["run"] for r in rows if (out / r["run"] / "run.mcap").exists()],
-                         out / "report", overwrite=True)
+                         out / "report", overwrite=True, full=report == "full")
     return rows, fails
 
 

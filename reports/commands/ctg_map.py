@@ -35,9 +35,11 @@ def default_waypoint(mission: Mission) -> str:
 
 def make_ctg_products(mission: Mission, out_dir: Path, waypoint: str | None = None,
                       environment: str | None = None, z_ft: list[float] | None = None,
-                      north_ft: list[float] | None = None) -> CtgProducts:
+                      north_ft: list[float] | None = None, overwrite: bool = False) -> CtgProducts:
     """Build the map toward ``waypoint`` (default: the first mapped one) and write
-    ``ctg.npz``, ``ctg.tif``, ``horizontal.png`` and ``vertical.png`` into ``out_dir``."""
+    ``ctg.npz``, ``ctg.tif``, ``horizontal.png`` and ``vertical.png`` into ``out_dir``
+    (a folder that holds a map already: only with ``overwrite``)."""
+    _refuse_existing(out_dir, overwrite)            # before the map is computed
     name = waypoint or default_waypoint(mission)
     names = [w.name for w in mission.waypoints]
     if name not in names:
@@ -49,12 +51,21 @@ def make_ctg_products(mission: Mission, out_dir: Path, waypoint: str | None = No
     costs = ctg.lattice_costs()
     title = f"{mission.name}: time to {name}"
     with locked_folder(out_dir, "ctg-map"), staged(out_dir) as tmp:   # replaced whole, or not at all
+        _refuse_existing(out_dir, overwrite)        # and again, under the lock
         write_npz(ctg, costs, mission, name, from_ft, tmp / "ctg.npz")
         write_geotiff(ctg, costs, mission, name, tmp / "ctg.tif")
         save(horizontal_figure(ctg, costs, from_ft, title, z_ft), tmp / "horizontal.png")
         save(vertical_figure(ctg, costs, title, north_ft), tmp / "vertical.png")
     return CtgProducts(out_dir / "ctg.npz", out_dir / "ctg.tif", out_dir / "horizontal.png",
                        out_dir / "vertical.png", ctg.n_nodes, ctg.n_arcs, name)
+
+
+def _refuse_existing(out_dir: Path, overwrite: bool) -> None:
+    if not overwrite and any((out_dir / n).exists() for n in PRODUCTS):
+        raise InputError(f"{out_dir}: already holds a CTG map; use --overwrite to replace it")
+
+
+PRODUCTS = ("ctg.npz", "ctg.tif", "horizontal.png", "vertical.png")
 
 
 def default_out(mission: Mission, waypoint: str) -> Path:

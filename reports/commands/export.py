@@ -25,6 +25,12 @@ class Exported:
     samples: int
 
 
+def export_string(run: Path, fmt: str, tolerance_ft: float = 10.0, alt_frame: str = "relative"
+                  ) -> str:
+    """The export of ``run`` as text (for standard output)."""
+    return export_text(run_view(read_log(log_path(Path(run)))), fmt, tolerance_ft, alt_frame)
+
+
 def export_run(run: Path, fmt: str, out: Path, tolerance_ft: float = 10.0,
                alt_frame: str = "relative", overwrite: bool = False) -> Exported:
     out = Path(out)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from ...missions.errors import InputError
 from ..analysis.run_data import run_view
-from ..drawing.report_html import Report, render_report
+from ..drawing.report_html import Report, render_report, render_summary
 from ..files.outputs import locked_folder, staged
 from ..log.reader import LogError, read_log
 
@@ -26,22 +26,25 @@ def log_path(p: Path) -> Path:
     return p
 
 
-def write_report(logs: list[Path], out: Path, overwrite: bool = False) -> Report:
+def write_report(logs: list[Path], out: Path, overwrite: bool = False, full: bool = True
+                 ) -> Report:
     """The report of ``logs`` in ``out``: locked while written, staged, replaced whole.
 
+    ``full`` False writes the comparison alone (one table row per run, linking to its
+    folder) instead of every run's section: the page of a large batch.
     A report that fails half-way leaves ``out`` as it was (no empty index.html).
     """
     with locked_folder(out, "report"):
         if (out / "index.html").exists() and not overwrite:
             raise InputError(f"{out}: already holds a report; use --overwrite to replace it")
         with staged(out) as tmp:
-            report = _render(logs, tmp)
+            report = _render(logs, tmp, None if full else out)
     report.index = out / report.index.name
     report.pngs = [out / p.name for p in report.pngs]
     return report
 
 
-def _render(logs: list[Path], out: Path) -> Report:
+def _render(logs: list[Path], out: Path, summary_of: Path | None) -> Report:
     views, errors = [], []
     for p in logs:
         try:
@@ -55,4 +58,6 @@ def _render(logs: list[Path], out: Path) -> Report:
                           f"{str(exc)[:200]})")
     if not views:          # nothing to report: no page at all, so the next report is not refused
         raise InputError("; ".join(errors) or "no log to report")
+    if summary_of is not None:
+        return render_summary(views, errors, out, summary_of)
     return render_report(views, errors, out)

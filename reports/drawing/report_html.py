@@ -13,9 +13,9 @@ as far as it goes, under a banner.
 
 from __future__ import annotations
 
-import base64
 import html
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,9 +54,9 @@ def _e(v) -> str:
 
 
 def _img(path: Path, alt: str) -> str:
-    data = base64.b64encode(path.read_bytes()).decode()
-    return (f'<figure><img src="data:image/png;base64,{data}" alt="{_e(alt)}">'
-            f"<figcaption>{_e(alt)}</figcaption></figure>")
+    """A figure beside the page, linked (the page stays small; the PNGs are the files)."""
+    return (f'<figure><a href="{_e(path.name)}"><img src="{_e(path.name)}" alt="{_e(alt)}" '
+            f'loading="lazy"></a><figcaption>{_e(alt)}</figcaption></figure>')
 
 
 def _fmt(v, unit: str = "") -> str:
@@ -79,8 +79,9 @@ def _maps_flown(v: RunView) -> list[tuple[float, str, str, list[float] | None, f
 
 def _margin(value: object) -> float | None:
     """A logged window margin, if it is one (a log is untrusted input)."""
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value <= 1e6
-    return float(value) if ok else None
+    if isinstance(value, (int, float)) and not isinstance(value, bool) and 0 < value <= 1e6:
+        return float(value)
+    return None
 
 
 def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path | None, str]]:
@@ -247,22 +248,33 @@ img{max-width:100%}.banner{background:#fdd;border:2px solid #d7191c;padding:1em;
 tr.warning td{color:#8c510a}tr.total td{font-weight:bold}ul.files{columns:2}"""
 
 
-def _comparison(report: Report, out: Path) -> str:
+def _comparison(report: Report, out: Path, links: list[str] | None = None) -> str:
+    """The runs side by side: one row each (``links``: each run's folder, relative to the
+    page), the parameters that differ, the comparison figure."""
     png = save(rf.comparison(report.runs), out / "comparison.png")
     report.pngs.append(png)
-    rows = "".join(f"<tr><td>{_e(v.data.path)}</td><td>{_e(v.summary.get('planner') or '-')}</td>"
+    rows = "".join(f"<tr><td>{_run_cell(v, None if links is None else links[i])}</td>"
+                   f"<td>{_e(v.summary.get('planner') or '-')}</td>"
                    f"<td>{_e(v.summary['outcome'])}</td>"
                    f"<td>{_e(_fmt(v.summary['mission_time_s'], ' s'))}</td>"
                    f"<td>{_e(_ratio(v.summary.get('time_ratio')))}</td>"
                    f"<td>{_e(_fmt(v.summary['min_clearance']['buildings_ft'], ' ft'))}</td>"
                    f"<td>{_e(_fmt(v.summary['solve_time_s']['p95'], ' s'))}</td>"
+                   f"<td>{_e(_fmt((v.summary.get('step_latency_s') or {}).get('max'), ' s'))}</td>"
                    f"<td>{v.summary['fallbacks']}</td><td>{v.summary['incursions']}</td></tr>"
-                   for v in report.runs)
+                   for i, v in enumerate(report.runs))
     return ("<h2>Comparison</h2><table><tr><th>log</th><th>planner</th><th>outcome</th><th>mission time</th>"
-            "<th>time ratio</th><th>min clearance buildings</th><th>solve p95</th><th>fallbacks</th>"
-            "<th>incursions</th></tr>"
+            "<th>time ratio</th><th>min clearance buildings</th><th>solve p95</th>"
+            "<th>step latency max</th><th>fallbacks</th><th>incursions</th></tr>"
             f"{rows}</table><h3>Parameters that differ</h3>{tables.param_diff(report.runs)}"
             + _img(png, "comparison of the runs"))
+
+
+def _run_cell(v: RunView, link: str | None) -> str:
+    if link is None:
+        return _e(v.data.path)
+    return (f'<a href="{_e(link)}/run.mcap">{_e(v.name)}</a> '
+            f'(<a href="{_e(link)}/summary.json">summary</a>)')
 
 
 def _bokeh(report: Report) -> tuple[str, list[str]]:
@@ -272,6 +284,25 @@ def _bokeh(report: Report) -> tuple[str, list[str]]:
         return "", []
     script, divs = components([interactive.run_layout(v) for v in report.runs])
     return Resources(mode="inline", components=["bokeh"]).render_js() + script, list(divs)
+
+
+def render_summary(views: list[RunView], errors: list[str], out: Path, final: Path) -> Report:
+    """The light page of many runs: the comparison alone, each run linked to its folder
+    (``final``: where the page will live, for the relative links)."""
+    report = Report(out / "index.html", errors=list(errors), runs=list(views))
+    links = [os.path.relpath(Path(v.data.path).resolve().parent, final.resolve()) for v in views]
+    body = _comparison(report, out, links)
+    warnings = "".join(f"<p class='warn'>{_e(e)}</p>" for e in report.errors)
+    title = f"ctgplan batch report: {len(views)} runs"
+    hint = ("<p>Each run's full page: <code>ctgplan report RUN_FOLDER</code> (or the batch's "
+            "<code>--report full</code>).</p>")
+    summaries = tables.links([("summaries of every run (JSON)", "summaries.json")])
+    page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(title)}</title>"
+            f"<style>{CSS}</style></head><body><h1>{_e(title)}</h1>{warnings}{summaries}{hint}"
+            f"{body}</body></html>")
+    report.index.write_text(page, encoding="utf-8")
+    (out / "summaries.json").write_text(json.dumps([v.summary for v in report.runs], indent=1))
+    return report
 
 
 def render_report(views: list[RunView], errors: list[str], out: Path) -> Report:

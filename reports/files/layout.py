@@ -14,6 +14,8 @@ leaves are panel ids), ``globalVariables``, ``userNodes`` and
   waypoint; and the Log panel (``/log``: events, fallbacks, incursions, outcome).
 
 Every plotted path names a field of a topic's JSON Schema (a test checks it).
+Panel titles are in the keys the viewers read from a panel's config
+(:data:`TITLE_KEYS`: Foxglove's and Lichtblick's).
 """
 
 from __future__ import annotations
@@ -23,6 +25,9 @@ from typing import Any
 from ..log import topics as lt
 
 PlotPath = tuple[str, str]           # (message path, legend label)
+TITLE_KEYS = ("foxglovePanelTitle", "lichtblickPanelTitle")
+TITLES = {"3D!ctgplan": "scene (follows the vehicle)", "map!ctgplan": "map: fixes and the mission",
+          "RosOut!ctgplan": "log: events, fallbacks, incursions, outcome"}
 
 PLOTS: dict[str, tuple[str, list[PlotPath]]] = {
     "Plot!solve": ("solve time (s, wall)", [
@@ -45,8 +50,12 @@ PLOTS: dict[str, tuple[str, list[PlotPath]]] = {
 }
 
 
+def _titled(config: dict[str, Any], title: str) -> dict[str, Any]:
+    return {**config, **{k: title for k in TITLE_KEYS}}
+
+
 def _plot(title: str, paths: list[PlotPath]) -> dict[str, Any]:
-    return {"title": title, "paths": [{"value": v, "enabled": True, "timestampMethod": "receiveTime",
+    return {**{k: title for k in TITLE_KEYS}, "paths": [{"value": v, "enabled": True, "timestampMethod": "receiveTime",
                                        "label": label} for v, label in paths],
             "showXAxisLabels": True, "showYAxisLabels": True, "showLegend": True,
             "legendDisplay": "floating", "isSynced": True, "xAxisVal": "timestamp",
@@ -75,6 +84,7 @@ def layout() -> dict[str, Any]:
         "RosOut!ctgplan": {"searchTerms": [], "minLogLevel": 1, "topicToRender": lt.LOG},
         **{pid: _plot(title, paths) for pid, (title, paths) in PLOTS.items()},
     }
+    panels = {pid: _titled(cfg, TITLES[pid]) if pid in TITLES else cfg for pid, cfg in panels.items()}
     plots = {"first": {"first": "Plot!solve", "second": "Plot!speed", "direction": "column"},
              "second": {"first": "Plot!height",
                         "second": {"first": "Plot!status", "second": "Plot!push", "direction": "column"},

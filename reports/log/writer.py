@@ -172,7 +172,7 @@ class RunLog:
         if isinstance(r, StepRecord):
             truth, agl = self._truth if self._truth is not None else (None, None)
             self.json(lt.STEP, t, lm.step_message(r, truth, agl, self._waypoint_ft(r.waypoint)))
-            timing = lm.step_timing(r)
+            timing: dict[str, Any] | None = lm.step_timing(r)
         else:
             topic, data, timing = lm.record_message(r)
             self.json(topic, t, data)

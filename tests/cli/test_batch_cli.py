@@ -5,6 +5,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import re
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -92,6 +93,21 @@ def test_a_failing_gate_exits_6_and_names_the_run_in_junit(local, tmp_path):
     bad.write_text("max_incursion: 0\n")
     r = runner.invoke(app, ["batch", SHORT[0], "--out", str(out), "--gate", str(bad)])
     assert r.exit_code == 2 and "unknown gate 'max_incursion'" in r.stderr
+
+
+def test_the_batch_report_by_default_compares_the_runs_and_links_each_folder(local, tmp_path):
+    out = tmp_path / "reported"
+    shutil.copytree(local[0], out)            # its finished runs are taken up, not flown
+    r = runner.invoke(app, ["batch", *SHORT, "--seeds", "2", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    page = (out / "report" / "index.html").read_text()
+    runs = [x["run"] for x in json.loads((out / "summary.json").read_text())["runs"]]
+    links = re.findall(r'<a href="([^"]+)">', page)
+    assert {f"../{run}/run.mcap" for run in runs} | {f"../{run}/summary.json" for run in runs} <= set(links)
+    assert all((out / "report" / href).resolve().is_file() for href in links)
+    # one comparison, no per-run sections, no plots' JavaScript: a light page
+    assert page.count("<h2>") == 1 and "Bokeh" not in page and len(page) < 50_000
+    assert len(json.loads((out / "report" / "summaries.json").read_text())) == len(runs)
 
 
 def test_a_killed_run_is_a_failure_and_a_rerun_completes_only_what_was_missing(tmp_path):

@@ -31,6 +31,18 @@ def test_writes_the_four_products(city_products):
     assert not list(out.glob(".*part*"))            # no temporary file left behind
 
 
+def test_a_folder_holding_a_map_is_replaced_only_with_overwrite(tmp_path):
+    out = tmp_path / "ctg"
+    args = ["ctg-map", str(EXAMPLES / "u_trap.yaml"), "--out", str(out)]
+    assert runner.invoke(app, args).exit_code == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    r = runner.invoke(app, args)
+    assert r.exit_code == 2 and "already holds a CTG map; use --overwrite" in r.stderr
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    r = runner.invoke(app, [*args, "--overwrite"])
+    assert r.exit_code == 0 and sorted(p.name for p in out.iterdir()) == sorted(before)
+
+
 def test_npz_holds_grid_axes_and_a_zero_at_the_goal(city_products):
     out, _ = city_products
     data = np.load(out / "ctg.npz")

@@ -247,7 +247,20 @@ def test_plan_altitude_frames_say_the_same_altitudes(flown, tmp_path):
     assert np.allclose(alts["msl"], alts["relative"] + home_m, atol=2e-3)
     assert np.allclose(alts["terrain"], alts["relative"], atol=2e-3)      # flat ground at home
     r = invoke("export", run, "--format", "plan", "--out", tmp_path / "x.plan", "--alt-frame", "agl")
-    assert r.exit_code == 2 and "expected one of msl, relative, terrain" in r.output
+    assert r.exit_code == 2 and "'agl' is not one of 'msl', 'relative', 'terrain'" in r.output
+    assert not (tmp_path / "x.plan").exists()
+
+
+def test_export_to_standard_output_writes_the_same_text_and_no_file(flown, tmp_path, monkeypatch):
+    run = flown[0]
+    monkeypatch.chdir(tmp_path)
+    for fmt, ext in (("csv", "csv"), ("geojson", "geojson"), ("plan", "plan"), ("kml", "kml")):
+        r = invoke("export", run, "--format", fmt, "--out", "-")
+        assert r.exit_code == 0, r.output
+        assert r.stdout == export(run, fmt, tmp_path / f"t.{ext}")
+    assert not (tmp_path / "-").exists()
+    r = invoke("export", run, "--format", "shapefile", "--out", "-")
+    assert r.exit_code == 2 and "'shapefile' is not one of 'plan', 'geojson', 'kml', 'csv'" in r.output
 
 
 def test_import_plan_sets_the_heights_of_obstacle_buildings_without_one(tmp_path):

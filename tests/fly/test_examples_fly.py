@@ -26,8 +26,12 @@ def test_example_completes_with_zero_incursions(flown, mission):
     assert not f.log.truncated and f.log.outcome["status"] == "completed"
     assert f.log.outcome["t_s"] == s["mission_time_s"]
     assert len(f.log.messages("/ctgplan/incursion")) == 0
-    names = {a["waypoint"] for a in s["arrivals"]}
-    assert {w.name for w in load_mission(EXAMPLES / mission).waypoints} <= names
+    # every waypoint arrived at once, in order; a landing is the touchdown, not an arrival
+    m = load_mission(EXAMPLES / mission)
+    assert [a["waypoint"] for a in s["arrivals"]] == [w.name for w in m.waypoints]
+    landed = f.transitions("touchdown")
+    assert s["touchdown"] == ({"at": landed[-1]["transition"]["name"], "t_s": landed[-1]["t_s"]}
+                              if landed else None)
 
 
 def _inside(states, b):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -143,6 +144,11 @@ def test_the_layout_plots_fields_that_exist_and_every_panel_is_placed(tmp_path):
         topic = max((t for t in lt.JSON_TOPICS if path.startswith(t + ".")), key=len)
         # an element of an array of numbers (field[0]) is the array's field (field[])
         assert re.sub(r"\[\d+\]", "[]", path[len(topic) + 1:]) in fields[topic], path
+    # every panel titled in the keys the viewers read (Foxglove's and Lichtblick's panel
+    # title hooks read ``foxglovePanelTitle`` / ``lichtblickPanelTitle``, not ``title``)
+    for cfg in lay["configById"].values():
+        assert "title" not in cfg and cfg["foxglovePanelTitle"] == cfg["lichtblickPanelTitle"] != ""
+    assert "0 optimal" in lay["configById"]["Plot!status"]["foxglovePanelTitle"]
     three_d = lay["configById"]["3D!ctgplan"]
     assert three_d["followTf"] == "vehicle" and {"/scene", "/track", "/terrain", "/plan"} <= set(
         three_d["topics"])
@@ -153,3 +159,6 @@ def test_the_layout_plots_fields_that_exist_and_every_panel_is_placed(tmp_path):
     assert json.loads(out.read_text()) == lay
     r = CliRunner().invoke(app, ["layout", "--out", str(out)])
     assert r.exit_code == 2 and "--overwrite" in r.stderr
+    # - is standard output: the same JSON, and no file called "-"
+    r = CliRunner().invoke(app, ["layout", "--out", "-"], catch_exceptions=False)
+    assert r.exit_code == 0 and json.loads(r.stdout) == lay and not Path("-").exists()

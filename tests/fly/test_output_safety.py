@@ -55,7 +55,7 @@ def _commands(run: Path, out: Path) -> dict[str, list[str]]:
         "import-plan": ["import-plan", str(PLAN), "--out", str(out / "m.yaml"), "--overwrite"],
         "layout": ["layout", "--out", str(out / "layout.json"), "--overwrite"],
         "report": ["report", str(run), "--out", str(out), "--overwrite"],
-        "ctg-map": ["ctg-map", str(EXAMPLES / "u_trap.yaml"), "--out", str(out)],
+        "ctg-map": ["ctg-map", str(EXAMPLES / "u_trap.yaml"), "--out", str(out), "--overwrite"],
         "fly": ["fly", str(EXAMPLES / "city_block_over.yaml"), "--out", str(out), "--overwrite"],
     }
 

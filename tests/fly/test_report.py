@@ -45,8 +45,16 @@ def test_every_figure_is_drawn_from_the_log(reports, mission):
     assert len(ctg) == len(maps) and {p.name for p in ctg} == {
         f"ctg_{m['note']['waypoint']}_t{m['t_s']:g}_horizontal.png" for m in maps}
     page = (folder / "index.html").read_text()
-    # self-contained: every image and BokehJS inline, nothing fetched
-    assert page.count('<img src="data:image/png;base64,') == len(FIGURES) + 2 * len(ctg)
+    # the folder is self-contained: every image a PNG beside the page (linked, not
+    # copied into it), BokehJS inline, nothing fetched; the page stays small
+    imgs = re.findall(r'<img src="([^"]+)"', page)
+    assert sorted(imgs) == sorted([f"{key}.png" for key, _ in FIGURES] + [p.name for p in ctg]
+                                  + [p.name.replace("horizontal", "vertical") for p in ctg])
+    assert all((folder / i).is_file() for i in imgs)
+    bokeh_js = max(len(b) for b in re.findall(r"<script[^>]*>(.*?)</script>", page, flags=re.S))
+    assert len(page.encode()) - bokeh_js < 1_500_000
+    if mission == "city_block.yaml":
+        assert len(page.encode()) < 1_500_000          # BokehJS (about 1.3 MB) included
     # (BokehJS holds a MathJax loader for LaTeX labels, which no figure here uses)
     markup = re.sub(r"<script[^>]*>.*?</script>", "", page, flags=re.S)
     assert not re.search(r'(src|href)="(http|//)', markup) and not re.search(r"<script[^>]+src=", page)
