@@ -10,8 +10,9 @@ leaves are panel ids), ``globalVariables``, ``userNodes`` and
   grid (hidden until chosen: one field per layer);
 - right, top: the Map panel with the vehicle's fixes and the mission's GeoJSON;
 - right, below it: Plots of solve times (per step and per formulation),
-  horizontal speed against the step's speed bound, AGL, the distance to the
-  waypoint; and the Log panel (``/log``: events, fallbacks, incursions, outcome).
+  horizontal speed (every truth sample) against the step's speed bound, AGL,
+  the distance to the waypoint, the accelerations flown; and the Log panel
+  (``/log``: events, fallbacks, incursions, outcome).
 
 Every plotted path names a field of a topic's JSON Schema (a test checks it).
 Panel titles are in the keys the viewers read from a panel's config
@@ -37,11 +38,14 @@ PLOTS: dict[str, tuple[str, list[PlotPath]]] = {
         (f"{lt.TIMING}.formulations.terrain_fit.solve_s", "terrain fit"),
         (f"{lt.TIMING}.formulations.multi_waypoint.solve_s", "two waypoints")]),
     "Plot!speed": ("horizontal speed (ft/s)", [
-        (f"{lt.STEP}.speed_h_fps", "flown"),
+        (f"{lt.TRUTH}.speed_h_fps", "flown (every sample)"),
         (f"{lt.STEP}.speed_bound_fps", "step's speed bound")]),
     "Plot!height": ("height and distance (ft)", [
-        (f"{lt.STEP}.agl_ft", "AGL"),
+        (f"{lt.TRUTH}.agl_ft", "AGL (every sample)"),
         (f"{lt.STEP}.distance_to_waypoint_ft", "to the waypoint")]),
+    "Plot!accel": ("acceleration flown (ft/s^2)", [
+        (f"{lt.TRUTH}.accel_h_fps2", "horizontal"),
+        (f"{lt.TRUTH}.accel_z_fps2", "vertical")]),
     "Plot!push": ("the wind's push the plan carried (ft/s^2)", [
         (f"{lt.STEP}.disturbance_fps2[0]", "north"),
         (f"{lt.STEP}.disturbance_fps2[1]", "east")]),
@@ -87,7 +91,10 @@ def layout() -> dict[str, Any]:
     panels = {pid: _titled(cfg, TITLES[pid]) if pid in TITLES else cfg for pid, cfg in panels.items()}
     plots = {"first": {"first": "Plot!solve", "second": "Plot!speed", "direction": "column"},
              "second": {"first": "Plot!height",
-                        "second": {"first": "Plot!status", "second": "Plot!push", "direction": "column"},
+                        "second": {"first": "Plot!accel",
+                                   "second": {"first": "Plot!status", "second": "Plot!push",
+                                              "direction": "column"},
+                                   "direction": "column", "splitPercentage": 34},
                         "direction": "column", "splitPercentage": 40},
              "direction": "row"}
     right = {"first": "map!ctgplan",

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ...missions.geodesy import FT_PER_M
 from ...planner.records import (
     EventRecord,
     IncursionRecord,
@@ -90,6 +91,27 @@ def state_message(r: Samples) -> dict[str, Any]:
     if r.saturated is not None:
         out["saturated"] = np.asarray(r.saturated, int).tolist()
     return _compact(out)
+
+
+def truth_messages(r: Samples, lat_deg: Any, lon_deg: Any) -> list[dict[str, Any]]:
+    """One message per truth sample, scalar fields in ft and in the viewers' units (degrees,
+    m, m/s), so a Plot panel draws speed, height and acceleration at the full rate."""
+    x = np.asarray(r.states, float).reshape(-1, 9)
+    speed_h = np.hypot(x[:, 3], x[:, 4])
+    accel_h = np.hypot(x[:, 6], x[:, 7])
+    agl = np.asarray(r.terrain_ft, float)
+    out = []
+    for k, t in enumerate(np.asarray(r.t_s, float)):
+        m = {"t_s": float(t), "phase": r.phase, "north_ft": x[k, 0], "east_ft": x[k, 1],
+             "alt_ft": x[k, 2], "agl_ft": _finite(agl[k]) if k < len(agl) else None,
+             "speed_h_fps": speed_h[k], "speed_z_fps": x[k, 5], "accel_h_fps2": accel_h[k],
+             "accel_z_fps2": x[k, 8], "lat_deg": float(lat_deg[k]), "lon_deg": float(lon_deg[k]),
+             "alt_m": x[k, 2] / FT_PER_M, "speed_h_mps": speed_h[k] / FT_PER_M,
+             "speed_z_mps": x[k, 5] / FT_PER_M, "accel_h_mps2": accel_h[k] / FT_PER_M}
+        if m["agl_ft"] is not None:
+            m["agl_m"] = m["agl_ft"] / FT_PER_M
+        out.append(_compact({k2: (float(v) if isinstance(v, np.floating) else v) for k2, v in m.items()}))
+    return out
 
 
 def solve_message(s: SolveRecord) -> dict[str, Any]:

@@ -132,7 +132,7 @@ def _keep(data: RunData, channel: Channel, message: Message) -> None:
             "t_s": line.timestamp.seconds + line.timestamp.nanos * 1e-9,
             "level": LOG_LEVELS.get(int(line.level), "unknown"), "message": line.message})
         return
-    if channel.message_encoding != "json":
+    if channel.message_encoding != "json" or channel.topic in lt.SKIPPED_ON_READ:
         return
     try:
         value = lt.decode(message.data)

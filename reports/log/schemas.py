@@ -88,6 +88,24 @@ def _state() -> S:
     return obj("truth samples over one planning step", props, required)
 
 
+def _truth() -> S:
+    props: dict[str, S] = {
+        "t_s": num("simulated time of the sample, s"),
+        "phase": text("mission phase (takeoff, leg:NAME, landing:STAGE, hold, done)"),
+        "north_ft": num("north of the origin, ft"), "east_ft": num("east of the origin, ft"),
+        "alt_ft": num("altitude MSL, ft"), "agl_ft": num("height above the ground, ft (absent: off the DEM)"),
+        "speed_h_fps": num("horizontal speed over the ground, ft/s"),
+        "speed_z_fps": num("vertical speed (up positive), ft/s"),
+        "accel_h_fps2": num("horizontal acceleration, ft/s^2"),
+        "accel_z_fps2": num("vertical acceleration (up positive), ft/s^2"),
+        "lat_deg": num("latitude, degrees (WGS 84)"), "lon_deg": num("longitude, degrees (WGS 84)"),
+        "alt_m": num("altitude MSL, m"), "agl_m": num("height above the ground, m"),
+        "speed_h_mps": num("horizontal speed, m/s"), "speed_z_mps": num("vertical speed, m/s"),
+        "accel_h_mps2": num("horizontal acceleration, m/s^2")}
+    required = tuple(k for k in props if k not in ("agl_ft", "agl_m"))
+    return obj("one truth sample", props, required)
+
+
 def _solve() -> S:
     return obj("one MILP solve", {
         "formulation": text("formulation built", FORMULATIONS),
@@ -205,6 +223,6 @@ def _simple() -> dict[str, S]:
 
 def schema_of(topic: str) -> S:
     """The topic's JSON Schema (a KeyError for a topic ctgplan does not write)."""
-    body = {lt.STATE: _state, lt.STEP: _step, lt.TIMING: _timing}.get(topic)
+    body = {lt.STATE: _state, lt.TRUTH: _truth, lt.STEP: _step, lt.TIMING: _timing}.get(topic)
     s = body() if body is not None else _simple()[topic]
     return {"$schema": DIALECT, "$id": f"ctgplan{topic}", "title": topic.rsplit("/", 1)[-1], **s}

@@ -6,6 +6,8 @@ the JSON Schema of :mod:`.schemas`, each message is built by :mod:`.messages`):
     /ctgplan/state       truth samples of each step: t_s and the nine state columns
                          (north_ft ... a_up_fps2), horizontal speed, command, wind,
                          phase, clearances to buildings, zones and terrain (AGL)
+    /ctgplan/truth       one message per truth sample (10 Hz), scalar fields for plots:
+                         position, AGL, speeds and accelerations in ft and in m, lat/lon
     /ctgplan/step        each planning step: task, predicted state, local waypoint, speed
                          bound, plan over the horizon (columns), solves (status and its
                          code, objective, sizes), command, fallback; flat for plotting:
@@ -40,9 +42,10 @@ from typing import Any
 STATE, STEP, TIMING = "/ctgplan/state", "/ctgplan/step", "/ctgplan/timing"
 EVENT, TRANSITION, MAP = "/ctgplan/event", "/ctgplan/transition", "/ctgplan/map"
 INCURSION, OUTCOME = "/ctgplan/incursion", "/ctgplan/outcome"
-LEG = "/ctgplan/leg"
-JSON_TOPICS = (STATE, STEP, TIMING, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
-DETERMINISTIC_TOPICS = (STATE, STEP, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
+LEG, TRUTH = "/ctgplan/leg", "/ctgplan/truth"
+JSON_TOPICS = (STATE, TRUTH, STEP, TIMING, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
+DETERMINISTIC_TOPICS = (STATE, TRUTH, STEP, EVENT, TRANSITION, LEG, MAP, INCURSION, OUTCOME)
+SKIPPED_ON_READ = (TRUTH,)    # /ctgplan/state again, per sample: for viewers, not read back
 FIX, TF, SCENE, PLAN, LOG = "/vehicle/fix", "/tf", "/scene", "/plan", "/log"
 TRACK, TERRAIN, CTG, GEOJSON = "/track", "/terrain", "/ctg", "/geojson"
 

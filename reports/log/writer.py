@@ -158,6 +158,9 @@ class RunLog:
         t = _time_of(r)
         if isinstance(r, Samples):
             self.json(lt.STATE, t, lm.state_message(r))
+            lat, lon = self.world.mission.frame.to_geodetic(r.states[:, 0], r.states[:, 1])
+            for m in lm.truth_messages(r, np.atleast_1d(lat), np.atleast_1d(lon)):
+                self._put(self._json_channel(lt.TRUTH), m["t_s"], lt.encode(m))
             agl = r.terrain_ft[-1] if len(r.terrain_ft) else None
             self._truth = (r.states[-1], None if agl is None else float(agl))
             pts = r.states[:, :3] if self._track_end is None else np.vstack([self._track_end, r.states[:, :3]])

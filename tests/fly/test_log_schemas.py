@@ -15,12 +15,14 @@ from __future__ import annotations
 import json
 
 import jsonschema
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 from typer.testing import CliRunner
 
 from ctgplan.cli.app import app
 from ctgplan.reports.log import topics as lt
+from ctgplan.reports.log.messages import rows
 from ctgplan.reports.log.reader import RunData, read_log
 from ctgplan.reports.log.schemas import schema_of
 
@@ -105,7 +107,10 @@ def assert_log_valid(log: RunData, path) -> dict[str, int]:
             errors = sorted(validators[channel.id].iter_errors(data), key=str)
             assert not errors, f"{channel.topic} at {message.log_time / 1e9:g} s: {errors[0].message}"
             counts[channel.topic] = counts.get(channel.topic, 0) + 1
-    assert counts == {t: len(ms) for t, ms in log.topics.items() if t != lt.LOG}
+    assert {t: n for t, n in counts.items() if t not in lt.SKIPPED_ON_READ} == {
+        t: len(ms) for t, ms in log.topics.items() if t != lt.LOG}
+    # one truth message per sample of /ctgplan/state
+    assert counts.get(lt.TRUTH, 0) == sum(len(m["t_s"]) for m in log.topics.get(lt.STATE, []))
     return counts
 
 
@@ -149,3 +154,22 @@ def test_fallbacks_events_and_incursions_validate_too(tmp_path):
     assert counts[lt.EVENT] == 2 and counts.get(lt.INCURSION, 0) >= 1
     steps = {m["t_s"]: m for m in log.messages(lt.STEP)}
     assert steps[2.0]["fallback"] == "plan" and "fallback" not in steps[1.0]
+
+
+def test_the_truth_topic_is_every_state_sample_in_ft_and_in_metres(flown):
+    f = flown("city_block.yaml")
+    with open(f.out / "run.mcap", "rb") as fh:
+        truth = [(m.log_time, json.loads(m.data)) for _, ch, m in make_reader(fh).iter_messages()
+                 if ch.topic == lt.TRUTH]
+    states = f.log.messages(lt.STATE)
+    t = np.concatenate([m["t_s"] for m in states])
+    x = np.concatenate([rows(m) for m in states])
+    assert [m["t_s"] for _, m in truth] == t.tolist()
+    assert [ns for ns, _ in truth] == [lt.ns(v) for v in t]          # logged at its sample time
+    speed = np.array([m["speed_h_fps"] for _, m in truth])
+    assert np.allclose(speed, np.hypot(x[:, 3], x[:, 4]))
+    assert np.allclose([m["speed_h_mps"] for _, m in truth], speed * 0.3048)
+    assert np.allclose([m["alt_m"] for _, m in truth], x[:, 2] * 0.3048)
+    assert np.allclose([m["accel_z_fps2"] for _, m in truth], x[:, 8])
+    agl = np.concatenate([m["terrain_ft"] for m in states])
+    assert np.allclose([m["agl_ft"] for _, m in truth], agl)
