@@ -99,7 +99,7 @@ def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Lo
                    landing=raw.landing, events=events, params=params, notes=notes,
                    obstacle_files=tuple((base_dir / f.file).resolve()
                                         for f in raw.obstacle_files),
-                   operating_area=area), []
+                   operating_area=area, start_utc=raw.start_utc), []
 
 
 def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:

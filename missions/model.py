@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from datetime import datetime
 from enum import StrEnum
 from pathlib import Path
 from types import MappingProxyType
@@ -193,6 +194,7 @@ class Mission:
     notes: tuple[str, ...] = ()          # load-time warnings (defaulted heights, ...)
     obstacle_files: tuple[Path, ...] = ()   # the GeoJSON files read, in the file's order
     operating_area: Outline | None = None   # outside it everything is blocked (a geofence)
+    start_utc: datetime | None = None       # the real instant the flight starts at (log times)
 
     def waypoint(self, name: str) -> Waypoint:
         for wp in self.waypoints:

@@ -10,9 +10,10 @@ See ``missions/SCHEMA.md`` for the user-facing description of each field.
 
 from __future__ import annotations
 
+from datetime import UTC, datetime
 from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from .model import AltRef, LandingMode, TakeoffMode, WaypointType
 
@@ -261,6 +262,14 @@ class RawMission(_Model):
     landing: LandingMode = LandingMode.NONE
     events: list[RawEvent] = []
     planner: dict[str, Any] = {}
+    start_utc: AwareDatetime | None = None
+
+    @field_validator("start_utc")
+    @classmethod
+    def _epoch(cls, value: datetime | None) -> datetime | None:
+        if value is not None and not datetime(1970, 1, 1, tzinfo=UTC) <= value <= datetime(2200, 1, 1, tzinfo=UTC):
+            raise ValueError("expected an instant between 1970 and 2200")
+        return value
 
 
 def expected(msg: str) -> str:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 
 import shapely
 
-from ..missions.errors import InputError
+from ..missions.errors import CtgplanError, InputError
 from ..missions.model import (
     AddBuilding,
     AddNoFlyZone,
@@ -78,6 +78,19 @@ def apply_event(world: World, event: Event) -> tuple[World, Change]:
         return _with(world, replace(m, params=params)), Change("parameters", text)
     return world, Change("planner", text, stop=isinstance(a, StopPlanner),
                          launch=isinstance(a, LaunchPlanner))
+
+
+def world_at(world: World, t_s: float) -> World:
+    """The world as flown at ``t_s``: the mission's events due by then applied in the closed
+    loop's order (an event that cannot be applied leaves the world as it was)."""
+    for ev in sorted(world.mission.events, key=lambda e: e.at_s):
+        if ev.at_s > t_s + 1e-9:
+            break
+        try:
+            world, _ = apply_event(world, ev)
+        except CtgplanError:
+            break
+    return world
 
 
 def _with(world: World, mission) -> World:

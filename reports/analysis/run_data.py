@@ -28,7 +28,6 @@ from ...missions.loader import parse_mission
 from ...missions.model import Mission
 from ...missions.params import PARAMETER_SETS, Params
 from ...missions.yamlsafe import load_yaml
-from ...planner.events import apply_event
 from ...terrain.world import World
 from ..log import topics as lt
 from ..log.reader import RunData
@@ -130,19 +129,6 @@ def _private_files(raw: dict, data: RunData, base: Path) -> str:
     safe.write_bytes(blob)
     terrain["file"] = safe.name
     return ""
-
-
-def world_at(world: World, t_s: float) -> World:
-    """The world as flown at ``t_s``: the mission's events due by then applied in the closed
-    loop's order (an event that cannot be applied leaves the world as it was)."""
-    for ev in sorted(world.mission.events, key=lambda e: e.at_s):
-        if ev.at_s > t_s + 1e-9:
-            break
-        try:
-            world, _ = apply_event(world, ev)
-        except CtgplanError:
-            break
-    return world
 
 
 def run_view(data: RunData) -> RunView:

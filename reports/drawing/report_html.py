@@ -24,7 +24,8 @@ from bokeh.embed import components
 from bokeh.resources import Resources
 
 from ...missions.errors import CtgplanError
-from ..analysis.run_data import RunView, world_at
+from ...planner.events import world_at
+from ..analysis.run_data import RunView
 from ..files.exports import export_text
 from ..files.outputs import slug, write_bytes
 from ..log import topics as lt

@@ -27,6 +27,7 @@ import io
 import json
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
+from datetime import UTC, datetime
 from typing import Any
 
 import numpy as np
@@ -34,11 +35,12 @@ import shapely
 
 from ...missions.errors import InputError
 from ...missions.geodesy import M_PER_FT
+from ...missions.inputs import printable
 from ...missions.outlines import outline_geometry
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.run_data import RunView
+from .features import Flown, mission_features, obstacles_as_flown
 from .features import lonlat as _lonlat
-from .features import mission_features, obstacles
 from .features import rings_lonlat as _rings_lonlat
 
 FORMATS = ("plan", "geojson", "kml", "csv")
@@ -84,8 +86,9 @@ def to_csv(v: RunView) -> str:
     return buf.getvalue()
 
 
-def _obstacles(v: RunView) -> list[tuple[str, str, Any, float | None, float | None]]:
-    return obstacles(_need_world(v))
+def _flown(v: RunView) -> list[Flown]:
+    """The obstacles of the world as flown (events up to the track's end), with their times."""
+    return obstacles_as_flown(_need_world(v), float(v.t[-1]) if len(v.t) else 0.0)
 
 
 def to_geojson(v: RunView) -> str:
@@ -97,48 +100,87 @@ def to_geojson(v: RunView) -> str:
              "properties": {"kind": "track", "mission": v.name, "altitude": "m MSL",
                             "t_start_s": float(v.t[0]) if len(v.t) else 0.0,
                             "t_end_s": float(v.t[-1]) if len(v.t) else 0.0}}
-    feats = [track, *mission_features(w)]
+    feats = [track, *mission_features(w, _flown(v))]
     return json.dumps({"type": "FeatureCollection", "features": feats}, indent=1) + "\n"
 
 
+KML = "http://www.opengis.net/kml/2.2"
+GX = "http://www.google.com/kml/ext/2.2"
+# KML colours are aabbggrr
+KML_STYLES = {"track": ("ff00a5ff", 3.0, None), "building": ("ff808080", 1.0, "99b4b4b4"),
+              "no_fly_zone": ("ff0000ff", 1.5, "550000ff"), "waypoint": ("ff00ffff", 1.0, None)}
+
+
+def _when(v: RunView, t_s: float) -> str:
+    """A simulated time as the log's UTC instant (ISO 8601, ms)."""
+    ns = v.data.anchor_ns + int(round(t_s * 1e9))
+    return datetime.fromtimestamp(ns / 1e9, UTC).isoformat(timespec="milliseconds").replace("+00:00", "Z")
+
+
 def to_kml(v: RunView) -> str:
+    """The track (a line, and a gx:Track with a time per sample for Google Earth's time
+    slider), the obstacles as flown (extruded, styled, with the TimeSpan they existed
+    in) and the waypoints."""
     w = _need_world(v)
     m = w.mission
-    ns = "http://www.opengis.net/kml/2.2"
-    ET.register_namespace("", ns)
-    root = ET.Element(f"{{{ns}}}kml")
-    doc = ET.SubElement(root, f"{{{ns}}}Document")
-    ET.SubElement(doc, f"{{{ns}}}name").text = f"ctgplan: {v.name}"
+    ET.register_namespace("", KML)
+    ET.register_namespace("gx", GX)
+    root = ET.Element(f"{{{KML}}}kml")
+    doc = ET.SubElement(root, f"{{{KML}}}Document")
+    ET.SubElement(doc, f"{{{KML}}}name").text = f"ctgplan: {v.name}"
+    for sid, (line_color, width, fill) in KML_STYLES.items():
+        st = ET.SubElement(doc, f"{{{KML}}}Style", id=sid)
+        ls = ET.SubElement(st, f"{{{KML}}}LineStyle")
+        ET.SubElement(ls, f"{{{KML}}}color").text = line_color
+        ET.SubElement(ls, f"{{{KML}}}width").text = f"{width:g}"
+        ps = ET.SubElement(st, f"{{{KML}}}PolyStyle")
+        ET.SubElement(ps, f"{{{KML}}}color").text = fill or "00000000"
+        ET.SubElement(ps, f"{{{KML}}}fill").text = "1" if fill else "0"
 
-    def placemark(name: str) -> ET.Element:
-        pm = ET.SubElement(doc, f"{{{ns}}}Placemark")
-        ET.SubElement(pm, f"{{{ns}}}name").text = name
+    def placemark(name: str, style: str) -> ET.Element:
+        pm = ET.SubElement(doc, f"{{{KML}}}Placemark")
+        ET.SubElement(pm, f"{{{KML}}}name").text = name
+        ET.SubElement(pm, f"{{{KML}}}styleUrl").text = f"#{style}"
         return pm
 
     def coords(lonlat: Sequence[Sequence[float]], alts_m: Sequence[float]) -> str:
         return " ".join(f"{a:.8f},{b:.8f},{z:.2f}" for (a, b), z in zip(lonlat, alts_m))
 
-    line = ET.SubElement(placemark("track"), f"{{{ns}}}LineString")
-    ET.SubElement(line, f"{{{ns}}}altitudeMode").text = "absolute"
-    ET.SubElement(line, f"{{{ns}}}coordinates").text = coords(_lonlat(m, v.x[:, :2]),
-                                                              (v.x[:, 2] * M_PER_FT).tolist())
+    ll = _lonlat(m, v.x[:, :2])
+    alts = (v.x[:, 2] * M_PER_FT).tolist()
+    line = ET.SubElement(placemark("track", "track"), f"{{{KML}}}LineString")
+    ET.SubElement(line, f"{{{KML}}}altitudeMode").text = "absolute"
+    ET.SubElement(line, f"{{{KML}}}coordinates").text = coords(ll, alts)
+    timed = ET.SubElement(placemark("track (timed)", "track"), f"{{{GX}}}Track")
+    ET.SubElement(timed, f"{{{KML}}}altitudeMode").text = "absolute"
+    for t in v.t:
+        ET.SubElement(timed, f"{{{KML}}}when").text = _when(v, float(t))
+    for (a, b), z in zip(ll, alts):
+        ET.SubElement(timed, f"{{{GX}}}coord").text = f"{a:.8f} {b:.8f} {z:.2f}"
     zmax = float(np.max(v.x[:, 2])) + 300.0 if len(v.x) else 1000.0
-    for kind, name, fp, _base, top in _obstacles(v):
-        roof_m = (top if top is not None else zmax) * M_PER_FT
-        for rings in _rings_lonlat(m, fp):
-            poly = ET.SubElement(placemark(f"{kind} {name}"), f"{{{ns}}}Polygon")
-            ET.SubElement(poly, f"{{{ns}}}extrude").text = "1"
-            ET.SubElement(poly, f"{{{ns}}}altitudeMode").text = "absolute"
+    for o in _flown(v):
+        roof_m = (o.top_ft if o.top_ft is not None else zmax) * M_PER_FT
+        pm = placemark(f"{o.kind} {o.name}", o.kind)
+        if o.from_s > 0 or o.until_s is not None:
+            span = ET.SubElement(pm, f"{{{KML}}}TimeSpan")
+            ET.SubElement(span, f"{{{KML}}}begin").text = _when(v, o.from_s)
+            if o.until_s is not None:
+                ET.SubElement(span, f"{{{KML}}}end").text = _when(v, o.until_s)
+        multi = ET.SubElement(pm, f"{{{KML}}}MultiGeometry")
+        for rings in _rings_lonlat(m, o.footprint):
+            poly = ET.SubElement(multi, f"{{{KML}}}Polygon")
+            ET.SubElement(poly, f"{{{KML}}}extrude").text = "1"
+            ET.SubElement(poly, f"{{{KML}}}altitudeMode").text = "absolute"
             for k, ring in enumerate(rings):
-                bound = ET.SubElement(poly, f"{{{ns}}}{'outerBoundaryIs' if k == 0 else 'innerBoundaryIs'}")
-                lr = ET.SubElement(ET.SubElement(bound, f"{{{ns}}}LinearRing"), f"{{{ns}}}coordinates")
+                bound = ET.SubElement(poly, f"{{{KML}}}{'outerBoundaryIs' if k == 0 else 'innerBoundaryIs'}")
+                lr = ET.SubElement(ET.SubElement(bound, f"{{{KML}}}LinearRing"), f"{{{KML}}}coordinates")
                 lr.text = coords(ring, [roof_m] * len(ring))
     for wp in m.waypoints:
         p = w.position_ft(wp)
-        pt = ET.SubElement(placemark(f"waypoint {wp.name}"), f"{{{ns}}}Point")
-        ET.SubElement(pt, f"{{{ns}}}altitudeMode").text = "absolute"
-        ll = _lonlat(m, np.array([[wp.north_ft, wp.east_ft]]))
-        ET.SubElement(pt, f"{{{ns}}}coordinates").text = coords(ll, [float(p[2]) * M_PER_FT])
+        pt = ET.SubElement(placemark(f"waypoint {wp.name}", "waypoint"), f"{{{KML}}}Point")
+        ET.SubElement(pt, f"{{{KML}}}altitudeMode").text = "absolute"
+        wll = _lonlat(m, np.array([[wp.north_ft, wp.east_ft]]))
+        ET.SubElement(pt, f"{{{KML}}}coordinates").text = coords(wll, [float(p[2]) * M_PER_FT])
     return '<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
 
 
@@ -214,8 +256,9 @@ def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative")
         item(21, np.array([last[0], last[1], float(w.terrain.height_ft(last[0], last[1],
                                                                       strict=False))]))
     fence: dict[str, Any] = {"circles": [], "polygons": [], "version": 2}
-    _fences(fence, v)
+    notes = _fences(fence, v)
     plan = {"fileType": "Plan", "groundStation": "ctgplan", "version": 1, "geoFence": fence,
+            **({"ctgplan": {"notes": notes}} if notes else {}),
             "mission": {"cruiseSpeed": 15, "firmwareType": 12, "globalPlanAltitudeMode": 1,
                         "hoverSpeed": 5, "items": items, "vehicleType": 2, "version": 2,
                         "plannedHomePosition": [home_ll[1], home_ll[0],
@@ -224,9 +267,11 @@ def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative")
     return json.dumps(plan, indent=4) + "\n"
 
 
-def _fences(fence: dict[str, Any], v: RunView) -> None:
+def _fences(fence: dict[str, Any], v: RunView) -> list[str]:
     """Circles stay circles; polygons (zones, building footprints) become exclusion
-    polygons of their outer rings (a plan cannot say a hole); the operating area inclusion."""
+    polygons of their outer rings (a plan cannot say a hole); the operating area inclusion.
+    Obstacles events added are fenced too (a fence has no time): the notes say when each
+    came and went."""
     m = _need_world(v).mission
 
     def polygons(geom, inclusion: bool) -> None:
@@ -246,6 +291,15 @@ def _fences(fence: dict[str, Any], v: RunView) -> None:
         polygons(building_footprint(b), False)
     if m.operating_area is not None:
         polygons(outline_geometry(m.operating_area), True)
+    notes = []
+    for o in _flown(v):
+        if o.from_s > 0:
+            polygons(o.footprint, False)
+        if o.from_s > 0 or o.until_s is not None:
+            notes.append(f"{o.kind} {printable(o.name)}: from t = {o.from_s:g} s"
+                         + (f" until t = {o.until_s:g} s" if o.until_s is not None else "")
+                         + " (events of the mission)")
+    return notes
 
 
 def export_text(v: RunView, fmt: str, tolerance_ft: float = 10.0, alt_frame: str = "relative") -> str:

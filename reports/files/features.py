@@ -8,6 +8,7 @@ event). Buildings carry their height and roof, zones their name, and an
 
 from __future__ import annotations
 
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -15,6 +16,7 @@ import numpy as np
 from ...missions.geodesy import M_PER_FT
 from ...missions.model import Mission
 from ...missions.outlines import outline_geometry
+from ...planner.events import world_at
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ...terrain.world import World
 
@@ -43,13 +45,47 @@ def obstacles(world: World) -> list[tuple[str, str, Any, float | None, float | N
     return out
 
 
+@dataclass(frozen=True)
+class Flown:
+    """An obstacle of the world as flown: (kind, name, footprint, base, top) and when it
+    was there, from ``from_s`` (0: from the start) until ``until_s`` (None: to the end)."""
+
+    kind: str
+    name: str
+    footprint: Any
+    base_ft: float | None
+    top_ft: float | None
+    from_s: float = 0.0
+    until_s: float | None = None
+
+
+def obstacles_as_flown(world: World, end_s: float | None = None) -> list[Flown]:
+    """Every obstacle the flight met: the starting world's and those events added (an
+    obstacle an event removed or changed ends at the event), events up to ``end_s``."""
+    times = sorted({0.0, *(e.at_s for e in world.mission.events
+                           if end_s is None or e.at_s <= end_s + 1e-9)})
+    open_: dict[tuple, Flown] = {}
+    done: list[Flown] = []
+    for t in times:
+        now = {(k, n, fp.wkb, top): (k, n, fp, base, top)
+               for k, n, fp, base, top in obstacles(world_at(world, t))}
+        for key in [k for k in open_ if k not in now]:
+            done.append(replace(open_.pop(key), until_s=t))
+        for key, (k, n, fp, base, top) in now.items():
+            if key not in open_:
+                open_[key] = Flown(k, n, fp, base, top, t)
+    return done + list(open_.values())
+
+
 def _polygon(rings: list) -> dict[str, Any]:
     return ({"type": "Polygon", "coordinates": rings[0]} if len(rings) == 1
             else {"type": "MultiPolygon", "coordinates": rings})
 
 
-def mission_features(world: World) -> list[Feature]:
-    """Waypoints (points at their altitude), buildings and no-fly zones (polygons)."""
+def mission_features(world: World, flown: list[Flown] | None = None) -> list[Feature]:
+    """Waypoints (points at their altitude), buildings and no-fly zones (polygons): the
+    world's, or ``flown`` (:func:`obstacles_as_flown`: each with ``from_s`` and, if it
+    ended, ``until_s``)."""
     m = world.mission
     feats: list[Feature] = []
     for wp in m.waypoints:
@@ -62,14 +98,22 @@ def mission_features(world: World) -> list[Feature]:
                       "geometry": {"type": "Point", "coordinates": [*ll, round(alt * M_PER_FT, 3)]},
                       "properties": {"kind": "waypoint", "name": wp.name, "type": int(wp.type),
                                      "alt_ft": wp.alt_ft, "alt_ref": str(wp.alt_ref)}})
-    for kind, name, fp, base, top in obstacles(world):
-        props: dict[str, Any] = {"kind": kind, "name": name}
-        if kind == "building":
-            assert base is not None and top is not None
-            props |= {"height": round((top - base) * M_PER_FT, 3), "height_ft": round(top - base, 3),
-                      "roof_ft_msl": round(top, 3)}
-        feats.append({"type": "Feature", "id": f"{kind}/{name}", "geometry": _polygon(rings_lonlat(m, fp)),
-                      "properties": props})
+    items = flown if flown is not None else [Flown(*o) for o in obstacles(world)]
+    ids: dict[str, int] = {}
+    for o in items:
+        props: dict[str, Any] = {"kind": o.kind, "name": o.name}
+        if o.kind == "building":
+            assert o.base_ft is not None and o.top_ft is not None
+            props |= {"height": round((o.top_ft - o.base_ft) * M_PER_FT, 3),
+                      "height_ft": round(o.top_ft - o.base_ft, 3), "roof_ft_msl": round(o.top_ft, 3)}
+        if flown is not None:
+            props["from_s"] = o.from_s
+            if o.until_s is not None:
+                props["until_s"] = o.until_s
+        fid = f"{o.kind}/{o.name}"
+        ids[fid] = ids.get(fid, 0) + 1                 # an obstacle changed by an event: two
+        feats.append({"type": "Feature", "id": fid if ids[fid] == 1 else f"{fid}#{ids[fid]}",
+                      "geometry": _polygon(rings_lonlat(m, o.footprint)), "properties": props})
     if m.operating_area is not None:
         feats.append({"type": "Feature", "id": "operating_area",
                       "geometry": _polygon(rings_lonlat(m, outline_geometry(m.operating_area))),

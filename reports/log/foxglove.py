@@ -8,6 +8,7 @@ feet; the conversion happens only here.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import shapely
@@ -42,6 +43,23 @@ LEVELS = {"info": Log.Level.INFO, "warning": Log.Level.WARNING, "error": Log.Lev
 def stamp(t_s: float) -> Timestamp:
     sec = int(math.floor(t_s))
     return Timestamp(seconds=sec, nanos=int(round((t_s - sec) * 1e9)) % 1_000_000_000)
+
+
+def shift_stamps(message: Any, ns: int) -> Any:
+    """``message`` with every Timestamp in it (nested and repeated too) moved on by ``ns``."""
+    if not ns:
+        return message
+    for field, value in message.ListFields():
+        if field.message_type is None:
+            continue
+        items = value if field.is_repeated else [value]
+        for item in items:
+            if isinstance(item, Timestamp):
+                total = item.seconds * 1_000_000_000 + item.nanos + ns
+                item.seconds, item.nanos = divmod(total, 1_000_000_000)
+            elif hasattr(item, "ListFields"):
+                shift_stamps(item, ns)
+    return message
 
 
 def to_m(ft: float) -> float:

@@ -44,6 +44,16 @@ class RunData:
         return self.topics.get(topic, [])
 
     @property
+    def anchor_ns(self) -> int:
+        """The UTC instant (ns since 1970) of simulated t = 0; 0 for a log without one."""
+        raw = self.metadata.get(lt.TIME_METADATA, {}).get("anchor_ns", "0")
+        try:
+            ns = int(raw) if isinstance(raw, str) and len(raw) <= 20 else 0
+        except ValueError:
+            return 0
+        return ns if 0 <= ns < 2**63 else 0
+
+    @property
     def outcome(self) -> dict[str, Any] | None:
         out = self.messages(lt.OUTCOME)
         return out[-1] if out else None
@@ -129,7 +139,7 @@ def _keep(data: RunData, channel: Channel, message: Message) -> None:
         except DecodeError:
             return
         data.topics.setdefault(lt.LOG, []).append({
-            "t_s": line.timestamp.seconds + line.timestamp.nanos * 1e-9,
+            "t_s": (line.timestamp.seconds * 1_000_000_000 + line.timestamp.nanos - data.anchor_ns) * 1e-9,
             "level": LOG_LEVELS.get(int(line.level), "unknown"), "message": line.message})
         return
     if channel.message_encoding != "json" or channel.topic in lt.SKIPPED_ON_READ:

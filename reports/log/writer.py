@@ -67,6 +67,10 @@ class RunLog:
         self._track_end: Any = None                 # the last point of the track drawn so far
         self._track_steps = 0
         self.topics: dict[str, list[Any]] = {}      # what was written to the JSON topics
+        start = world.mission.start_utc or datetime.now(UTC)
+        # log times are real instants: simulated t = 0 is the mission's start_utc, or the run's
+        # start (the payloads carry simulated time, so the deterministic topics do not change)
+        self.anchor_ns = int(round(start.timestamp() * 1e6)) * 1000
         self._write_header(world.mission, meta)
         self.finished = False
 
@@ -77,6 +81,10 @@ class RunLog:
         self._w.add_metadata(lt.RUN_METADATA, {
             "started_utc": datetime.now(UTC).isoformat(timespec="seconds"),
             "host": platform.node()})
+        self._w.add_metadata(lt.TIME_METADATA, {
+            "anchor_ns": str(self.anchor_ns),
+            "anchor_utc": datetime.fromtimestamp(self.anchor_ns / 1e9, UTC).isoformat(),
+            "from": "mission start_utc" if mission.start_utc is not None else "run start"})
         if mission.file is not None and Path(mission.file).is_file():
             self._attach(lt.MISSION_ATTACHMENT, Path(mission.file).read_bytes(), "application/yaml")
         self._attach(lt.PARAMS_ATTACHMENT, json.dumps(params_to_dict(mission.params), indent=1,
@@ -116,14 +124,17 @@ class RunLog:
     # -- messages ------------------------------------------------------------------------------
     def _put(self, channel: int, t_s: float, data: bytes) -> None:
         self._seq += 1
-        self._w.add_message(channel, lt.ns(t_s), data, lt.ns(t_s), self._seq)
+        at = self.anchor_ns + lt.ns(t_s)
+        self._w.add_message(channel, at, data, at, self._seq)
 
     def json(self, topic: str, t_s: float, data: Any) -> None:
         self._put(self._json_channel(topic), t_s, lt.encode(data))
         self.topics.setdefault(topic, []).append(data)
 
     def proto(self, topic: str, t_s: float, message: Any) -> None:
-        self._put(self._proto_channel(topic, message), t_s, message.SerializeToString())
+        """A Foxglove message built in simulated time: its stamps are moved to the log's."""
+        channel = self._proto_channel(topic, message)
+        self._put(channel, t_s, fg.shift_stamps(message, self.anchor_ns).SerializeToString())
 
     def note(self, t_s: float, level: str, message: str) -> None:
         """A line on the log's /log topic (Foxglove's Log panel)."""

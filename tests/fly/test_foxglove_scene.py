@@ -37,7 +37,8 @@ def jacksboro(flown):
     got: dict[str, list] = {t: [] for t in DECODERS}
     with open(f.out / "run.mcap", "rb") as fh:
         for _s, ch, m in make_reader(fh).iter_messages(topics=list(DECODERS)):
-            got[ch.topic].append((m.log_time / 1e9, DECODERS[ch.topic].FromString(m.data)))
+            got[ch.topic].append(((m.log_time - f.log.anchor_ns) / 1e9,
+                                  DECODERS[ch.topic].FromString(m.data)))
     return f, got
 
 

@@ -165,7 +165,8 @@ def test_the_truth_topic_is_every_state_sample_in_ft_and_in_metres(flown):
     t = np.concatenate([m["t_s"] for m in states])
     x = np.concatenate([rows(m) for m in states])
     assert [m["t_s"] for _, m in truth] == t.tolist()
-    assert [ns for ns, _ in truth] == [lt.ns(v) for v in t]          # logged at its sample time
+    # logged at its sample time, from the log's UTC anchor
+    assert [ns for ns, _ in truth] == [f.log.anchor_ns + lt.ns(v) for v in t]
     speed = np.array([m["speed_h_fps"] for _, m in truth])
     assert np.allclose(speed, np.hypot(x[:, 3], x[:, 4]))
     assert np.allclose([m["speed_h_mps"] for _, m in truth], speed * 0.3048)

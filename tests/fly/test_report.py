@@ -195,7 +195,8 @@ def test_the_jacksboro_report_stays_small_and_the_maps_are_as_flown(reports):
     lines = f.log.messages(lt.LOG)
     assert lines and all(html.escape(m["message"], quote=True) in page for m in lines)
     # the map of W2 rebuilt after the pop-up zone Z2 (170 s) blocks it; the mission's does not
-    from ctgplan.reports.analysis.run_data import run_view, world_at
+    from ctgplan.planner.events import world_at
+    from ctgplan.reports.analysis.run_data import run_view
     from ctgplan.reports.log.reader import read_log
 
     v = run_view(read_log(f.out / "run.mcap"))
