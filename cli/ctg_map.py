@@ -32,11 +32,17 @@ def ctg_map(
     environment: Optional[EnvironmentChoice] = typer.Option(
         None, "--environment", "-e", help="Decomposition profile (default: the waypoint type's)."),
     overwrite: bool = typer.Option(False, "--overwrite", help="Replace a map already in --out."),
+    crs: str = typer.Option("utm", "--crs", metavar="CRS",
+                            help="ctg.tif's coordinate reference system: utm (the mission origin's "
+                                 "UTM zone, an EPSG code), local (the mission's own frame, ft) or "
+                                 "any code such as EPSG:3857."),
 ) -> None:
     """Compute a waypoint's cost-to-go map and render its layers.
 
-    Writes ctg.npz (grid, costs, axes), ctg.tif (one band per layer,
-    georeferenced), horizontal.png (thesis Fig. 2-3) and vertical.png (Fig. 2-4).
+    Writes ctg.npz (grid, costs, axes, in the mission's frame), ctg.tif (one band
+    per layer in seconds, in the UTM zone by default: it lands in QGIS with a known
+    CRS; -1 where no cost), horizontal.png (thesis Fig. 2-3) and vertical.png
+    (Fig. 2-4).
 
     Examples:
 
@@ -57,7 +63,7 @@ def ctg_map(
         folder = out or default_out(mission, name)
         products = make_ctg_products(mission, folder, name,
                                      environment.value if environment else None, z_ft, north_ft,
-                                     overwrite)
+                                     overwrite, crs)
         run.echo(f"{mission.name}: CTG map toward {products.waypoint}: {products.n_nodes} nodes, "
                  f"{products.n_arcs} arcs, {time.perf_counter() - t0:.1f} s")
         for path in (products.npz, products.tif, products.horizontal_png, products.vertical_png):

@@ -9,7 +9,7 @@ from ...missions.errors import InputError
 from ...missions.model import Mission
 from ...terrain.world import World
 from ..drawing.ctg_figures import horizontal_figure, save, vertical_figure
-from ..files.ctg_export import write_geotiff, write_npz
+from ..files.ctg_export import target_crs, write_geotiff, write_npz
 from ..files.outputs import locked_folder, slug, staged
 
 
@@ -35,11 +35,14 @@ def default_waypoint(mission: Mission) -> str:
 
 def make_ctg_products(mission: Mission, out_dir: Path, waypoint: str | None = None,
                       environment: str | None = None, z_ft: list[float] | None = None,
-                      north_ft: list[float] | None = None, overwrite: bool = False) -> CtgProducts:
+                      north_ft: list[float] | None = None, overwrite: bool = False,
+                      crs: str = "utm") -> CtgProducts:
     """Build the map toward ``waypoint`` (default: the first mapped one) and write
-    ``ctg.npz``, ``ctg.tif``, ``horizontal.png`` and ``vertical.png`` into ``out_dir``
-    (a folder that holds a map already: only with ``overwrite``)."""
+    ``ctg.npz``, ``ctg.tif`` (in ``crs``: utm, local or an EPSG code), ``horizontal.png``
+    and ``vertical.png`` into ``out_dir`` (a folder that holds a map already: only with
+    ``overwrite``)."""
     _refuse_existing(out_dir, overwrite)            # before the map is computed
+    target_crs(mission, crs)                        # a bad --crs is refused before the map too
     name = waypoint or default_waypoint(mission)
     names = [w.name for w in mission.waypoints]
     if name not in names:
@@ -53,7 +56,7 @@ def make_ctg_products(mission: Mission, out_dir: Path, waypoint: str | None = No
     with locked_folder(out_dir, "ctg-map"), staged(out_dir) as tmp:   # replaced whole, or not at all
         _refuse_existing(out_dir, overwrite)        # and again, under the lock
         write_npz(ctg, costs, mission, name, from_ft, tmp / "ctg.npz")
-        write_geotiff(ctg, costs, mission, name, tmp / "ctg.tif")
+        write_geotiff(ctg, costs, mission, name, tmp / "ctg.tif", crs)
         save(horizontal_figure(ctg, costs, from_ft, title, z_ft), tmp / "horizontal.png")
         save(vertical_figure(ctg, costs, title, north_ft), tmp / "vertical.png")
     return CtgProducts(out_dir / "ctg.npz", out_dir / "ctg.tif", out_dir / "horizontal.png",

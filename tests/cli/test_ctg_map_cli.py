@@ -63,22 +63,55 @@ def test_npz_holds_grid_axes_and_a_zero_at_the_goal(city_products):
     assert np.isnan(data["cost_s"][:, i, j]).all()
 
 
-def test_geotiff_is_georeferenced_with_one_band_per_layer(city_products):
+def test_geotiff_lands_in_its_utm_zone_in_seconds_with_one_nodata(city_products):
     import rasterio
+    from pyproj import Transformer
 
     out, _ = city_products
     data = np.load(out / "ctg.npz")
     with rasterio.open(out / "ctg.tif") as src:
-        assert src.count == len(data["z_ft"])
-        assert src.crs is not None and "Azimuthal_Equidistant" in src.crs.to_wkt()
+        assert src.count == len(data["z_ft"]) and src.crs.to_epsg() == 32611   # 34.6 N, 117.3 W
+        assert src.units == ("s",) * src.count and src.nodata == -1.0
+        assert src.res == pytest.approx((25 * 0.3048, 25 * 0.3048))
         band = src.read(1)
-        # north-up: the raster's first row is the window's northern edge
-        expect = data["cost_s"][0][::-1]
-        np.testing.assert_allclose(band, expect.astype(np.float32), equal_nan=True)
-        # the pixel centre of row 0, col 0 in the local frame
+        assert not np.isnan(band).any() and (band[band != -1] >= 0).all()
+        # lattice points well inside open space: the pixel at their UTM position holds their
+        # cost (nearest neighbour: within a neighbour's difference)
+        cost = data["cost_s"][0]
+        lat0, lon0 = 34.6, -117.3
+        to_geo = Transformer.from_crs(str(data["frame_proj4"]), "EPSG:4326", always_xy=True)
+        to_utm = Transformer.from_crs("EPSG:4326", "EPSG:32611", always_xy=True)
+        rng = np.random.default_rng(0)
+        ok = np.isfinite(cost)
+        inner = ok[1:-1, 1:-1] & ok[:-2, 1:-1] & ok[2:, 1:-1] & ok[1:-1, :-2] & ok[1:-1, 2:]
+        ii, jj = np.nonzero(inner)
+        pick = rng.choice(len(ii), 50, replace=False)
+        for i, j in zip(ii[pick] + 1, jj[pick] + 1):
+            lon, lat = to_geo.transform(data["east_ft"][j], data["north_ft"][i])
+            x, y = to_utm.transform(lon, lat)
+            r, c = src.index(x, y)
+            near = cost[i - 1:i + 2, j - 1:j + 2]
+            assert np.nanmin(near) - 1e-3 <= band[r, c] <= np.nanmax(near) + 1e-3
+        assert abs(lat - lat0) < 0.05 and abs(lon - lon0) < 0.05
+        assert "ft MSL" in src.descriptions[0] and src.tags()["waypoint"] == "GOAL"
+
+
+def test_geotiff_in_the_local_frame_is_the_lattice_itself(tmp_path):
+    import rasterio
+
+    out = tmp_path / "local"
+    r = runner.invoke(app, ["ctg-map", str(EXAMPLES / "u_trap.yaml"), "--out", str(out), "--crs", "local"])
+    assert r.exit_code == 0, r.output
+    data = np.load(out / "ctg.npz")
+    with rasterio.open(out / "ctg.tif") as src:
+        assert "Azimuthal_Equidistant" in src.crs.to_wkt()
+        expect = np.where(np.isfinite(data["cost_s"][0]), data["cost_s"][0], -1.0)[::-1]
+        np.testing.assert_allclose(src.read(1), expect.astype(np.float32))
         x, y = src.xy(0, 0)
         assert (y, x) == pytest.approx((data["north_ft"][-1], data["east_ft"][0]))
-        assert "ft MSL" in src.descriptions[0] and src.tags()["waypoint"] == "GOAL"
+    r = runner.invoke(app, ["ctg-map", str(EXAMPLES / "u_trap.yaml"), "--out", str(tmp_path / "b"),
+                            "--crs", "EPSG:nope"])
+    assert r.exit_code == 2 and "--crs 'EPSG:nope'" in r.stderr and not (tmp_path / "b").exists()
 
 
 def test_pngs_decode_at_a_useful_size(city_products):
