@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -84,6 +85,8 @@ class Plan:
     items: list[Item]
     fences: list[dict] = field(default_factory=list)    # {inclusion, circle|polygon}
     warnings: list[tuple[int, str]] = field(default_factory=list)   # (sequence, line)
+    names: dict[int, str] = field(default_factory=dict)  # sequence -> waypoint name (ctgplan's plans)
+    by_ctgplan: bool = False            # written by ctgplan export: its holds mark hover points
 
 
 def command_name(cmd: int) -> str:
@@ -129,12 +132,32 @@ def _read_plan_json(doc: Mapping[str, Any], file: str) -> Plan:
                                _int(it.get("frame"), f"{file}: mission.items[{k}].frame"),
                                tuple(_num(p) for p in params)))
     plan.fences = _fences(doc.get("geoFence"), file)
+    plan.names = _names(doc.get("ctgplan"))
+    plan.by_ctgplan = doc.get("groundStation") == "ctgplan" and isinstance(doc.get("ctgplan"), Mapping)
     rally = doc.get("rallyPoints")
     points = rally.get("points") if isinstance(rally, Mapping) else None
     for k, _p in enumerate(points if isinstance(points, list) else []):
         plan.warnings.append((RALLY_SEQ + k, f"rally point {k + 1}: rally points have no meaning "
                                              "here: skipped"))
     return plan
+
+
+NAME_RE = re.compile(r"[^\x00-\x1f\x7f-\x9f]{1,200}")      # a mission's names (schema.Name)
+
+
+def _names(extra: Any) -> dict[int, str]:
+    """The waypoint names a ctgplan export keeps in the plan (``ctgplan.names``: item
+    sequence -> name); names a mission could not hold are left out (``WP<seq>`` then)."""
+    names = extra.get("names") if isinstance(extra, Mapping) else None
+    out: dict[int, str] = {}
+    for k, v in (names.items() if isinstance(names, Mapping) else ()):
+        if isinstance(k, str) and k.isdigit() and len(k) < 7 and isinstance(v, str) \
+                and NAME_RE.fullmatch(v):
+            out[int(k)] = v
+    counts: dict[str, int] = {}
+    for v in out.values():
+        counts[v] = counts.get(v, 0) + 1
+    return {k: v for k, v in out.items() if counts[v] == 1}      # names are unique in a mission
 
 
 def _read_wpl(text: str, file: str) -> Plan:
@@ -236,6 +259,9 @@ def to_mission(plan: Plan, o: ImportOptions) -> tuple[dict[str, Any], list[str]]
                 wp, why = _waypoint(it, plan, o, waypoints)
                 if wp is not None:
                     waypoints.append(wp)
+                    held = None if plan.by_ctgplan else hold_warning(it)
+                    if held is not None:
+                        keyed.append((it.seq, held))
                 landing = cmd in (NAV_LAND, NAV_RTL) and not why
         else:
             why = "has no meaning here: skipped"
@@ -276,7 +302,7 @@ def _waypoint(it: Item, plan: Plan, o: ImportOptions, before: list[dict]
     hover_type = TYPES[o.environment][0]
     if cmd == NAV_RTL:
         last = before[-1] if before else {"alt_ft": 100.0, "alt_ref": "agl"}
-        return {"name": f"WP{it.seq}", "type": hover_type, "lat": plan.home[0],
+        return {"name": _name(it, plan), "type": hover_type, "lat": plan.home[0],
                 "lon": plan.home[1], "alt_ft": last["alt_ft"], "alt_ref": last["alt_ref"]}, ""
     if cmd == NAV_LAND and not lat and not lon:          # land where the vehicle is
         if not before:
@@ -287,7 +313,7 @@ def _waypoint(it: Item, plan: Plan, o: ImportOptions, before: list[dict]
         return None, "has no usable position: skipped"
     if cmd == NAV_LAND:         # over the landing point at the height flown before it
         last = before[-1] if before else {"alt_ft": 100.0, "alt_ref": "agl"}
-        return {"name": f"WP{it.seq}", "type": hover_type, "lat": lat, "lon": lon,
+        return {"name": _name(it, plan), "type": hover_type, "lat": lat, "lon": lon,
                 "alt_ft": last["alt_ft"], "alt_ref": last["alt_ref"]}, ""
     if alt is None:
         return None, "has no altitude: skipped"
@@ -303,8 +329,32 @@ def _waypoint(it: Item, plan: Plan, o: ImportOptions, before: list[dict]
         alt_ft, ref = (plan.home[2] + alt) * FT_PER_M, "msl"
     else:
         alt_ft, ref = alt * FT_PER_M, "agl"
-    return {"name": f"WP{it.seq}", "type": types[0] if hover else types[1], "lat": lat, "lon": lon,
+    return {"name": _name(it, plan), "type": types[0] if hover else types[1], "lat": lat, "lon": lon,
             "alt_ft": round(alt_ft, 2), "alt_ref": ref}, ""
+
+
+def _name(it: Item, plan: Plan) -> str:
+    """The item's kept name, else ``WP<seq>`` (suffixed when a kept name already is that)."""
+    if it.seq in plan.names:
+        return plan.names[it.seq]
+    kept, name, n = set(plan.names.values()), f"WP{it.seq}", 1
+    while name in kept:
+        name, n = f"WP{it.seq}.{n}", n + 1
+    return name
+
+
+def hold_warning(it: Item) -> str | None:
+    """A hold or loiter time the mission cannot fly: the vehicle hovers at the waypoint on
+    arrival and goes on (no timed hold), so the import says so."""
+    hold = it.params[0] or 0.0
+    if it.command in (NAV_WAYPOINT, NAV_LOITER_TIME) and hold > 0:
+        return (f"item {it.seq}: command {command_name(it.command)} holds {hold:g} s: imported "
+                "as a hover waypoint, which the vehicle reaches at rest and leaves at once "
+                "(a timed hold is not flown)")
+    if it.command == NAV_LOITER_UNLIM:
+        return (f"item {it.seq}: command {command_name(it.command)} loiters without end: "
+                "imported as a hover waypoint, left once reached")
+    return None
 
 
 def _hover_of(kind: int) -> int:

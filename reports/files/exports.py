@@ -232,6 +232,8 @@ def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative")
 
     items: list[dict[str, Any]] = []
 
+    names: dict[str, str] = {}            # doJumpId -> waypoint name, read back by import-plan
+
     def item(cmd: int, p: np.ndarray | None, hold: float = 0.0) -> None:
         if p is None:
             lat_lon: list[float | None] = [None, None]
@@ -251,6 +253,8 @@ def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative")
     for p, name in route:
         hover = name is not None and kinds.get(name) is not None and kinds[name].hover
         item(16, p, HOLD_S if hover else 0.0)
+        if name is not None and name in kinds:
+            names[str(len(items))] = name
     if m.landing.value != "none" and route:
         last = route[-1][0]
         item(21, np.array([last[0], last[1], float(w.terrain.height_ft(last[0], last[1],
@@ -258,7 +262,7 @@ def to_plan(v: RunView, tolerance_ft: float = 10.0, alt_frame: str = "relative")
     fence: dict[str, Any] = {"circles": [], "polygons": [], "version": 2}
     notes = _fences(fence, v)
     plan = {"fileType": "Plan", "groundStation": "ctgplan", "version": 1, "geoFence": fence,
-            **({"ctgplan": {"notes": notes}} if notes else {}),
+            "ctgplan": {"names": names, **({"notes": notes} if notes else {})},
             "mission": {"cruiseSpeed": 15, "firmwareType": 12, "globalPlanAltitudeMode": 1,
                         "hoverSpeed": 5, "items": items, "vehicleType": 2, "version": 2,
                         "plannedHomePosition": [home_ll[1], home_ll[0],

@@ -60,9 +60,13 @@ def test_every_item_not_imported_is_one_warning_line_in_sequence_order(imported)
     warnings = [ln.split("warning: ", 1)[1] for ln in r.output.splitlines() if "warning: " in ln]
     assert warnings == [
         "item 3: command 178 (DO_CHANGE_SPEED) has no meaning here: skipped",
+        "item 4: command 16 (NAV_WAYPOINT) holds 5 s: imported as a hover waypoint, which the "
+        "vehicle reaches at rest and leaves at once (a timed hold is not flown)",
         "item 5: command 2000 (IMAGE_START_CAPTURE) has no meaning here: skipped",
         "item 7: a survey item (a pattern QGroundControl expands) has no meaning here: skipped; "
         "expand it in QGroundControl first",
+        "item 8: command 19 (NAV_LOITER_TIME) holds 10 s: imported as a hover waypoint, which the "
+        "vehicle reaches at rest and leaves at once (a timed hold is not flown)",
         "item 9: command 177 (DO_JUMP) has no meaning here: skipped",
         "rally point 1: rally points have no meaning here: skipped",
         "rally point 2: rally points have no meaning here: skipped"]
@@ -220,10 +224,12 @@ def test_round_trip_plan_mission_fly_plan_keeps_waypoints_and_fences(flown, tmp_
     export(run, "plan", tmp_path / "back.plan")
     r = invoke("import-plan", tmp_path / "back.plan", "--out", tmp_path / "back.yaml")
     assert r.exit_code == 0, r.output
+    assert "holds" not in r.output                    # its hold marks hover points: no warning
     back = load_mission(tmp_path / "back.yaml")
     for w in m.waypoints:              # every waypoint is there, at its place, hover stays hover
         near = [b for b in back.waypoints if np.hypot(b.north_ft - w.north_ft, b.east_ft - w.east_ft) < 1.0]
         assert near, w.name
+        assert near[0].name == w.name                 # the names ride in the plan's ctgplan.names
         assert near[0].type.hover == w.type.hover and near[0].alt_ft == pytest.approx(
             w.alt_ft if str(w.alt_ref) == "agl" else w.alt_ft - m.terrain.flat_alt_ft, abs=0.1)
     assert back.takeoff == "normal" and back.landing == "normal"
