@@ -4,8 +4,10 @@ One bokeh layout per run: the plan view (obstacles, waypoints, the track with
 time, position, latitude/longitude, altitude and speed on hover; a scale bar
 and a north arrow) and, on one linked time axis (pan or zoom one, all
 follow), the altitude over the ground, the height above it, the speeds and
-accelerations against their limits and the step's speed bound, the solve time
-of every step by status, and the clearances. As in Flight Review, bokeh; the
+accelerations against their limits and the step's speed bound, the first
+planned step against the flown state, the solve time of every step by status,
+and the clearances; every time plot with the phases as bands and the events as
+marks. As in Flight Review, bokeh; the
 static PNGs stay beside the page for CI artifacts.
 """
 
@@ -17,10 +19,8 @@ import numpy as np
 from bokeh.layouts import column
 from bokeh.models import ColumnDataSource, HoverTool, Range1d
 from bokeh.models.annotations.arrows import Arrow, NormalHead
-from bokeh.models.annotations.dimensional import ImperialLength
 from bokeh.models.annotations.geometry import BoxAnnotation, Span
 from bokeh.models.annotations.labels import Label
-from bokeh.models.annotations.legends import ScaleBar
 from bokeh.plotting import figure
 
 from ...missions.model import AddBuilding, AddNoFlyZone
@@ -28,6 +28,7 @@ from ...missions.outlines import outline_geometry
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.clearance import breaches
 from ..analysis.run_data import RunView
+from ..analysis.timeline import BANDS, event_marks, first_planned, phase_spans
 from .report_figures import STATUS_COLOURS, step_status
 from .shapes import parts
 
@@ -138,14 +139,38 @@ def plan_view(v: RunView) -> Any:
         p.text("east", "north", text="name", source=src, x_offset=6, y_offset=-6, text_font_size="9pt",
                text_color="#b2182b")
         p.add_tools(HoverTool(renderers=[r], tooltips=[("waypoint", "@name")]))
-    # (ImperialLength may say furlongs; CustomDimensional is not in BokehJS's core bundle)
-    p.add_layout(ScaleBar(range=p.x_range, unit="ft", dimensional=ImperialLength(), location="bottom_left",
-                          bar_length=0.2))
+    _scale_bar(p, v)
     p.add_layout(Arrow(end=NormalHead(size=10), x_start=40, y_start=40, x_end=40, y_end=90,
                        start_units="screen", end_units="screen"))
     p.add_layout(Label(x=34, y=94, x_units="screen", y_units="screen", text="N", text_font_style="bold"))
     _legend(p, "top_right")
     return p
+
+
+def _scale_bar(p, v: RunView) -> None:
+    """A bar of a round length in ft at the lower left of the flown area, labelled in ft and m
+    (bokeh's ScaleBar speaks imperial units as furlongs and miles)."""
+    if not len(v.x):
+        return
+    e0, e1 = float(v.x[:, 1].min()), float(v.x[:, 1].max())
+    n0 = float(v.x[:, 0].min())
+    span = max((e1 - e0) / 5.0, 10.0)
+    length = float(10 ** np.floor(np.log10(span)))
+    length *= 5 if span / length >= 5 else 2 if span / length >= 2 else 1
+    p.line([e0, e0 + length], [n0, n0], line_width=4, color="black", legend_label="scale")
+    p.add_layout(Label(x=e0, y=n0, text=f"{length:g} ft ({length * 0.3048:.0f} m)", y_offset=6,
+                       text_font_size="9pt"))
+
+
+def _timeline(p, v: RunView) -> None:
+    """The phases as bands and the events as labelled marks, on a time plot."""
+    for sp in phase_spans(v):
+        p.add_layout(BoxAnnotation(left=sp.from_s, right=sp.until_s, fill_color=BANDS[sp.name],
+                                   fill_alpha=0.35, level="underlay"))
+    for t, text in event_marks(v):
+        p.add_layout(Span(location=t, dimension="height", line_color="#7b3294", line_dash="dashdot"))
+        p.add_layout(Label(x=t, y=4, y_units="screen", text=text, angle=1.5708, x_offset=-3,
+                           text_font_size="7pt", text_color="#7b3294", text_align="left"))
 
 
 def _time_figure(title: str, y_label: str, x_range, name: str, height: int = 230):
@@ -166,9 +191,9 @@ def _series(v: RunView) -> ColumnDataSource:
                                               np.nan)})
 
 
-def _limit(p, value: float, label: str, dash: str = "dashed") -> None:
-    p.add_layout(Span(location=value, dimension="width", line_dash=dash, line_color="black", line_width=1))
-    p.line([], [], line_dash=dash, color="black", legend_label=label)
+def _limit(p, value: float, label: str, t: tuple[float, float], dash: str = "dashed") -> None:
+    """A limit as a line over the flight (drawn, so its legend entry has its swatch)."""
+    p.line(list(t), [value, value], line_dash=dash, color="black", line_width=1, legend_label=label)
 
 
 def time_plots(v: RunView) -> list[Any]:
@@ -200,17 +225,27 @@ def time_plots(v: RunView) -> list[Any]:
     acc.line("t", "ah", source=src, color="#2c7bb6", legend_label="horizontal")
     acc.line("t", "az", source=src, color="#1a9641", legend_label="vertical")
     if v.mission is not None:
-        veh = v.mission.params.vehicle
-        _limit(sp, veh.max_speed_h_fps, "max")
-        _limit(sp, veh.vlim_fps, "vlim (hover below)", "dotted")
+        veh, span = v.mission.params.vehicle, (float(v.t[0]), float(v.t[-1]))
+        _limit(sp, veh.max_speed_h_fps, "max", span)
+        _limit(sp, veh.vlim_fps, "vlim (hover below)", span, "dotted")
         for lim in (veh.min_speed_z_fps, veh.max_speed_z_fps):
-            _limit(vz, lim, "limits")
-        _limit(acc, veh.max_accel_h_cruise_fps2, "cruise accel limit")
-        _limit(acc, veh.max_accel_h_hover_fps2, "hover accel limit", "dotted")
-    out = [alt, agl, sp, vz, acc, _solve_times(v, xr), _clearances(src, xr, v.summary)]
+            _limit(vz, lim, "limits", span)
+        _limit(acc, veh.max_accel_h_cruise_fps2, "cruise accel limit", span)
+        _limit(acc, veh.max_accel_h_hover_fps2, "hover accel limit", span, "dotted")
+    out = [alt, agl, sp, vz, acc, _planned_vs_flown(v, xr), _solve_times(v, xr), _clearances(src, xr, v.summary)]
     for p in out:
+        _timeline(p, v)
         _legend(p, "top_left")
     return out
+
+
+def _planned_vs_flown(v: RunView, xr) -> Any:
+    p = _time_figure("first planned step minus flown (ft)", "ft", xr, "planned_vs_flown", 200)
+    t, planned, flown = first_planned(v)
+    for k, (name, colour) in enumerate((("north", "#2c7bb6"), ("east", "#d7191c"), ("altitude", "#1a9641"))):
+        if len(t):
+            p.line(t, planned[:, k] - flown[:, k], color=colour, legend_label=name)
+    return p
 
 
 def _solve_times(v: RunView, xr) -> Any:

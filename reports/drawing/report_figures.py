@@ -20,6 +20,7 @@ from ...terrain.dem import FlatTerrain
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.clearance import breaches
 from ..analysis.run_data import RunView, wind_fps, wind_push
+from ..analysis.timeline import BANDS, event_marks, first_planned, phase_spans
 from .shapes import MAX_LABELS, footprint_patch, label_point, rings
 
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
@@ -29,6 +30,32 @@ def _legend(ax, **kw) -> None:
     """A legend only where something is labelled (a log cut short may have nothing to draw)."""
     if ax.get_legend_handles_labels()[0]:
         ax.legend(**kw)
+
+
+def _timeline(ax, v: RunView, labels: bool = True) -> None:
+    """The phases as bands and the events as marks (labelled on the axes that ask)."""
+    seen: set[str] = set()
+    for sp in phase_spans(v):
+        ax.axvspan(sp.from_s, sp.until_s, color=BANDS[sp.name], alpha=0.45, lw=0,
+                   label=sp.name if labels and sp.name not in seen else None)
+        seen.add(sp.name)
+    for k, (t, text) in enumerate(event_marks(v)):
+        ax.axvline(t, color="#7b3294", lw=0.9, ls="-.", label="event" if labels and k == 0 else None)
+        if labels:
+            ax.annotate(text, (t, 1.0), xycoords=("data", "axes fraction"), xytext=(2, -2),
+                        textcoords="offset points", fontsize=6, color="#7b3294", rotation=90,
+                        va="top", ha="left")
+
+
+def _scale_bar(ax, b: tuple[float, float, float, float]) -> None:
+    """A bar of a round length in ft, labelled in ft and m (lower left)."""
+    span = (b[3] - b[2]) / 5.0
+    length = float(10 ** np.floor(np.log10(span)))
+    length *= 5 if span / length >= 5 else 2 if span / length >= 2 else 1
+    x0, y0 = b[2] + 0.04 * (b[3] - b[2]), b[0] + 0.04 * (b[1] - b[0])
+    ax.plot([x0, x0 + length], [y0, y0], color="black", lw=3, solid_capstyle="butt", zorder=7)
+    ax.annotate(f"{length:g} ft ({length * 0.3048:.0f} m)", (x0 + length / 2, y0), xytext=(0, 4),
+                textcoords="offset points", ha="center", fontsize=8, zorder=7)
 
 
 def _bounds(v: RunView, pad_ft: float = 300.0) -> tuple[float, float, float, float]:
@@ -118,6 +145,7 @@ def plan_view(v: RunView) -> Figure:
             ax.plot(w.east_ft, w.north_ft, "r*", ms=11, zorder=5)
             ax.annotate(f"{w.name} ({int(w.type)})", (w.east_ft, w.north_ft), xytext=(5, 5),
                         textcoords="offset points", fontsize=8, color="#b2182b")
+    _scale_bar(ax, b)
     ax.set_xlim(b[2], b[3])
     ax.set_ylim(b[0], b[1])
     ax.set_aspect("equal")
@@ -143,11 +171,8 @@ def profile(v: RunView) -> Figure:
                         label="ground under the track (ft MSL)")
         ax.plot(v.t, v.x[:, 2], label="altitude (ft MSL)", color="#2c7bb6")
         ax.set_ylim(floor, high + 0.05 * max(high - low, 100.0))
-        for ph, colour in (("takeoff", "#b8e186"), ("landing", "#f1b6da"), ("hold", "#dddddd")):
-            sel = np.char.startswith(v.phase, ph)
-            if sel.any():
-                ax.fill_between(v.t, 0, 1, where=sel, color=colour, alpha=0.5,
-                                transform=ax.get_xaxis_transform(), label=ph)
+        _timeline(ax, v)
+        _timeline(agl, v, labels=False)
         agl.plot(v.t, v.clear["terrain_ft"], color="#5e3c99", lw=1.0, label="height above the ground")
         agl.set_ylim(bottom=min(0.0, float(np.nanmin(v.clear["terrain_ft"][finite])) if finite.any()
                                 else 0.0))
@@ -234,10 +259,10 @@ def speeds(v: RunView) -> Figure:
             hover = vh <= veh.vlim_fps
             axs[0].fill_between(v.t, 0, 1, where=hover, color="#e0e0e0", alpha=0.6,
                                 transform=axs[0].get_xaxis_transform(), label="hover mode")
-            for lim in (veh.min_speed_z_fps, veh.max_speed_z_fps):
-                axs[1].axhline(lim, color="k", ls="--", lw=0.8)
-            axs[2].axhline(veh.max_accel_h_cruise_fps2, color="k", ls="--", lw=0.8)
-            axs[2].axhline(veh.max_accel_h_hover_fps2, color="grey", ls=":", lw=0.8)
+            for k, lim in enumerate((veh.min_speed_z_fps, veh.max_speed_z_fps)):
+                axs[1].axhline(lim, color="k", ls="--", lw=0.8, label="limits" if k == 0 else None)
+            axs[2].axhline(veh.max_accel_h_cruise_fps2, color="k", ls="--", lw=0.8, label="cruise accel limit")
+            axs[2].axhline(veh.max_accel_h_hover_fps2, color="grey", ls=":", lw=0.8, label="hover accel limit")
     tw, push, ts, est = wind_push(v)
     for k, (name, colour) in enumerate((("north", "#2c7bb6"), ("east", "#d7191c"))):
         if len(tw):
@@ -245,7 +270,8 @@ def speeds(v: RunView) -> Figure:
         if len(ts):
             axs[3].step(ts, est[:, k], where="post", color=colour, lw=1.5,
                         label=f"the plan's estimate, {name}")
-    for ax, label in zip(axs, ("ft/s", "ft/s", "ft/s²", "ft/s²")):
+    for k, (ax, label) in enumerate(zip(axs, ("ft/s", "ft/s", "ft/s²", "ft/s²"))):
+        _timeline(ax, v, labels=k == 0)
         ax.set_ylabel(label)
         _legend(ax, loc="upper right", fontsize=7)
     axs[-1].set_xlabel("time (s)")
@@ -270,6 +296,7 @@ def solve_times(v: RunView) -> Figure:
             a1.scatter(t[sel], v.step_wall_s[sel] * 1000, s=6, color=colour,
                        label=f"{name} ({sel.sum()})")
     a1.set_yscale("log")
+    _timeline(a1, v)
     a1.set_xlabel("time (s)")
     a1.set_ylabel("build + solve (ms)")
     _legend(a1, fontsize=7)
@@ -291,6 +318,29 @@ def solve_times(v: RunView) -> Figure:
     a3.set_xlabel("time (s)")
     _legend(a3, fontsize=7)
     a3.set_title("model size", fontsize=9)
+    return fig
+
+
+def planned_vs_flown(v: RunView) -> Figure:
+    """Per axis, each step's first planned step against the truth at its time, and the
+    difference: how well the plan's model predicts the vehicle."""
+    fig = Figure(figsize=(10, 9))
+    axs = fig.subplots(4, 1, sharex=True, gridspec_kw={"height_ratios": [2, 2, 2, 1.5]})
+    t, planned, flown = first_planned(v)
+    for k, (name, unit) in enumerate((("north", "ft"), ("east", "ft"), ("altitude", "ft MSL"))):
+        ax = axs[k]
+        _timeline(ax, v, labels=k == 0)
+        if len(t):
+            ax.plot(t, flown[:, k], color="#2c7bb6", lw=1.2, label="flown (truth)")
+            ax.plot(t, planned[:, k], ".", color="#d7191c", ms=2.5, label="first planned step")
+            axs[3].plot(t, planned[:, k] - flown[:, k], lw=0.9, label=f"{name}")
+        ax.set_ylabel(f"{name} ({unit})")
+        _legend(ax, loc="upper right", fontsize=7)
+    axs[3].axhline(0, color="k", lw=0.6)
+    axs[3].set_ylabel("planned - flown (ft)")
+    axs[3].set_xlabel("time (s)")
+    _legend(axs[3], loc="upper right", fontsize=7)
+    axs[0].set_title(f"{v.name}: planned vs flown, the first planned step of each step")
     return fig
 
 

@@ -39,7 +39,7 @@ EXPORTS = (("geojson", "track.geojson", "track, waypoints and obstacles (GeoJSON
            ("plan", "route.plan", "the flown route as a QGroundControl plan"),
            ("csv", "track.csv", "truth samples (CSV)"))
 FIGURES = (("plan", rf.plan_view), ("profile", rf.profile), ("3d", rf.view_3d),
-           ("speeds", rf.speeds), ("solve_times", rf.solve_times))
+           ("speeds", rf.speeds), ("planned_vs_flown", rf.planned_vs_flown), ("solve_times", rf.solve_times))
 
 
 @dataclass

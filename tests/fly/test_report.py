@@ -9,12 +9,14 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 from matplotlib import image
 
 from ctgplan.cli.app import app
 from ctgplan.reports.drawing.report_html import FIGURES, LEG_COLUMNS, _fmt
 from ctgplan.reports.log import topics as lt
+from ctgplan.reports.log.reader import read_log
 
 from .conftest import EXAMPLES, runner
 
@@ -268,3 +270,21 @@ def test_the_speeds_figure_carries_the_winds_push_and_the_plans_estimate(flown):
     assert push[after, 1].mean() == pytest.approx(-1.2, abs=0.3)
     late = (ts > 45) & (ts < 60)
     np.testing.assert_allclose(est[late].mean(axis=0), push[after].mean(axis=0), atol=0.4)
+
+
+def test_time_plots_carry_phases_events_and_the_first_planned_step(flown, reports):
+    from ctgplan.reports.analysis.run_data import run_view
+    from ctgplan.reports.analysis.timeline import event_marks, first_planned, phase_spans
+
+    tour = run_view(read_log(flown("city_tour.yaml").out / "run.mcap"))
+    assert [s.name for s in phase_spans(tour)][:1] == ["takeoff"] and "landing" in {s.name for s in phase_spans(tour)}
+    hold = next(s for s in phase_spans(tour) if s.name == "hold")  # stop_planner at 60 s
+    assert 60 <= hold.from_s <= 61 and 85 <= hold.until_s <= 100
+    assert [t for t, _ in event_marks(tour)] == [e["t_s"] for e in tour.data.messages(lt.EVENT)]
+    # calm air and the truth = the plan's model: the first planned step is where the vehicle is
+    block = run_view(read_log(flown("city_block.yaml").out / "run.mcap"))
+    t, planned, real = first_planned(block)
+    assert len(t) > 30 and np.abs(planned - real).max() < 0.05
+    page = (reports["city_tour.yaml"][1] / "index.html").read_text()
+    # the scale bar is ours (ft and m), not bokeh's ScaleBar (imperial lengths in furlongs)
+    assert "planned_vs_flown" in page and " ft (" in page and '"name":"ScaleBar"' not in page
