@@ -9,14 +9,14 @@ STAMP  := $(VENV)/.installed
 DEMO_MISSION ?= missions/examples/city_block.yaml
 OUT    ?= out
 
-.PHONY: demo test test-fast lint typecheck bench terrain venv clean browser
+.PHONY: demo test test-fast lint typecheck docs bench terrain venv clean browser
 
 venv: $(STAMP)
 
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[test,lint,bench,dask]'
+	$(BIN)/python -m pip install --quiet -e '.[test,lint,bench,dask,docs]'
 	touch $(STAMP)
 
 demo: $(STAMP)
@@ -54,6 +54,11 @@ typecheck: $(STAMP)
 	@mkdir -p .lint && ln -sfn .. .lint/ctgplan
 	$(BIN)/mypy -p ctgplan.cli -p ctgplan.planner -p ctgplan.missions -p ctgplan.terrain -p ctgplan.reports
 
+# The documentation site into site/: offline, warnings are errors; the reference pages are
+# generated from the code at build time (docs/gen_reference.py).
+docs: $(STAMP)
+	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(BIN)/mkdocs build --strict --quiet
+
 bench: $(STAMP)
 	mkdir -p bench-results
 	$(BIN)/python tests/bench/run.py --out bench-results
@@ -64,9 +69,10 @@ bench: $(STAMP)
 	$(BIN)/python tests/bench/comparison.py --out bench-results
 	$(BIN)/python tests/bench/city.py --out bench-results
 	$(BIN)/python tests/bench/speed.py --out bench-results
+	$(BIN)/python tests/bench/table.py --results bench-results
 
 terrain: $(STAMP)
 	$(BIN)/python missions/examples/make_terrain.py
 
 clean:
-	rm -rf $(OUT) bench-results .pytest_cache .hypothesis
+	rm -rf $(OUT) bench-results site .pytest_cache .hypothesis

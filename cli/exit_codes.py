@@ -31,6 +31,24 @@ class ExitCode(IntEnum):
     TERMINATED = 143        # SIGTERM (128 + SIGTERM)
 
 
+# what each code means, as the docs' and the README's tables say it
+MEANING = {
+    ExitCode.OK: "success; a flight completed cleanly",
+    ExitCode.INTERNAL: "internal error: a bug (run with `--debug` and report the traceback)",
+    ExitCode.INPUT: "invalid input or output: a mission, option or waypoint name; an output that cannot be "
+                    "written (a full disk, an `--out` that is a file, `--out` holding a run without "
+                    "`--overwrite`, another ctgplan process writing the same `--out`)",
+    ExitCode.PLANNING: "planning or terrain failure: CTG window too large, goal blocked or unreachable, terrain "
+                       "not covering a point or unreadable",
+    ExitCode.REFUSED: "refused by the checks before flight (`validate`; `fly` without `--force`)",
+    ExitCode.FLIGHT_FAILED: "a flight aborted, timed out or trapped",
+    ExitCode.GATE: "`batch`: a gate failed",
+    ExitCode.DEGRADED: "a flight completed, but with fallbacks, incursions or a clearance breach deeper than "
+                       "`simulation.clearance_tolerance_ft`",
+    ExitCode.INTERRUPTED: "interrupted by Ctrl-C (SIGINT)",
+    ExitCode.TERMINATED: "terminated by SIGTERM (128 + the signal's number, the shell's convention)",
+}
+
 # the families of the exception tree, most specific first
 _ERRORS: tuple[tuple[type[CtgplanError], ExitCode], ...] = (
     (InputError, ExitCode.INPUT),

@@ -113,7 +113,8 @@ def fly(
     Writes OUT/run.mcap (the log: states, plans, solves, events; Foxglove
     topics for a viewer) and OUT/summary.json. The checks of ``ctgplan
     validate`` run first: a mission with errors is refused (exit 4) unless
-    --force. Exit codes: 0 completed, 7 completed with fallbacks or incursions,
+    --force. Exit codes: 0 completed, 7 completed with fallbacks,
+    incursions or a clearance breach deeper than the tolerance,
     4 refused by the checks, 5 aborted, timed out or trapped, 2 bad input (or an output
     that cannot be written, or another run holding --out), 3 a planning or
     terrain failure, 130 interrupted by Ctrl-C (SIGINT), 143 by SIGTERM (the

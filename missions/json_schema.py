@@ -47,6 +47,70 @@ def field_docs(doc: str | None) -> dict[str, str]:
     return out
 
 
+# what each mission-file field means (a name means the same in every item that has it)
+MISSION_FIELDS = {
+    "name": "unique name: the item's name in messages, logs and events",
+    "description": "free text",
+    "origin": "the local frame's origin (x north, y east, feet); default: the start, when it is in lat/lon",
+    "terrain": "the ground: a DEM file (DTED or GeoTIFF) or flat ground at flat_alt_ft",
+    "vehicle": "the vehicle's parameter set: renegade (built in) or a YAML file of vehicle parameters",
+    "start": "where the flight starts (on the ground for a take-off, or in the air)",
+    "buildings": "rotated rectangular prisms or polygons (courtyards as holes), standing on the ground",
+    "no_fly_zones": "circles or polygons barred at every altitude",
+    "obstacle_files": "GeoJSON files of buildings or no-fly zones (OpenStreetMap exports, ctgplan import-osm)",
+    "operating_area": "circles and polygons: outside their union everything is blocked",
+    "takeoff": "take-off before the first waypoint: none, normal (2 ft/s to 100 ft AGL) or fast",
+    "waypoints": "the waypoints in order (types 0-7)",
+    "landing": "landing after the last waypoint: none, normal or fast",
+    "events": "scripted changes during the flight, each at its at_s",
+    "planner": "planner parameters (any subset), merged over the vehicle's set",
+    "start_utc": "the UTC instant of t = 0 in the log (ISO 8601 with a zone); default: the run's start",
+    "lat": "latitude, degrees (WGS84); with lon, instead of north_ft/east_ft",
+    "lon": "longitude, degrees (WGS84)",
+    "north_ft": "north of the origin, ft; with east_ft, instead of lat/lon",
+    "east_ft": "east of the origin, ft",
+    "alt_ft": "altitude, ft, above the reference alt_ref",
+    "alt_ref": "what alt_ft is measured from: agl (the ground under the point) or msl",
+    "type": "waypoint type: 0 simple/hover, 1 urban/hover, 2 terrain/hover, 3 simple/transition, "
+            "4 contour/hover, 5 contour/transition, 6 urban/transition, 7 terrain/transition",
+    "file": "a file, relative to the mission file's folder",
+    "flat_alt_ft": "flat ground at this altitude, ft MSL",
+    "vertical_units": "the DEM's height unit when the file does not say (default m)",
+    "sea_level_floor": "heights below 0 ft MSL are sea, flown as its surface (default true)",
+    "outline_ft": "a polygon's outer ring, [north_ft, east_ft] corners",
+    "outline_latlon": "a polygon's outer ring, [lat, lon] corners",
+    "holes": "inner rings (courtyards), in the outline's units",
+    "length_ft": "a rectangle's side along its heading, ft",
+    "width_ft": "a rectangle's side across its heading, ft",
+    "height_ft": "height above the ground, ft",
+    "heading_deg": "the rectangle's length direction, degrees clockwise from north",
+    "radius_ft": "a circle's radius, ft",
+    "kind": "what the file's features are: buildings or no_fly_zones",
+    "storey_height_ft": "height of one storey, for features with building:levels only",
+    "default_height_ft": "height of a feature that says none",
+    "waypoint": "the waypoint to insert",
+    "before": "insert before this waypoint (default: at the end)",
+    "at_s": "when the event applies, s of simulated time",
+    "add_building": "a building that appears",
+    "add_no_fly_zone": "a no-fly zone that appears",
+    "remove_obstacle": "the name of a building or no-fly zone that disappears",
+    "move_waypoint": "a waypoint's new position (and altitude)",
+    "insert_waypoint": "a new waypoint",
+    "delete_waypoint": "the name of a waypoint to drop",
+    "stop_planner": "stop planning and hover where the vehicle is",
+    "launch_planner": "resume planning after stop_planner",
+}
+
+
+def _describe_mission(defs: dict[str, Any], top: dict[str, Any]) -> None:
+    """Each mission-file field's description, where the models give none."""
+    bodies = [top] + [b for n, b in defs.items() if n.startswith("Raw")]
+    for body in bodies:
+        for field, prop in body.get("properties", {}).items():
+            if field in MISSION_FIELDS and "description" not in prop:
+                prop["description"] = MISSION_FIELDS[field]
+
+
 def _describe(defs: dict[str, Any]) -> None:
     """Each parameter field's description from its class docstring."""
     for name, body in defs.items():
@@ -102,6 +166,7 @@ def mission_schema() -> dict[str, Any]:
                              "vehicle's parameter set")
     defs["Params"] = params
     _describe(defs)
+    _describe_mission(defs, schema)
     _structure(defs)
     ref = {"$ref": "#/$defs/Params"}
     schema["properties"]["planner"] = {**ref, "default": {}}

@@ -19,7 +19,7 @@ import shapely
 from .model import OUTSIDE_AREA, Building, NoFlyZone, Outline
 
 MAX_VERTICES = 20_000        # per outline: a footprint, not a survey
-MAX_SIZE_FT = 100_000.0      # as the rectangles' sides (SCHEMA.md, "Bounds and limits")
+MAX_SIZE_FT = 100_000.0      # as the rectangles' sides (docs/guide/mission-files.md, "Bounds and limits")
 
 Rings = Sequence[Sequence[Sequence[float]]]      # [exterior, hole, ...] of (north, east) pairs
 

@@ -22,7 +22,7 @@ from .names import Solver
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, strict=False)
 
-# bounded quantities (SCHEMA.md, "Bounds"): values outside them have no physical sense here
+# bounded quantities (docs/guide/mission-files.md, "Bounds and limits"): values outside them have no physical sense here
 # and would hang (a 1e-9 s step never advances) or overflow (1e308 ft)
 Ft = Annotated[float, Field(ge=0, le=1_000_000.0)]            # a distance, ft
 PosFt = Annotated[float, Field(gt=0, le=1_000_000.0)]
@@ -300,7 +300,7 @@ class GuidanceParams:
         the clearance); ``off`` (``false``): nowhere (in wind ``sight`` alone hit
         a building).
     sight_turn: what ``sight`` does where the route turns out of sight past its
-        goal, on urban legs: ``through`` (default since session 14) also takes the
+        goal, on urban legs: ``through`` (the default) also takes the
         farthest route point in sight of the goal, aims the plan there and keeps
         it in the union of the two lines' free regions (a binary a step), the
         speed bounded by stopping at that point: the plan turns the corner

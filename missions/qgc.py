@@ -1,6 +1,6 @@
 """QGroundControl plans (``.plan`` JSON) and QGC WPL 110 files -> a ctgplan mission document.
 
-The result is a plain mapping in the mission schema (``SCHEMA.md``), which
+The result is a plain mapping in the mission schema (``docs/guide/mission-files.md``), which
 ``import-plan`` writes as YAML for the user to edit and fly, plus one warning
 line per item that has no meaning here. What maps to what:
 

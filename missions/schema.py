@@ -5,7 +5,8 @@ file into the resolved :class:`~ctgplan.missions.model.Mission` (local feet)
 and adds the checks that need the whole file (duplicate names, references,
 files on disk). Every model forbids unknown keys and NaN.
 
-See ``missions/SCHEMA.md`` for the user-facing description of each field.
+The user-facing description of each field: ``docs/guide/mission-files.md`` and the
+reference generated from these models (``ctgplan schema``, ``make docs``).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from .model import AltRef, LandingMode, TakeoffMode, WaypointType
 
 Lat = Annotated[float, Field(ge=-90.0, le=90.0, description="latitude, degrees")]
 Lon = Annotated[float, Field(ge=-180.0, le=180.0, description="longitude, degrees")]
-# Bounds a user can understand (SCHEMA.md, "Bounds"): a local frame spans at most
+# Bounds a user can understand (docs/guide/mission-files.md, "Bounds and limits"): a local frame spans at most
 # 1,000,000 ft (190 miles) each way, altitudes lie between the Dead Sea and the
 # stratosphere, obstacles are at most 100,000 ft across; outside them nothing runs.
 MAX_EXTENT_FT = 1_000_000.0

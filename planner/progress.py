@@ -1,4 +1,4 @@
-"""Is the flight still getting anywhere? The ``trapped`` outcome (issue 18).
+"""Is the flight still getting anywhere? The ``trapped`` outcome.
 
 A planner that cannot see the way around an obstacle (the thesis's obstacle
 MILP with the goal beyond its horizon, §1.1.2) flies into a pocket and hovers

@@ -163,13 +163,6 @@ def top_raster(env: Environment, window: Window, buffer_ft: float, mitre: bool) 
     return out
 
 
-def decompose(env: Environment, window: Window, ctg: CtgParams) -> Decomposition:
-    """Nodes of ``window`` (which already has its layers) in ``env``."""
-    north, east = np.meshgrid(window.north_ft, window.east_ft, indexing="ij")
-    ground = env.terrain.height_ft(north, east, strict=False)
-    return decompose_on_ground(env, window, ctg, ground)
-
-
 def decompose_on_ground(env: Environment, window: Window, ctg: CtgParams,
                         ground: NDArray) -> Decomposition:
     z = window.z_ft[:, None, None]

@@ -66,8 +66,8 @@ class SolveResult:
 
 
 # Presolve costs more than it saves on models with few binaries whose bounds the fast
-# build already tightened: closed-loop city block 5.7 -> 3.1 s of SCIP time over 94
-# solves (16 arrival binaries each), same objectives to 1e-6. With mode binaries
+# build already tightened (a closed-loop city block spends about half the SCIP time without
+# it, 16 arrival binaries a solve, the same objectives to 1e-6). With mode binaries
 # (hundreds) presolve pays off: without it distinct-mode solves run into their budget.
 PRESOLVE_MIN_BINARIES = 48
 
@@ -106,7 +106,7 @@ def _specific_parameters(o: SolverOptions, presolve: bool = True, heuristics: bo
     if o.solver == "highs":
         # HiGHS 1.12 ends most single-goal solves in "Solve error": its check after the
         # MIP finds 1.00001e-6 of infeasibility against the default 1e-6 tolerance (27 of
-        # issue 16's 30 benchmark models); at 1e-5 all 30 solve, with SCIP's optima
+        # the 30 single-goal benchmark models); at 1e-5 all 30 solve, with SCIP's optima
         return "\n".join([f"mip_rel_gap={o.relative_gap!r}", f"mip_abs_gap={o.absolute_gap!r}",
                           "mip_feasibility_tolerance=1e-05",
                           f"mip_max_nodes={o.node_limit}", f"threads={o.threads}",

@@ -1,4 +1,4 @@
-"""The thesis's argument, measured (issue 18): the CTG planner against the alternatives it
+"""The thesis's argument, measured: the CTG planner against the alternatives it
 rejects, on the same closed loop (``make bench``).
 
 Usage: python tests/bench/comparison.py [--out DIR] [--horizons 15,8]

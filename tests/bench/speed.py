@@ -1,4 +1,4 @@
-"""Issue 16's table, every figure measured again (``make bench``): ``bench-results/speed.json``.
+"""The speed table, every figure measured again (``make bench``): ``bench-results/speed.json``.
 
 Usage: python tests/bench/speed.py [--out DIR] [--repeat N] [--quick] [--only ROW ...]
 

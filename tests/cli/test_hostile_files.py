@@ -1,5 +1,5 @@
 """Files and folders as an attacker (or an unlucky user) hands them: no write outside --out,
-no corrupted or half-written outputs, one-line errors with exit 2 (issue 12)."""
+no corrupted or half-written outputs, one-line errors with exit 2."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Property: a mutated QGroundControl plan or GeoJSON file never crashes ctgplan (issue 14).
+"""Property: a mutated QGroundControl plan or GeoJSON file never crashes ctgplan.
 
 The same mutations as the mission property (``test_mutated_missions.py``):
 values of every type and size put anywhere in the file, keys deleted or

@@ -1,4 +1,4 @@
-"""Property: a mutated example mission never crashes, hangs or writes outside --out (issue 12).
+"""Property: a mutated example mission never crashes, hangs or writes outside --out.
 
 Hypothesis mutates the example missions (values of every type and size,
 deleted and unknown keys, duplicated and emptied lists, waypoint types, YAML

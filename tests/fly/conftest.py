@@ -79,7 +79,7 @@ def flown(tmp_path_factory):
     return get
 
 
-# The examples' flights, longest first (seconds on the 2-core VM, session 12): under
+# The examples' flights, longest first (seconds on a 2-core VM): under
 # pytest-xdist each worker flies its share of them before its first test of this folder,
 # so that no worker sits waiting on another's lock for a long flight it needs too.
 PREFLY = (("jacksboro.yaml", 45.0), ("juan_de_fuca.yaml", 40.0), ("helsinki.yaml", 20.0),

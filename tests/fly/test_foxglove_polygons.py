@@ -34,7 +34,7 @@ def test_a_courtyard_prism_has_the_roof_area_and_every_wall():
 
 
 def test_a_removed_obstacle_is_deleted_from_the_scene(tmp_path):
-    """issue 15: a SceneUpdate that leaves an entity out must also delete it."""
+    """A SceneUpdate that leaves an entity out must also delete it."""
     from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
     from mcap.reader import make_reader
     from typer.testing import CliRunner

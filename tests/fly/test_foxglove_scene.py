@@ -1,4 +1,4 @@
-"""issue 15: the complete Foxglove scene in the Jacksboro log (track, terrain, CTG grids,
+"""The complete Foxglove scene in the Jacksboro log (track, terrain, CTG grids,
 GeoJSON, labels, fixes with velocity) and the shipped layout."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""issue 15: every /ctgplan/* channel carries a JSON Schema a viewer can read, and every
+"""Every /ctgplan/* channel carries a JSON Schema a viewer can read, and every
 message of every example log validates against it.
 
 Two readers are checked: the ``jsonschema`` library (draft 2020-12, every object closed

@@ -142,7 +142,7 @@ def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="issue 11: helsinki's legs between 446 blocks (1.68-2.15): "
+@pytest.mark.xfail(strict=True, reason="helsinki's legs between 446 blocks (1.68-2.15): "
                    "the bound turns its corners at full speed and threads 5-20 ft gaps the map's "
                    "lattice does not; the flight slows to 25-40 ft/s at corners, as a turn in a "
                    "60 ft street needs")

@@ -1,4 +1,4 @@
-"""issue 18: the alternatives the thesis rejects, flown on the same closed loop.
+"""The alternatives the thesis rejects, flown on the same closed loop.
 
 What the tests fix is what the issue asks to be true whatever the numbers: the
 obstacle MILP with a horizon shorter than the way around the U is ended as

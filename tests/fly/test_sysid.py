@@ -1,4 +1,4 @@
-"""issue 17: system identification round trip (thesis §4.3.1's test functions, §2.5's lags).
+"""System identification round trip (thesis §4.3.1's test functions, §2.5's lags).
 
 Truth lags of 0.7 s and 1.4 s (hover and cruise differing, per axis) with gusts
 and sensor noise are flown by ``sysid test``, fitted by ``sysid fit`` within 3 %,
@@ -98,7 +98,8 @@ def test_the_log_itself_and_velocities_alone_fit_too(test_flight, tmp_path):
 def test_the_fitted_file_flies_the_city_block(tmp_path):
     """A truth whose hover and cruise lags agree (0.7 s horizontally, 1.4 s vertically): the
     fit cannot tell the modes apart, writes one lag per axis, and the file flies. (Distinct
-    fitted lags fly too, but the MILP with distinct mode dynamics is issue 16's slow case:
+    fitted lags fly too, but the MILP with distinct mode dynamics is the slow case
+    of the speed benchmark:
     78 s of wall time for the city block at H = 10, too slow for the suite.)"""
     base = _test_flight(tmp_path, SAME_MODES)
     out = tmp_path / "vehicle.yaml"

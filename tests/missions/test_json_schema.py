@@ -70,3 +70,14 @@ def test_the_cli_writes_it_to_a_file_or_standard_output(tmp_path):
     assert json.loads(out.read_text()) == mission_schema()
     r = runner.invoke(app, ["schema", "--out", str(out)])
     assert r.exit_code == 2 and "--overwrite" in r.stderr
+
+
+def test_every_mission_field_is_described_for_the_reference_and_the_editor():
+    from ctgplan.missions.json_schema import mission_schema
+
+    schema = mission_schema()
+    bodies = {"the file": schema, **{n: b for n, b in schema["$defs"].items() if "properties" in b}}
+    missing = [f"{name}.{field}" for name, body in bodies.items()
+               for field, prop in body["properties"].items() if not prop.get("description")
+               and "$ref" not in prop]
+    assert missing == []

@@ -190,7 +190,7 @@ def test_lazy_mode_binaries_reach_the_full_models_optimum():
 
 
 def test_the_arrival_search_finds_what_the_relaxed_arrival_hides():
-    # 31 ft/s, 86 ft from the goal, 31 degrees off its bearing (issue 16's benchmark
+    # 31 ft/s, 86 ft from the goal, 31 degrees off its bearing (the speed benchmark's
     # instance 23, its vehicle DISTINCT): with the cruise limit at every step the plan
     # arrives at step 8; with the hover limit below vlim no plan arrives within 8 steps.
     # The search proves arrivals 1-8 impossible (or dearer) and returns the full model's
@@ -378,7 +378,7 @@ def test_every_solver_gives_a_typed_result():
 
 @pytest.mark.parametrize("seed", range(4))
 def test_highs_solves_moving_starts_to_scips_optimum(seed):
-    # HiGHS 1.12 at its default MIP feasibility tolerance ended 27 of issue 16's 30
+    # HiGHS 1.12 at its default MIP feasibility tolerance ended 27 of the speed benchmark's 30
     # single-goal benchmark models in "Solve error" (a start moving at up to 60 ft/s,
     # goals 50-600 ft away): these are such starts
     rng = np.random.default_rng(seed)
