@@ -12,7 +12,7 @@ Usage: python tests/bench/comparison.py [--out DIR] [--horizons 15,8]
    nearest buildings as faces (grown by the clearance; a polygon's convex hull); p95 per
    number of faces (one solve per state and k, the same states for every k).
 
-Writes ``comparison.json``; the README's table is read off it.
+Writes ``comparison.json``; the table of docs/guide/planners.md is read off it.
 """
 
 from __future__ import annotations
