@@ -18,17 +18,17 @@ from .context import RunContext, Terminated, guarded, run_context
 from .exit_codes import for_flight
 
 if TYPE_CHECKING:
-    from ..reports.commands.fly import Progress
+    from ..reports.commands.fly import StepProgress
 
 
-class _Progress:
+class _StatusLine:
     """One status line on stderr: rewritten in place on a terminal, every 10 s otherwise."""
 
     def __init__(self, run: RunContext) -> None:
         self.run, self.tty = run, sys.stderr.isatty()
         self.last = -1e9
 
-    def __call__(self, p: Progress) -> None:
+    def __call__(self, p: StepProgress) -> None:
         if self.run.verbosity != 0:      # quiet; or verbose, where each step has its own line
             return
         now = time.monotonic()
@@ -133,9 +133,9 @@ def fly(
 
     run = run_context(ctx)
     folder = out or Path("out") / f"fly-{slug(mission_file.stem)}"
-    progress, termination = _Progress(run), _Termination()
+    progress, termination = _StatusLine(run), _Termination()
 
-    def on_step(p: Progress) -> None:
+    def on_step(p: StepProgress) -> None:
         termination.check()
         progress(p)
 

@@ -116,7 +116,7 @@ def parameters_page(schema: S) -> str:
            "`--set SECTION.KEY=VALUE` all set these (generated from `missions/params.py`). The "
            "built-in values are the thesis's Renegade helicopter (§2.5).", ""]
     for name in ("Params", "VehicleParams", "MilpParams", "CtgParams", "CtgProfile", "GuidanceParams",
-                 "TakeoffParams", "LandingParams", "SimulationParams"):
+                 "LocalGoalParams", "ContourParams", "TakeoffParams", "LandingParams", "SimulationParams"):
         body = defs[name]
         out += [f"## {name}", "", cell(body.get("description", "")), ""] + table(body, defs) + [""]
     return "\n".join(out)

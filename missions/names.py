@@ -27,6 +27,40 @@ class Planner(StrEnum):
     VISIBILITY = "visibility"
 
 
+class Limits(StrEnum):
+    """How the MILP treats the vehicle's limits: ``physical`` (hard accelerations, polygons
+    inside the circles, speed bounds braking can follow) or as the ``thesis`` writes them."""
+
+    PHYSICAL = "physical"
+    THESIS = "thesis"
+
+
+class LocalGoalRule(StrEnum):
+    """How CTG legs choose the MILP's goal: the route point in ``sight``, the thesis's free
+    ``disc``, or ``auto`` (sight while the model predicts the truth)."""
+
+    SIGHT = "sight"
+    DISC = "disc"
+    AUTO = "auto"
+
+
+class SightCorridor(StrEnum):
+    """Where the sight rule keeps the plan: the line's free ``region``, a band round the
+    ``line``, or nowhere (``off``)."""
+
+    REGION = "region"
+    LINE = "line"
+    OFF = "off"
+
+
+class SightTurn(StrEnum):
+    """What the sight rule does where the route turns out of sight: aim ``through`` the
+    corner, or ``stop`` before it."""
+
+    THROUGH = "through"
+    STOP = "stop"
+
+
 class WaypointType(IntEnum):
     """Waypoint types 0-7 of thesis §4.3.1."""
 

@@ -10,15 +10,17 @@ key with its full path (``planner.ctg.urban.spacing_ft``).
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from types import MappingProxyType
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
+import yaml
 from pydantic import BeforeValidator, ConfigDict, Field, TypeAdapter, ValidationError
 from pydantic.dataclasses import dataclass
 
+from .errors import InputError
 from .geodesy import FT_PER_M
-from .names import Solver
+from .names import Limits, LocalGoalRule, Planner, SightCorridor, SightTurn, Solver
 
 _CONFIG = ConfigDict(extra="forbid", allow_inf_nan=False, strict=False)
 
@@ -153,6 +155,11 @@ class MilpParams:
     time_limit_s: wall-clock limit of one solve, s (a safety net).
     node_limit: branch-and-bound node limit of one solve: a deterministic work
         limit, so that a result never depends on the machine's speed.
+    search_solves: the most MILP solves of one step's search over arrival steps
+        (distinct hover and cruise limits), each within ``node_limit``: a
+        deterministic work budget for the whole search; past it the step flies the
+        cheapest plan found so far, priced in the full model; 0: no budget but the
+        wall clock.
     relative_gap, absolute_gap: optimality gaps handed to the solver.
     threads: solver threads (1 for reproducible results).
     warm_start: hint each solve with the previous plan, shifted and re-simulated.
@@ -176,11 +183,12 @@ class MilpParams:
     solver: Solver = Solver.SCIP
     time_limit_s: Annotated[float, Field(gt=0, le=3_600.0)] = 10.0
     node_limit: Annotated[int, Field(gt=0, le=1_000_000_000)] = 100_000
+    search_solves: Annotated[int, Field(ge=0, le=100_000)] = 0
     relative_gap: Annotated[float, Field(ge=0, le=1.0)] = 0.0
     absolute_gap: Annotated[float, Field(ge=0, le=1e6)] = 1e-6
     threads: Annotated[int, Field(ge=1, le=64)] = 1
     warm_start: bool = True
-    limits: Literal["physical", "thesis"] = "physical"
+    limits: Limits = Limits.PHYSICAL
     disturbance_gain: Annotated[float, Field(ge=0, le=1.0)] = 0.5
 
 
@@ -228,20 +236,20 @@ class LandingParams:
 
 
 def _corridor_kind(value: Any) -> Any:
-    """``guidance.sight_corridor``'s booleans (its first form): true is ``line``."""
+    """``local_goal.corridor``'s booleans (its first form): true is ``line``."""
     return {True: "line", False: "off"}.get(value, value) if isinstance(value, bool) else value
 
 
 @dataclass(frozen=True, config=_CONFIG)
 class GuidanceParams:
-    """The mission sequencer and the local waypoint (thesis §2.4.1, §4.3.2).
+    """The mission sequencer (thesis §4.3.2): arrivals, maps ahead, failures, the planner.
 
     hover_margin_h_ft, hover_margin_z_ft: arrival margins of hover waypoints
         (types 0, 1, 2, 4), ft; a hover waypoint is reached inside them at rest.
     rest_speed_fps: "at rest": horizontal and vertical speed below this, ft/s.
     brake_accel_fps2: toward a hover waypoint the speed bound is at most
         sqrt(2 * brake_accel_fps2 * distance left), ft/s^2 (not on a contour leg
-        nor with ``local_goal: sight``: those brake at ``sight_brake_accel_fps2``).
+        nor with ``local_goal.rule: sight``: those brake at ``local_goal.brake_accel_fps2``).
     transition_margin_h_ft, transition_margin_z_ft: the larger arrival margins
         of transition waypoints (types 3, 5, 6, 7), ft.
     next_map_distance_ft: the next waypoint's CTG map is computed when the
@@ -249,64 +257,10 @@ class GuidanceParams:
     map_lead_s: a vehicle predicted to reach its map's window edge within this
         time gets a larger map, computed off the step's critical path and used
         from this time on, s (0: only once it has left the window).
-    contour_lookahead_ft: the contour local goal is at most this far ahead on
-        the line to the waypoint (thesis: 600 ft).
-    contour_margin_plus_ft, contour_margin_minus_ft: the contour band around
-        the waypoint's height AGL above the modelled terrain, ft.
-    contour_sample_ft: spacing of the terrain points along the contour line, ft.
-    contour_max_segments: alpha_nbrlim of the terrain fit (eq. 3.27).
-    contour_cross_gain_per_s: gain of the command that damps the velocity
-        across the contour plane (the plane's MILP cannot see it), 1/s.
-    contour_slope_lookahead_ft: how far ahead the terrain sets the contour speed
-        bound (the climb or descent the vehicle can still fly), ft.
-    contour_min_speed_fps: that bound is never below this, ft/s.
-    contour_center_weight: weight of the distance from the commanded height
-        inside the band in the contour MILP, per ft and step (0: eq. 3.47 as
-        written, which rides the band's edge).
-    contour_margin_use: the share of the band's margin the speed bound lets a
-        climb or descent spend (1: ride to the band's edge; less keeps room for
-        the lag and the crests between terrain samples).
-    contour_brake_accel_fps2: the braking that bound counts on before a climb or
-        descent ahead (0: the speed held all the way to it), ft/s^2. Near the
-        acceleration limit it is not safe: at 5 Jacksboro's W4 met its ridge too
-        fast and flew into it.
     airspeed_gust_margin: in wind the speed bound keeps the airspeed within the
         limit less this times the recent peak of the wind the estimate missed
         (its one-step velocity error over the drag, decaying by a fifth a step):
         the gusts it has not caught up with; 0: the estimate taken as exact.
-    local_goal: how CTG legs choose the MILP's goal: ``sight`` (the default, beyond
-        the thesis: the farthest point of the route within the horizon's reach
-        whose straight way is clear, speed bounded by stopping at
-        ``sight_brake_accel_fps2`` after the command lag, the plan kept in the
-        free region of ``sight_corridor``), ``disc`` (the thesis, §2.4.1: where
-        the CTG route leaves the largest obstacle-free disc around the vehicle,
-        speed from the table; 1.2-1.7x slower on the urban examples) or ``auto``:
-        ``sight`` while the one-step prediction error (the larger of ft and ft/s,
-        a peak decaying by 0.8 per step) stays at most ``sight_max_error``, the
-        free disc otherwise (wind, a lag mismatch).
-    sight_max_error: the prediction error (ft and ft/s) up to which ``auto`` picks
-        ``sight``.
-    sight_brake_accel_fps2: the braking of ``sight`` (and of its hover approach) and
-        of a contour leg's approach to a hover waypoint (type 4), after the
-        command lag, ft/s^2.
-    sight_straight_tolerance_ft: ``sight`` stops not at its goal but where the route
-        past it leaves the sight line's extension by more than this (0: at the
-        goal); a route that only changes height there needs no stop.
-    sight_corridor: where ``sight`` keeps the plan (soft, priced as a speed excess):
-        ``region`` (default): the convex free polygon around the sight line (a
-        half-plane per nearby obstacle, the CTG clearance kept;
-        ``planner.free_region``); ``line`` (``true``): the free band around the
-        line (its half-width the line's distance to the nearest obstacle less
-        the clearance); ``off`` (``false``): nowhere (in wind ``sight`` alone hit
-        a building).
-    sight_turn: what ``sight`` does where the route turns out of sight past its
-        goal, on urban legs: ``through`` (the default) also takes the
-        farthest route point in sight of the goal, aims the plan there and keeps
-        it in the union of the two lines' free regions (a binary a step), the
-        speed bounded by stopping at that point: the plan turns the corner
-        itself (``sight_corridor: region`` only; a hover waypoint past the turn
-        is approached as with ``stop``); ``stop`` bounds the speed by stopping at
-        the goal (or where the route leaves the line's extension).
     max_consecutive_failures: abort after this many failed solves in a row.
     planner: what flies the urban legs (types 1, 6): ``ctg`` (the thesis: the local
         waypoint on the global cost-to-go map), or the alternatives the thesis
@@ -333,28 +287,97 @@ class GuidanceParams:
     transition_margin_z_ft: PosFt = 20.0
     next_map_distance_ft: Ft = 300.0
     map_lead_s: Annotated[float, Field(ge=0, le=60.0)] = 3.0
-    contour_lookahead_ft: PosFt = 600.0
-    contour_margin_plus_ft: Ft = 25.0
-    contour_margin_minus_ft: Ft = 15.0
-    contour_sample_ft: Spacing = 50.0
-    contour_max_segments: Annotated[int, Field(ge=1, le=20)] = 5
-    contour_cross_gain_per_s: Annotated[float, Field(ge=0, le=100.0)] = 0.5
-    contour_slope_lookahead_ft: PosFt = 2000.0
-    contour_min_speed_fps: Fps = 10.0
-    contour_center_weight: Weight = 1.0
-    contour_margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
-    contour_brake_accel_fps2: Annotated[float, Field(ge=0.0, le=1_000.0)] = 3.0
     airspeed_gust_margin: Annotated[float, Field(ge=0.0, le=10.0)] = 2.0
-    local_goal: Literal["disc", "sight", "auto"] = "sight"
-    sight_brake_accel_fps2: Fps2 = 6.0
-    sight_max_error: Annotated[float, Field(ge=0, le=1_000.0)] = 0.5
-    sight_straight_tolerance_ft: Annotated[float, Field(ge=0, le=1_000.0)] = 25.0
-    sight_corridor: Annotated[Literal["off", "line", "region"],
-                              BeforeValidator(_corridor_kind)] = "region"
-    sight_turn: Literal["stop", "through"] = "through"
     max_consecutive_failures: Annotated[int, Field(ge=1, le=10_000)] = 5
     hover_input_rate_weight: Weight = 1.0
-    planner: Literal["ctg", "obstacle-milp", "visibility"] = "ctg"
+    planner: Planner = Planner.CTG
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class LocalGoalParams:
+    """The local waypoint of CTG legs (thesis §2.4.1, and the rule in sight beyond it).
+
+    rule: how CTG legs choose the MILP's goal: ``sight`` (the default, beyond
+        the thesis: the farthest point of the route within the horizon's reach
+        whose straight way is clear, speed bounded by stopping at
+        ``brake_accel_fps2`` after the command lag, the plan kept in the
+        free region of ``corridor``), ``disc`` (the thesis, §2.4.1: where
+        the CTG route leaves the largest obstacle-free disc around the vehicle,
+        speed from the table; 1.2-1.7x slower on the urban examples) or ``auto``:
+        ``sight`` while the one-step prediction error (the larger of ft and ft/s,
+        a peak decaying by 0.8 per step) stays at most ``max_error``, the
+        free disc otherwise (wind, a lag mismatch).
+    max_error: the prediction error (ft and ft/s) up to which ``auto`` picks
+        ``sight``.
+    brake_accel_fps2: the braking of ``sight`` (and of its hover approach) and
+        of a contour leg's approach to a hover waypoint (type 4), after the
+        command lag, ft/s^2.
+    straight_tolerance_ft: ``sight`` stops not at its goal but where the route
+        past it leaves the sight line's extension by more than this (0: at the
+        goal); a route that only changes height there needs no stop.
+    corridor: where ``sight`` keeps the plan (soft, priced as a speed excess):
+        ``region`` (default): the convex free polygon around the sight line (a
+        half-plane per nearby obstacle, the CTG clearance kept, a floor over the
+        roofs within reach; ``planner.free_region``); ``line`` (``true``): the free
+        band around the line (its half-width the line's distance to the nearest
+        obstacle less the clearance); ``off`` (``false``): nowhere (in wind
+        ``sight`` alone hit a building).
+    turn: what ``sight`` does where the route turns out of sight past its
+        goal, on urban legs: ``through`` (the default) also takes the
+        farthest route point in sight of the goal, aims the plan there and keeps
+        it in the union of the two lines' free regions (a binary a step), the
+        speed bounded by stopping at that point: the plan turns the corner
+        itself (``corridor: region`` only; a hover waypoint past the turn
+        is approached as with ``stop``); ``stop`` bounds the speed by stopping at
+        the goal (or where the route leaves the line's extension).
+    """
+
+    rule: LocalGoalRule = LocalGoalRule.SIGHT
+    brake_accel_fps2: Fps2 = 6.0
+    max_error: Annotated[float, Field(ge=0, le=1_000.0)] = 0.5
+    straight_tolerance_ft: Annotated[float, Field(ge=0, le=1_000.0)] = 25.0
+    corridor: Annotated[SightCorridor, BeforeValidator(_corridor_kind)] = SightCorridor.REGION
+    turn: SightTurn = SightTurn.THROUGH
+
+
+@dataclass(frozen=True, config=_CONFIG)
+class ContourParams:
+    """Contour legs (types 4, 5; thesis §3.2): the local goal, the terrain fit, the band.
+
+    lookahead_ft: the contour local goal is at most this far ahead on the line to
+        the waypoint (thesis: 600 ft).
+    margin_plus_ft, margin_minus_ft: the contour band around the waypoint's
+        height AGL above the modelled terrain, ft.
+    sample_ft: spacing of the terrain points along the contour line, ft.
+    max_segments: alpha_nbrlim of the terrain fit (eq. 3.27).
+    cross_gain_per_s: gain of the command that damps the velocity across the
+        contour plane (the plane's MILP cannot see it), 1/s.
+    slope_lookahead_ft: how far ahead the terrain sets the contour speed bound
+        (the climb or descent the vehicle can still fly), ft.
+    min_speed_fps: that bound is never below this, ft/s.
+    center_weight: weight of the distance from the commanded height inside the
+        band in the contour MILP, per ft and step (0: eq. 3.47 as written, which
+        rides the band's edge).
+    margin_use: the share of the band's margin the speed bound lets a climb or
+        descent spend (1: ride to the band's edge; less keeps room for the lag
+        and the crests between terrain samples).
+    brake_accel_fps2: the braking that bound counts on before a climb or descent
+        ahead (0: the speed held all the way to it), ft/s^2. Near the
+        acceleration limit it is not safe: at 5 Jacksboro's W4 meets its ridge
+        too fast and flies into it.
+    """
+
+    lookahead_ft: PosFt = 600.0
+    margin_plus_ft: Ft = 25.0
+    margin_minus_ft: Ft = 15.0
+    sample_ft: Spacing = 50.0
+    max_segments: Annotated[int, Field(ge=1, le=20)] = 5
+    cross_gain_per_s: Annotated[float, Field(ge=0, le=100.0)] = 0.5
+    slope_lookahead_ft: PosFt = 2000.0
+    min_speed_fps: Fps = 10.0
+    center_weight: Weight = 1.0
+    margin_use: Annotated[float, Field(ge=0.0, le=1.0)] = 1.0
+    brake_accel_fps2: Annotated[float, Field(ge=0.0, le=1_000.0)] = 3.0
 
 
 @dataclass(frozen=True, config=_CONFIG)
@@ -426,6 +449,8 @@ class Params:
     takeoff: TakeoffParams = TakeoffParams()
     landing: LandingParams = LandingParams()
     guidance: GuidanceParams = GuidanceParams()
+    local_goal: LocalGoalParams = LocalGoalParams()
+    contour: ContourParams = ContourParams()
     simulation: SimulationParams = SimulationParams()
 
     def __post_init__(self) -> None:
@@ -454,6 +479,15 @@ def deep_merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[st
     return out
 
 
+# keys that moved out of ``guidance`` into sections of their own: a file that still uses
+# one is told where it went
+MOVED = {"guidance": {
+    **{f"contour_{k}": f"contour.{k}" for k in (f.name for f in dataclasses.fields(ContourParams))},
+    "local_goal": "local_goal.rule", "sight_brake_accel_fps2": "local_goal.brake_accel_fps2",
+    "sight_max_error": "local_goal.max_error", "sight_straight_tolerance_ft": "local_goal.straight_tolerance_ft",
+    "sight_corridor": "local_goal.corridor", "sight_turn": "local_goal.turn"}}
+
+
 def apply_overrides(base: Params, overrides: Mapping[str, Any]
                     ) -> tuple[Params | None, list[tuple[tuple[str | int, ...], str, Any]]]:
     """Validate ``base`` + ``overrides``.
@@ -461,8 +495,33 @@ def apply_overrides(base: Params, overrides: Mapping[str, Any]
     Returns the new parameters (None when invalid) and a list of
     ``(location, message, value)`` for every problem found.
     """
+    moved: list[tuple[tuple[str | int, ...], str, Any]] = [
+        ((section, key), f"moved: it is now {new}", overrides[section][key])
+             for section, keys in MOVED.items() if isinstance(overrides.get(section), Mapping)
+             for key, new in keys.items() if key in overrides[section]]
+    if moved:
+        return None, moved
     merged = deep_merge(params_to_dict(base), overrides)
     try:
         return _ADAPTER.validate_python(merged), []
     except ValidationError as exc:
         return None, [(tuple(e["loc"]), e["msg"], e.get("input")) for e in exc.errors()]
+
+
+def assignments(items: Iterable[str]) -> dict[str, Any]:
+    """``--set`` overrides as the nested mapping ``apply_overrides`` takes:
+    ``milp.horizon_steps=10`` -> ``{"milp": {"horizon_steps": 10}}`` (values are YAML;
+    a leading ``planner.`` is optional)."""
+    over: dict[str, Any] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. milp.horizon_steps=10")
+        node = over
+        parts = key.strip().removeprefix("planner.").split(".")
+        for part in parts[:-1]:
+            node = node.setdefault(part, {})
+            if not isinstance(node, dict):
+                raise InputError(f"--set {item!r}: {part} is set to a value and to fields at once")
+        node[parts[-1]] = yaml.safe_load(value)
+    return over

@@ -32,7 +32,6 @@ from .events import apply_event
 from .lower_bound import mission_leg_bound
 from .monitor import clearances, incursions
 from .phases import Phases
-from .progress import Progress
 from .records import (
     EventRecord,
     IncursionRecord,
@@ -44,6 +43,7 @@ from .records import (
     TransitionRecord,
 )
 from .step import PlanningStep
+from .trapped import TrapWatch
 from .truth import Wind, integrate
 from .vehicle import N_STATES, POS
 
@@ -78,7 +78,7 @@ class Flight:
         events = sorted(world.mission.events, key=lambda e: e.at_s)
         x, command, recent = initial_state(world), np.zeros(3), None
         bounded: int | None = None          # the leg whose lower bound was logged last
-        progress = Progress()
+        progress = TrapWatch()
         k = 0
         while True:
             t = k * dt

@@ -20,25 +20,26 @@ def climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     must be reached inside the band (:func:`_band_times_s`: the earliest time it can,
     from the altitude and vertical speed now, through the bands before it; plus
     the command lag), so the horizontal speed now is at most the speed from which,
-    braking at ``guidance.contour_brake_accel_fps2`` (with the wind's push along and
+    braking at ``contour.brake_accel_fps2`` (with the wind's push along and
     across the line: :meth:`.VehicleModel.braking_fps2`), the vehicle gets there no
     sooner (:func:`latest_speed_fps`; s / that time with no braking). The thesis's
     table alone lets the vehicle meet a valley or a ridge of the real DEM faster
     than it can follow it. ``climbs_only``: the lower edge alone (the climbs).
     """
-    g = world.mission.params.guidance
+    cp = world.mission.params.contour
     d = target[NE] - xp[NE]
-    span = min(float(np.linalg.norm(d)), g.contour_slope_lookahead_ft)
-    if span < g.contour_sample_ft:
+
+    span = min(float(np.linalg.norm(d)), cp.slope_lookahead_ft)
+    if span < cp.sample_ft:
         return np.inf
-    s = np.arange(g.contour_sample_ft, span + 1e-9, g.contour_sample_ft)
+    s = np.arange(cp.sample_ft, span + 1e-9, cp.sample_ft)
     pts = xp[NE] + np.outer(s, d / np.linalg.norm(d))
     ground = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
     if not np.isfinite(ground).all():
         s, ground = s[np.isfinite(ground)], ground[np.isfinite(ground)]
-    use = g.contour_margin_use
-    lo = ground + height - use * g.contour_margin_minus_ft
-    hi = ground + height + use * g.contour_margin_plus_ft
+    use = cp.margin_use
+    lo = ground + height - use * cp.margin_minus_ft
+    hi = ground + height + use * cp.margin_plus_ft
     if climbs_only:             # the band's lower edge alone: being above it is safe
         hi = np.full_like(hi, np.inf)
     t_need = _band_times_s(lo, hi, float(xp[U]), float(xp[VU]), vehicle)
@@ -46,8 +47,8 @@ def climb_bound_fps(world: World, xp: NDArray, target: NDArray, height: float,
     if not ok.any():
         return np.inf
     t_need = t_need[ok] + vehicle_lag_s(vehicle)
-    brake = vehicle.braking_fps2(g.contour_brake_accel_fps2, d / np.linalg.norm(d))
-    return max(float(np.min(latest_speed_fps(s[ok], t_need, brake))), g.contour_min_speed_fps)
+    brake = vehicle.braking_fps2(cp.brake_accel_fps2, d / np.linalg.norm(d))
+    return max(float(np.min(latest_speed_fps(s[ok], t_need, brake))), cp.min_speed_fps)
 
 
 def latest_speed_fps(s_ft: NDArray, t_s: NDArray, brake_fps2: float) -> NDArray:

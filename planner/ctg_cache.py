@@ -105,17 +105,22 @@ class CtgCache:
         return self.get(world, name, from_ft, "leg")
 
     def nearing_edge(self, world: World, name: str, position_ft: NDArray, velocity_fps: NDArray,
-                     lead_s: float) -> bool:
-        """Whether the vehicle, flying on at ``velocity_fps`` for ``lead_s``, reaches the edge of
-        the leg's window (and no larger map is being computed ahead)."""
+                     lead_s: float, path_ft: NDArray | None = None) -> bool:
+        """Whether the vehicle reaches the edge of the leg's window within ``lead_s`` (and no
+        larger map is being computed ahead): along ``path_ft`` (the positions its plan passes
+        in that time, which turns where the route turns) or, without one, flying on at
+        ``velocity_fps``."""
         k = self.key(world, name)
         if lead_s <= 0 or k in self._pending or k not in self._maps:
             return False
         m, box = self._maps[k]
-        q = np.asarray(position_ft, float)[:2] + np.asarray(velocity_fps, float)[:2] * lead_s
+        q = np.atleast_2d(np.asarray(path_ft, float)[..., :2]) if path_ft is not None and len(path_ft) else \
+            (np.asarray(position_ft, float)[:2] + np.asarray(velocity_fps, float)[:2] * lead_s)[None]
         inset = 2.0 * m.decomposition.window.fine_ft
         n0, e0, n1, e1 = box.bounds
-        return not (n0 + inset <= q[0] <= n1 - inset and e0 + inset <= q[1] <= e1 - inset)
+        inside = (n0 + inset <= q[:, 0]) & (q[:, 0] <= n1 - inset) & (e0 + inset <= q[:, 1]) & \
+            (q[:, 1] <= e1 - inset)
+        return not bool(inside.all())
 
     def ahead(self, world: World, name: str, from_ft: NDArray, turn_ft: float, ready_step: int
               ) -> None:

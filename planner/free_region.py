@@ -1,4 +1,4 @@
-"""A convex region of free space around the sight line (``guidance.sight_corridor: region``).
+"""A convex region of free space around the sight line (``local_goal.corridor: region``).
 
 Beyond the thesis. The local waypoint in sight (:func:`.local_goal.sight_local_goal`)
 clears only its own straight segment; a plan that turns at speed swings wide of it,

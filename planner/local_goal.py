@@ -12,7 +12,7 @@ the waypoint, at the waypoint's height above the ground there.
 
 Either way the step's speed bound is the §2.4.1 table read at the distance
 to the local waypoint (``speed_limit``: ``VehicleModel.speed_limit_fps``).
-:func:`sight_local_goal` (``guidance.local_goal: sight``) is the alternative
+:func:`sight_local_goal` (``local_goal.rule: sight``) is the alternative
 to the free disc: the farthest point of the route in sight, its bound the
 speed from which the vehicle stops there after its command lag.
 Toward a hover waypoint the sequencer also caps it with the braking speed

@@ -38,6 +38,7 @@ from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
 from .vehicle import POS, VEL
+from .visgraph import convex_corners, visibility_edges
 
 
 @dataclass(frozen=True)
@@ -144,15 +145,6 @@ def shortest_path_ft(a: NDArray, b: NDArray, obstacles: list[shapely.Polygon]) -
         limit = max(path, limit * 1.5)
 
 
-def convex_corners(poly: shapely.Polygon) -> NDArray:
-    """The vertices of the exterior ring where it turns outward (counter-clockwise ring)."""
-    ring = np.asarray(shapely.orient_polygons(poly).exterior.coords)[:-1]
-    prev, nxt = np.roll(ring, 1, axis=0), np.roll(ring, -1, axis=0)
-    u, v = ring - prev, nxt - ring
-    cross = u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
-    return ring[cross > 0]
-
-
 def _visibility_path(a: NDArray, b: NDArray, parts: list[shapely.Polygon],
                      corners: list[NDArray]) -> float:
     if not parts:
@@ -166,18 +158,8 @@ def visibility_graph(a: NDArray, b: NDArray, parts: list[shapely.Polygon],
                      corners: list[NDArray]) -> tuple[NDArray, csr_array]:
     """(points, graph): ``a`` (node 0), ``b`` (node 1) and ``corners``, joined where the
     straight way between two of them crosses none of ``parts``, weighted by its length."""
-    cores = [g.buffer(-1e-3) for g in parts]
     pts = np.vstack([a[None], b[None], *corners])
-    n = len(pts)
-    i, j = np.triu_indices(n, 1)
-    segs = shapely.linestrings(np.stack([pts[i], pts[j]], axis=1))
-    hit = np.zeros(len(segs), bool)
-    # the tree over the segments, queried by the few obstacles: each obstacle is prepared once
-    hit[shapely.STRtree(segs).query(cores, predicate="intersects")[1]] = True
-    free = ~hit
-    w = np.maximum(np.linalg.norm(pts[i] - pts[j], axis=1), 1e-9)[free]
-    g = csr_array((np.r_[w, w], (np.r_[i[free], j[free]], np.r_[j[free], i[free]])), shape=(n, n))
-    return pts, g
+    return pts, visibility_edges(pts, [g.buffer(-1e-3) for g in parts])
 
 
 def vertical_time_s(dz_ft: float, k: Kinematics, start_rest: bool, end_rest: bool,
@@ -436,12 +418,12 @@ def mission_leg_bound(world, index: int, entry: NDArray | None = None) -> LegBou
         obstacles = [shapely.buffer(fp, p.ctg.clearance_ft, quad_segs=2)
                      for fp in counted_footprints(world, wp, leg_from, b)]
     elif wp.type.environment == "contour":
-        n = max(int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / g.contour_sample_ft)), 1)
+        n = max(int(np.ceil(np.linalg.norm(b[:2] - a[:2]) / p.contour.sample_ft)), 1)
         pts = a[:2] + np.outer(np.linspace(0, 1, n + 1), b[:2] - a[:2])
         ground = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
         height = float(b[2] - world.terrain.height_ft(wp.north_ft, wp.east_ft))
         s = np.linalg.norm(pts - a[:2], axis=1)
-        contour = (s, ground, height, g.contour_margin_minus_ft, g.contour_margin_plus_ft)
+        contour = (s, ground, height, p.contour.margin_minus_ft, p.contour.margin_plus_ft)
     free = leg_bound(a, b, k, start_rest, end_rest, margin_start, margin_end, obstacles,
                      contour, takeoff_s)
     if entry is None or index == 0:

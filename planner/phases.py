@@ -13,7 +13,7 @@ predicted state:
 - types 1, 6 (urban) and 2, 7 (terrain): the local waypoint on the CTG map
   (§2.4.1); types 5, 6, 7 compute the next map when within
   ``next_map_distance_ft`` of the goal;
-- types 4, 5 (contour): the local goal up to ``contour_lookahead_ft`` ahead,
+- types 4, 5 (contour): the local goal up to ``contour.lookahead_ft`` ahead,
   terrain fit then contour MILP at the waypoint's height above the ground;
 - hover types end at rest inside the hover margins (``stay``); transition
   types are passed inside the larger transition margins.
@@ -42,7 +42,7 @@ class Transition:
 
 
 @dataclass
-class Progress:
+class PhaseState:
     phase: str = "leg"
     index: int = 0
     stage: str = ""
@@ -56,7 +56,7 @@ class Phases:
         m = world.mission
         self.start_ft = world.position_ft(m.start)
         self.start_ground_ft = float(world.terrain.height_ft(m.start.north_ft, m.start.east_ft))
-        self.p = Progress(phase="takeoff" if m.takeoff != TakeoffMode.NONE else "leg")
+        self.p = PhaseState(phase="takeoff" if m.takeoff != TakeoffMode.NONE else "leg")
 
     # -- the state machine, on the measured state ------------------------------------------
     @property

@@ -49,7 +49,7 @@ class SolveRecord:
     wall_solve_s: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StepRecord:
     """One planning step: the task, the solves, the command chosen for the next step."""
 

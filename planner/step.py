@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..missions.errors import ModelError
+from ..missions.names import LocalGoalRule, Planner
 from ..missions.params import Params
 from ..terrain.world import World
 from .ctg_cache import CtgCache, MapComputed
@@ -56,9 +57,8 @@ class Models:
         self.vehicle2 = VehicleModel.from_params(p.vehicle, p.milp, axes=2)
         self.truth = TruthModel.from_params(p)
         m = p.milp
-        self.settings = Settings(m.horizon_steps, m.polygon_sides, m.big_m, True, m.limits)
-        self.options = SolverOptions(m.solver, m.time_limit_s, m.node_limit, m.relative_gap,
-                                     m.absolute_gap, m.threads, 0)
+        self.settings = Settings.from_params(m)
+        self.options = SolverOptions.from_params(m)
 
 
 @dataclass(frozen=True)
@@ -89,13 +89,17 @@ class StepResult:
 
     def record(self, phase: str, waypoint: str | None) -> StepRecord:
         bound = getattr(self.task, "max_speed_fps", None)
-        return StepRecord(self.t_s, phase, waypoint, task_kind(self.task), self.predicted,
-                          task_goal(self.task), None if bound is None else float(bound),
-                          self.plan.states, tuple(_solve_record(p) for p in self.plan.plans),
-                          np.asarray(self.command, float), self.fallback, self.plan.message,
-                          self.push_fps2, getattr(self.task, "damp_first", None),
-                          self.wind_error_fps,
-                          *((w.task_s, w.maps_s, w.total_s, w.ahead_s) if (w := self.wall) else ()))
+        w = self.wall or StepWall(task_s=0.0, maps_s=0.0, total_s=0.0)
+        return StepRecord(t_s=self.t_s, phase=phase, waypoint=waypoint, task=task_kind(self.task),
+                          predicted=self.predicted, goal_ft=task_goal(self.task),
+                          speed_bound_fps=None if bound is None else float(bound),
+                          plan_states=self.plan.states,
+                          solves=tuple(_solve_record(p) for p in self.plan.plans),
+                          command=np.asarray(self.command, float), fallback=self.fallback,
+                          message=self.plan.message, disturbance_fps2=self.push_fps2,
+                          damp_first=getattr(self.task, "damp_first", None),
+                          wind_error_fps=self.wind_error_fps, wall_task_s=w.task_s,
+                          wall_maps_s=w.maps_s, wall_total_s=w.total_s, wall_ahead_s=w.ahead_s)
 
 
 def turn_radius_ft(x: NDArray, vehicle: VehicleModel) -> float:
@@ -180,6 +184,7 @@ class PlanningStep:
         task = self._task(world, phases, xp, vehicle, k)                  # 2. task
         hint = self._hint(world, task, k)                                 # 3. hint
         plan = self._solve(world, task, xp, t, hint, command, vehicle)    # 4. solve
+        self._map_ahead(world, phases, xp, plan, k)
         if plan.ok and plan.inputs is not None:
             self.failures, self.last_good = 0, (k, plan.inputs)
             return StepResult(t, xp, task, plan, plan.inputs[0], None, push, margin)
@@ -221,15 +226,15 @@ class PlanningStep:
 
     # -- 2. task -------------------------------------------------------------------------------
     def _sight(self, world: World) -> bool:
-        """``guidance.local_goal``: the farthest point in sight, or the thesis's free disc
+        """``local_goal.rule``: the farthest point in sight, or the thesis's free disc
         (``auto``: in sight while the prediction error stays small)."""
-        g = world.mission.params.guidance
-        return g.local_goal == "sight" or (
-            g.local_goal == "auto" and self.disturbance <= g.sight_max_error)
+        lg = world.mission.params.local_goal
+        return lg.rule == LocalGoalRule.SIGHT or (
+            lg.rule == LocalGoalRule.AUTO and self.disturbance <= lg.max_error)
 
     def _mapless(self, world: World, name: str | None) -> bool:
         """An urban leg flown by one of the thesis's alternatives (no CTG map)."""
-        if name is None or world.mission.params.guidance.planner == "ctg":
+        if name is None or world.mission.params.guidance.planner == Planner.CTG:
             return False
         wp = next((w for w in world.mission.waypoints if w.name == name), None)
         return wp is not None and wp.type.environment == "urban"
@@ -256,7 +261,7 @@ class PlanningStep:
         if self._mapless(world, name):
             assert name is not None
             route = self._route(world, name, xp) \
-                if world.mission.params.guidance.planner == "visibility" else None
+                if world.mission.params.guidance.planner == Planner.VISIBILITY else None
             task = build_task(world, phases, xp, vehicle, route, sight)
             return no_route(name, xp) if isinstance(task, OffWindow) else task
         ctg = None if name is None else self.cache.current(world, name, xp[POS], k)
@@ -267,12 +272,18 @@ class PlanningStep:
             task = build_task(world, phases, xp, vehicle, ctg, sight)
         if isinstance(task, OffWindow):
             return no_route(name or "?", xp)
-        lead_s = world.mission.params.guidance.map_lead_s
-        if name is not None and self.cache.nearing_edge(world, name, xp[POS], xp[VEL], lead_s):
-            # the window's edge ahead: a larger map, used once the lead time has passed
-            steps = max(int(np.ceil(lead_s / self.models.vehicle.dt_s - 1e-9)), 1)
-            self.cache.ahead(world, name, xp[POS], turn_radius_ft(xp, vehicle), k + steps)
         return task
+
+    def _map_ahead(self, world: World, phases: Phases, xp: NDArray, plan: StepPlan, k: int) -> None:
+        """The window's edge ahead (on the plan's way over ``guidance.map_lead_s``, or flying
+        straight on without a plan): a larger map, used once the lead time has passed."""
+        name, lead_s = leg_map(world, phases), world.mission.params.guidance.map_lead_s
+        if name is None or self._mapless(world, name) or lead_s <= 0:
+            return
+        steps = max(int(np.ceil(lead_s / self.models.vehicle.dt_s - 1e-9)), 1)
+        path = plan.states[1:steps + 1, :2] if plan.ok and plan.states is not None else None
+        if self.cache.nearing_edge(world, name, xp[POS], xp[VEL], lead_s, path):
+            self.cache.ahead(world, name, xp[POS], turn_radius_ft(xp, self._vehicle()), k + steps)
 
     # -- 3. hint, 4. solve ---------------------------------------------------------------------
     def _hint(self, world: World, task: Task | NoTask, k: int) -> NDArray | None:

@@ -1,6 +1,6 @@
 """The step's task from the predicted state (thesis §4.3.2): pure functions.
 
-Given the phase (:class:`.phases.Progress`), the predicted state and, for a
+Given the phase (:class:`.phases.PhaseState`), the predicted state and, for a
 CTG leg, the leg's map, :func:`build_task` returns what the step must achieve;
 it reads the world and changes nothing. The maps it needs are named first by
 :func:`map_requests` (computed ahead: the fast take-off's first leg, the next
@@ -26,6 +26,7 @@ import shapely
 from numpy.typing import NDArray
 
 from ..missions.model import LandingMode, TakeoffMode, Waypoint, WaypointType
+from ..missions.names import Planner, SightCorridor, SightTurn
 from ..terrain.obstacles import convex_pieces
 from ..terrain.world import World
 from .contour_speed import climb_bound_fps
@@ -139,7 +140,7 @@ def _leg_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray, vehicle: 
         return _simple_task(world, phases, wp, xp, vehicle, margins)
     if env == "contour":
         return _contour_task(world, wp, xp, vehicle, margins)
-    if ctg is None and env == "urban" and world.mission.params.guidance.planner == "obstacle-milp":
+    if ctg is None and env == "urban" and world.mission.params.guidance.planner == Planner.OBSTACLE_MILP:
         return _obstacle_task(world, wp, xp, vehicle, margins)
     if ctg is None:
         raise ValueError(f"the leg to {wp.name} needs its CTG map")
@@ -201,18 +202,19 @@ def _simple_task(world: World, phases: Phases, wp: Waypoint, xp: NDArray,
 def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
               margins: tuple[float, float], ctg: Route, sight: bool) -> Task | NoTask | OffWindow:
     g, c = world.mission.params.guidance, world.mission.params.ctg
+    lgp = world.mission.params.local_goal
     reach = _reach_ft(world, vehicle)
     heading = _heading(xp)
-    sight_brake, brake = (vehicle.braking_fps2(g.sight_brake_accel_fps2, heading),
+    sight_brake, brake = (vehicle.braking_fps2(lgp.brake_accel_fps2, heading),
                           vehicle.braking_fps2(g.brake_accel_fps2, heading))
     if sight:
         lg = sight_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps, c.clearance_ft,
                               c.terrain_clearance_ft, brake_accel_fps2=sight_brake,
                               lag_s=vehicle_lag_s(vehicle, vertical=False),
-                              straight_tolerance_ft=g.sight_straight_tolerance_ft,
+                              straight_tolerance_ft=lgp.straight_tolerance_ft,
                               climb=(vehicle.max_speed_z_fps, vehicle.max_speed_h_fps,
                                      vehicle_lag_s(vehicle, vertical=True)),
-                              beyond=g.sight_turn == "through" and g.sight_corridor == "region"
+                              beyond=lgp.turn == SightTurn.THROUGH and lgp.corridor == SightCorridor.REGION
                               and wp.type.environment == "urban")
     else:
         lg = ctg_local_goal(ctg, ctg.env, xp[POS], reach, vehicle.speed_limit_fps,
@@ -226,9 +228,9 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     elif wp.type.hover:
         bound = min(bound, approach_speed_fps(lg.remaining_ft, brake, vehicle.speed_limit_fps))
     corridor = None
-    if sight and g.sight_corridor == "line":
+    if sight and lgp.corridor == SightCorridor.LINE:
         corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft)
-    elif sight and g.sight_corridor == "region":
+    elif sight and lgp.corridor == SightCorridor.REGION:
         aim = None if lg.beyond_ft is None else float(lg.beyond_ft[2])
         corridor = free_region(ctg.env, xp[POS], lg.goal_ft, reach, c.clearance_ft, aim)
     # a hover waypoint past the turn is approached as before: a plan that brakes and
@@ -243,7 +245,7 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
 
 def _turn_task(world: World, wp: Waypoint, margins: tuple[float, float], ctg: Route,
                lg: LocalGoal, corridor: Corridor | None, reach: float) -> GoTask:
-    """``sight_turn: through``: aim past the turn at ``lg.beyond_ft``, the plan kept in the
+    """``local_goal.turn: through``: aim past the turn at ``lg.beyond_ft``, the plan kept in the
     sight line's free region and then in the free region of the way on from the turn."""
     g, c = world.mission.params.guidance, world.mission.params.ctg
     assert lg.beyond_ft is not None
@@ -365,14 +367,15 @@ def _landing_task(world: World, phases: Phases, xp: NDArray, vehicle: VehicleMod
 def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
                   margins: tuple[float, float]) -> Task | NoTask:
     g, target = world.mission.params.guidance, world.position_ft(wp)
+    cp, lgp = world.mission.params.contour, world.mission.params.local_goal
     height = float(target[2] - world.terrain.height_ft(wp.north_ft, wp.east_ft))
     dist = float(np.linalg.norm(xp[NE] - target[NE]))
     if dist <= 2 * g.hover_margin_h_ft:      # at the waypoint: no plane to fly in
         return GoTask(target, vehicle.speed_limit_fps(dist), *margins, wp.type.hover)
-    ne, final = contour_local_goal(xp, target[NE], g.contour_lookahead_ft)
+    ne, final = contour_local_goal(xp, target[NE], cp.lookahead_ft)
     d = (ne - xp[NE]) / np.linalg.norm(ne - xp[NE])
     w_goal = float(np.linalg.norm(ne - xp[NE]))
-    n = max(int(np.ceil(w_goal / g.contour_sample_ft)), 1)
+    n = max(int(np.ceil(w_goal / cp.sample_ft)), 1)
     w = np.linspace(0.0, w_goal, n + 1)
     pts = xp[NE] + np.outer(w, d)
     ground = world.terrain.height_ft(pts[:, 0], pts[:, 1], strict=False)
@@ -381,15 +384,18 @@ def _contour_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel
     mh, mz = margins if final else (g.hover_margin_h_ft, g.hover_margin_z_ft)
     bound = min(vehicle.speed_limit_fps(w_goal), climb_bound_fps(world, xp, target, height, vehicle))
     if wp.type.hover:      # braking into the hover as the sight rule's approach does
-        brake = vehicle.braking_fps2(g.sight_brake_accel_fps2, _heading(xp))
+        brake = vehicle.braking_fps2(lgp.brake_accel_fps2, _heading(xp))
         bound = min(bound, stopping_speed_fps(dist, brake,
                                               vehicle_lag_s(vehicle, vertical=False)))
-    damp = drift_rise_ft(world, xp, d, w, ground, vehicle) > g.contour_margin_minus_ft
-    return ContourTask(xp[NE].copy(), d, w_goal, w, ground, height,
-                       g.contour_margin_plus_ft, g.contour_margin_minus_ft,
-                       g.contour_max_segments, bound, mh, mz,
-                       final and wp.type.hover, g.contour_cross_gain_per_s,
-                       g.contour_center_weight, g.contour_brake_accel_fps2, damp)
+    damp = drift_rise_ft(world, xp, d, w, ground, vehicle) > cp.margin_minus_ft
+    return ContourTask(origin_ne_ft=xp[NE].copy(), direction_ne=d, goal_w_ft=w_goal, w_ft=w,
+                       ground_ft=ground, height_ft=height,
+                       margin_plus_ft=cp.margin_plus_ft, margin_minus_ft=cp.margin_minus_ft,
+                       max_segments=cp.max_segments, max_speed_fps=bound,
+                       margin_w_ft=mh, margin_z_ft=mz, stay=final and wp.type.hover,
+                       cross_gain_per_s=cp.cross_gain_per_s,
+                       center_weight=cp.center_weight,
+                       plane_keep_fps2=cp.brake_accel_fps2, damp_first=damp)
 
 
 def drift_rise_ft(world: World, xp: NDArray, d: NDArray, w_ft: NDArray, ground_ft: NDArray,

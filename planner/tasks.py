@@ -74,7 +74,7 @@ class ThroughTask:
     margin_z_ft: float
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ContourTask:
     origin_ne_ft: NDArray         # the plane starts at the predicted position
     direction_ne: NDArray         # unit vector toward the local goal

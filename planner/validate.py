@@ -24,6 +24,7 @@ import numpy as np
 
 from ..missions.errors import CtgplanError
 from ..missions.model import OUTSIDE_AREA, LandingMode, TakeoffMode, Waypoint
+from ..missions.names import LocalGoalRule, SightCorridor, SightTurn
 from ..terrain.dem import DemTerrain
 from ..terrain.world import World
 from .ctg_cache import CtgCache
@@ -169,12 +170,13 @@ def _phase_findings(world: World, start_agl_ft: float) -> list[Finding]:
 
 def _parameter_findings(world: World) -> list[Finding]:
     """Parameters that cannot take effect as set."""
-    g = world.mission.params.guidance
-    # (with local_goal: disc the sight rule, and with it sight_turn, is off as a whole)
-    if g.sight_turn == "through" and g.local_goal != "disc" and g.sight_corridor != "region":
-        return [Finding("warning", "planner.guidance", "sight_turn", "sight_turn: through (the "
-                        "default) takes effect only with sight_corridor region (here "
-                        f"{g.sight_corridor}): corners are flown as sight_turn: stop")]
+    lg = world.mission.params.local_goal
+    # (with rule: disc the sight rule, and with it the turn, is off as a whole)
+    if (lg.turn == SightTurn.THROUGH and lg.rule != LocalGoalRule.DISC
+            and lg.corridor != SightCorridor.REGION):
+        return [Finding("warning", "planner.local_goal", "turn", "turn: through (the "
+                        "default) takes effect only with corridor: region (here "
+                        f"{lg.corridor}): corners are flown as turn: stop")]
     return []
 
 

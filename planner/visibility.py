@@ -20,12 +20,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from scipy.sparse import csr_array
 from scipy.sparse.csgraph import dijkstra
 
 from ..missions.errors import CtgplanError
 from ..terrain.obstacles import Environment
-from .lower_bound import convex_corners
+from .visgraph import convex_corners, hole_corners, visibility_edges
 
 MAX_CORNERS = 1_500         # beyond this the graph (corners^2 segments) is refused
 WINDOW_PAD_FT = 3_000.0     # obstacles this far beyond the box of start and goal are left out
@@ -84,15 +83,6 @@ class VisibilityRoute:
             else float("inf")
 
 
-def hole_corners(ring: shapely.LinearRing) -> NDArray:
-    """The vertices of a hole's ring where the obstacle around it juts into the hole (the
-    ring's reflex vertices, taken counter-clockwise)."""
-    pts = np.asarray(shapely.orient_polygons(shapely.Polygon(ring)).exterior.coords)[:-1]
-    prev, nxt = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
-    u, v = pts - prev, nxt - pts
-    return pts[u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0] < 0].reshape(-1, 2)
-
-
 def build_route(env: Environment, from_ft: NDArray, goal_ft: NDArray, clearance_ft: float) -> VisibilityRoute:
     """The visibility graph toward ``goal_ft`` around the obstacles near the leg."""
     a, g = np.asarray(from_ft, float), np.asarray(goal_ft, float)
@@ -126,14 +116,7 @@ def build_route(env: Environment, from_ft: NDArray, goal_ft: NDArray, clearance_
                            f"planner's {MAX_CORNERS}")
     nodes = np.vstack([corners, g[None, :2]])
     n = len(nodes)
-    i, j = np.triu_indices(n, 1)
-    segs = shapely.linestrings(np.stack([nodes[i], nodes[j]], axis=1))
-    hit = np.zeros(len(segs), bool)
-    if cores:
-        hit[shapely.STRtree(segs).query(list(cores), predicate="intersects")[1]] = True
-    free = ~hit
-    w = np.maximum(np.linalg.norm(nodes[i] - nodes[j], axis=1), 1e-9)[free]
-    graph = csr_array((np.r_[w, w], (np.r_[i[free], j[free]], np.r_[j[free], i[free]])), shape=(n, n))
+    graph = visibility_edges(nodes, cores)
     dist, pred = dijkstra(graph, indices=n - 1, return_predecessors=True)
     k = len(corners)
     nxt = np.where(pred[:k] == n - 1, k, pred[:k])

@@ -30,7 +30,7 @@ from ..vehicle import VehicleModel
 from .blocks import BigM, add_arrival, add_indicator_rows, add_stay
 from .formulation import Formulation, Settings, add_vehicle, finish_build, start_build
 from .lp import INF, ModelBuilder
-from .single_goal import arrival_bins, complete_vehicle, put_block
+from .warm_start import arrival_bins, complete_vehicle, put_block
 
 
 @dataclass(frozen=True)

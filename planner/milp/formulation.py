@@ -15,6 +15,8 @@ from dataclasses import dataclass, replace
 import numpy as np
 from numpy.typing import NDArray
 
+from ...missions.names import Limits
+from ...missions.params import MilpParams
 from ..vehicle import VehicleModel
 from .blocks import (
     BigM,
@@ -28,6 +30,7 @@ from .blocks import (
     polygon_norm,
 )
 from .lp import MilpModel, ModelBuilder
+from .scip_tuning import primal_heuristics, scip_settings
 
 INPUT_WEIGHT = 0.001            # eq. (2.33): minimal-energy term
 WEIGHTS = {"vherr": 100.0, "vzerr": 1000.0, "aherr": 100.0, "azerr": 1000.0}  # x K, eq. (2.33)
@@ -52,7 +55,9 @@ class Formulation:
     moded_steps: tuple[int, ...] = ()
 
 
-LIMITS = ("physical", "thesis")
+
+
+_MILP = MilpParams()      # the defaults, defined once in missions/params.py
 
 
 @dataclass(frozen=True)
@@ -69,19 +74,23 @@ class Settings:
     the states is valid for every weight).
     """
 
-    horizon: int = 15
-    polygon_sides: int = 16
-    big_m: float = 10_000.0
+    horizon: int = _MILP.horizon_steps
+    polygon_sides: int = _MILP.polygon_sides
+    big_m: float = _MILP.big_m
     fast: bool = True
-    limits: str = "physical"
+    limits: Limits = _MILP.limits
 
     def __post_init__(self) -> None:
-        if self.limits not in LIMITS:
-            raise ValueError(f"limits must be one of {LIMITS}, not {self.limits!r}")
+        object.__setattr__(self, "limits", Limits(self.limits))     # a ValueError names the choices
+
+    @classmethod
+    def from_params(cls, milp: MilpParams) -> Settings:
+        """The settings of a parameter set's ``milp`` section (the fast build)."""
+        return cls(milp.horizon_steps, milp.polygon_sides, milp.big_m, True, milp.limits)
 
     @property
     def physical(self) -> bool:
-        return self.limits == "physical"
+        return self.limits == Limits.PHYSICAL
 
     @property
     def derived_big_m(self) -> bool:
@@ -358,35 +367,6 @@ def hover_flags(vehicle: VehicleModel, states: NDArray, c: int) -> NDArray:
 def arrival_weights(h: int, k: float) -> NDArray:
     """K (H + 1 - t) for t = 0..H (eq. 2.33)."""
     return k * (h + 1 - np.arange(h + 1))
-
-
-# Formulations whose models SCIP solves faster with its primal heuristics off (the LP and
-# branching find the optimum; the heuristics' sub-MIPs cost more than they save), measured on
-# the models a flight records (tests/bench/speed.py, interleaved, every solve optimal both ways):
-# single goal 0.80x the solve time (city block and Jacksboro), terrain fit 0.67x. Contour
-# models are slower without them (kept on). As-written builds keep them: with the thesis's
-# K = 10,000 a binary at SCIP's integrality tolerance (1e-6) frees a slope change of 0.01, and
-# the heuristics' solutions were what kept such fits honest (tests/planner/test_fast_exact.py).
-PRIMAL_HEURISTICS = {"single_goal": False, "terrain_fit": False}
-
-
-# The terrain fit (36 variables, 11 binaries) solves in 0.62x the time without root cuts,
-# root propagation and conflict analysis (same recorded models, every solve optimal); the
-# single goal gains 3-6 % at most from the same (within the noise: not taken), and its
-# mode binaries need the root cuts (2x faster with them).
-# The fast contour build (the incremental reference, contour.py) without presolve: 0.91x
-# on Jacksboro's recorded contour problems.
-SCIP_SETTINGS = {"terrain_fit": ("separating/maxroundsroot = 0", "propagating/maxroundsroot = 0",
-                                 "conflict/enable = FALSE"),
-                 "contour": ("presolving/maxrounds = 0",)}
-
-
-def primal_heuristics(name: str, s: Settings) -> bool:
-    return PRIMAL_HEURISTICS.get(name, True) or not s.fast
-
-
-def scip_settings(name: str, s: Settings) -> tuple[str, ...]:
-    return SCIP_SETTINGS.get(name, ()) if s.fast else ()
 
 
 def scaled(mb: ModelBuilder, scale: float) -> MilpModel:

@@ -31,7 +31,7 @@ from ..vehicle import VehicleModel
 from .blocks import polygon_norm
 from .formulation import Formulation, Settings, polygon_scale
 from .plan import Plan, extract
-from .solve import SolveResult, SolverOptions, SolveStatus, solve_model
+from .solve import WALL_LIMITED, SolveResult, SolverOptions, SolveStatus, solve_model
 
 
 def fix_arrival(f: Formulation, arrival: int | None, stay: bool) -> Formulation | None:
@@ -61,15 +61,18 @@ def solve_by_arrival(p, s: Settings, options: SolverOptions, hint_inputs=None) -
     solves, solve_s, build_s, relaxed = 0, 0.0, 0.0, None
     last: tuple[Formulation, SolveResult] | None = None
 
-    def give_up(steps: tuple[int, ...]) -> Plan:
+    def give_up(steps: tuple[int, ...], wall: bool = False) -> Plan:
         plan = best[1].inputs if best else relaxed
-        if plan is None:      # out of time before any plan: the relaxation, arrival free
+        if plan is None:      # out of budget before any plan: the relaxation, arrival free
             f = builds.get((), None) or build_single_goal(p, s, lazy_steps=())
-            plan = extract(f, solve_model(f.model, replace(options, time_limit_s=0.05))).inputs
+            plan = extract(f, solve_model(f.model, options)).inputs
         ours = "the best plan so far" if best else "the last relaxed plan"
         out = _out_of_time(p, s, steps, [(ours, plan), ("the hint", hint_inputs)],
                            options.solver)
-        return replace(out, solve_time_s=solve_s, build_time_s=build_s, iterations=solves)
+        why = WALL_LIMITED.format(limit=options.time_limit_s) if wall else \
+            f"the search's budget of {options.search_solves} solves spent"
+        return replace(out, solve_time_s=solve_s, build_time_s=build_s, iterations=solves,
+                       message=f"{out.message}; {why}")
 
     for arrival in [*range(s.horizon + 1), None]:
         steps: tuple[int, ...] = ()
@@ -81,8 +84,8 @@ def solve_by_arrival(p, s: Settings, options: SolverOptions, hint_inputs=None) -
             if f is None:
                 break
             budget = options.time_limit_s - solve_s - build_s
-            if budget <= 0 and solves:
-                return give_up(steps)
+            if solves and (budget <= 0 or solves == options.search_solves):
+                return give_up(steps, wall=budget <= 0)
             r = solve_model(f.model, replace(options, time_limit_s=max(budget, 0.05)))
             solves, solve_s, last = solves + 1, solve_s + r.wall_time_s, (f, r)
             if r.status == SolveStatus.INFEASIBLE:
@@ -127,11 +130,11 @@ def _out_of_time(p, s: Settings, steps: tuple[int, ...], candidates: list, solve
         complete_single_goal(p, s, f, u) for _, u in named)]
     if not priced:
         return extract(f, SolveResult(SolveStatus.NO_SOLUTION, None, np.nan, 0.0, solver,
-                                      "time budget spent in the arrival search before any plan"))
+                                      "budget spent in the arrival search before any plan"))
     objective, i, x = min(priced, key=lambda t: t[:2])
     which = named[i][0]
     return extract(f, SolveResult(SolveStatus.FEASIBLE, x, objective, 0.0, solver,
-                                  f"time budget spent in the arrival search: {which}, priced"))
+                                  f"budget spent in the arrival search: {which}, priced"))
 
 
 def hover_violations(veh: VehicleModel, s: Settings, plan: Plan, steps) -> list[int]:

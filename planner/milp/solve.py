@@ -25,8 +25,9 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
-from ...missions.params import Solver
+from ...missions.params import MilpParams, Solver
 from .lp import MilpModel
+from .scip_tuning import PRESOLVE_MIN_BINARIES, RESCUE_SCALING, SCIP_HEURISTICS
 
 SOLVERS = tuple(str(v) for v in Solver)
 
@@ -43,15 +44,25 @@ class SolveStatus(StrEnum):
         return self in (SolveStatus.OPTIMAL, SolveStatus.FEASIBLE)
 
 
+_MILP = MilpParams()      # the defaults, defined once in missions/params.py
+
+
 @dataclass(frozen=True)
 class SolverOptions:
-    solver: str = "scip"
-    time_limit_s: float = 10.0
-    node_limit: int = 100_000
-    relative_gap: float = 0.0
-    absolute_gap: float = 1e-6
-    threads: int = 1
+    solver: str = str(_MILP.solver)
+    time_limit_s: float = _MILP.time_limit_s
+    node_limit: int = _MILP.node_limit
+    relative_gap: float = _MILP.relative_gap
+    absolute_gap: float = _MILP.absolute_gap
+    threads: int = _MILP.threads
     seed: int = 0
+    search_solves: int = _MILP.search_solves     # the arrival search's budget of solves (0: none)
+
+    @classmethod
+    def from_params(cls, milp: MilpParams, seed: int = 0) -> SolverOptions:
+        """The options of a parameter set's ``milp`` section."""
+        return cls(str(milp.solver), milp.time_limit_s, milp.node_limit, milp.relative_gap,
+                   milp.absolute_gap, milp.threads, seed, milp.search_solves)
 
 
 @dataclass(frozen=True)
@@ -63,31 +74,6 @@ class SolveResult:
     solver: str
     message: str = ""
     hinted: bool = False
-
-
-# Presolve costs more than it saves on models with few binaries whose bounds the fast
-# build already tightened (a closed-loop city block spends about half the SCIP time without
-# it, 16 arrival binaries a solve, the same objectives to 1e-6). With mode binaries
-# (hundreds) presolve pays off: without it distinct-mode solves run into their budget.
-PRESOLVE_MIN_BINARIES = 48
-
-
-# The LP scaling SCIP's retry uses after it stopped early without a plan (see solve_model).
-RESCUE_SCALING = "lp/scaling = 2"
-
-
-# SCIP 9's primal heuristics (every plug-in of the default build; an unknown name would make
-# the solve INVALID_SOLVER_PARAMETERS, so tests/planner catch a renamed one). Formulations whose
-# models the LP and branching solve fast switch them off (MilpModel.primal_heuristics).
-SCIP_HEURISTICS = (
-    "actconsdiving adaptivediving alns bound clique coefdiving completesol conflictdiving "
-    "crossover dins distributiondiving dps dualval farkasdiving feaspump fixandinfer fracdiving "
-    "gins guideddiving indicator indicatordiving intdiving intshifting linesearchdiving "
-    "localbranching locks lpface mpec multistart mutation nlpdiving objpscostdiving octane ofins "
-    "oneopt padm proximity pscostdiving randrounding rens reoptsols repair rins rootsoldiving "
-    "rounding scheduler shiftandpropagate shifting simplerounding subnlp trivial "
-    "trivialnegation trustregion trysol twoopt undercover vbounds veclendiving zeroobj "
-    "zirounding").split()
 
 
 def _specific_parameters(o: SolverOptions, presolve: bool = True, heuristics: bool = True) -> str:

@@ -26,8 +26,9 @@ from numpy.typing import NDArray
 
 from ...missions.errors import ModelError
 from .blocks import BigM, add_indicator_rows
-from .formulation import Formulation, Settings, primal_heuristics, scip_settings
+from .formulation import Formulation, Settings
 from .lp import INF, ModelBuilder
+from .scip_tuning import primal_heuristics, scip_settings
 
 
 @dataclass(frozen=True)

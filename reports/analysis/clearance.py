@@ -126,7 +126,7 @@ def lowest_waypoint_agl_ft(world: Any) -> float | None:
     contour waypoint less its band's lower margin) and a start in the air (no take-off).
     None without waypoints or ground."""
     m = world.mission
-    margin = float(m.params.guidance.contour_margin_minus_ft)
+    margin = float(m.params.contour.margin_minus_ft)
     heights = []
     if str(m.takeoff) == "none":
         start = world.position_ft(m.start)

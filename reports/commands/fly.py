@@ -25,12 +25,10 @@ from dataclasses import dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-import yaml
-
 from ...missions.errors import InputError, InvalidMissionError, OutputError
 from ...missions.loader import load_mission
 from ...missions.model import Mission
-from ...missions.params import apply_overrides, params_to_dict
+from ...missions.params import apply_overrides, assignments, deep_merge, params_to_dict
 from ...planner.closed_loop import Flight
 from ...planner.ctg_cache import CtgCache
 from ...planner.records import Outcome, StepRecord
@@ -58,7 +56,7 @@ class FlyOptions:
 
 
 @dataclass(frozen=True)
-class Progress:
+class StepProgress:
     """What a progress display needs after each planning step."""
 
     t_s: float
@@ -86,15 +84,7 @@ def with_options(mission: Mission, o: FlyOptions) -> Mission:
         over.setdefault("milp", {})["horizon_steps"] = o.horizon
     if o.max_sim_s:
         over.setdefault("simulation", {})["max_sim_s"] = o.max_sim_s
-    for item in o.overrides:
-        key, sep, value = item.partition("=")
-        if not sep or not key:
-            raise InputError(f"--set {item!r}: expected KEY=VALUE, e.g. milp.horizon_steps=10")
-        node = over
-        parts = key.strip().removeprefix("planner.").split(".")
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = yaml.safe_load(value)
+    over = deep_merge(over, assignments(o.overrides))
     if not over:
         return mission
     params, problems = apply_overrides(mission.params, over)
@@ -115,7 +105,7 @@ def check_out(out: Path, overwrite: bool) -> None:
 
 
 def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
-                progress: Callable[[Progress], None] | None = None) -> dict:
+                progress: Callable[[StepProgress], None] | None = None) -> dict:
     """Fly a mission file; returns the summary (also written to ``out/summary.json``)."""
     mission = with_options(load_mission(mission_file), o)
     world = World.from_mission(mission)
@@ -134,7 +124,7 @@ _DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS, errno.EFBIG}
 
 
 def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out: Path,
-         o: FlyOptions, progress: Callable[[Progress], None] | None) -> dict:
+         o: FlyOptions, progress: Callable[[StepProgress], None] | None) -> dict:
     meta = {"ctgplan": _version("ctgplan"), "ortools": _version("ortools"),
             "python": platform.python_version(), "mission": mission.name, "seed": o.seed,
             "solver": mission.params.milp.solver, "mission_file": str(mission_file)}
@@ -155,7 +145,7 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
                 counts["solves"] += len(r.solves)
                 counts["fallbacks"] += bool(r.fallback)
                 if progress is not None:
-                    progress(Progress(r.t_s, mission.params.simulation.max_sim_s, r.phase,
+                    progress(StepProgress(r.t_s, mission.params.simulation.max_sim_s, r.phase,
                                       r.waypoint, counts["solves"], counts["fallbacks"],
                                       time.perf_counter() - t0))
     except KeyboardInterrupt as exc:

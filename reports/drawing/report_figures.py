@@ -190,14 +190,13 @@ def _contour_bands(ax, v: RunView) -> None:
     m = v.mission
     if m is None:
         return
-    g = m.params.guidance
     contour = {w.name: w for w in m.waypoints if w.type.environment == "contour"}
     drawn = False
     for s in v.steps:
         w = contour.get(s.get("waypoint", ""))
         if w is not None and s["task"] == "contour":
-            ax.fill_between([s["t_s"], s["t_s"] + 1], w.alt_ft - g.contour_margin_minus_ft,
-                            w.alt_ft + g.contour_margin_plus_ft, color="#5e3c99", alpha=0.12, lw=0,
+            ax.fill_between([s["t_s"], s["t_s"] + 1], w.alt_ft - m.params.contour.margin_minus_ft,
+                            w.alt_ft + m.params.contour.margin_plus_ft, color="#5e3c99", alpha=0.12, lw=0,
                             label=None if drawn else "contour band")
             drawn = True
 

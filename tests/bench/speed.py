@@ -228,7 +228,7 @@ def bench_recorded_levers(quick: bool) -> dict:
         fits = [m for m in flights["jacksboro"] if m.formulation == "terrain_fit"]
         v = ab(fits, without_scip_settings, as_recorded)["terrain_fit"]
         out["terrain_fit_scip_settings"] = {"a": "SCIP defaults (root cuts, propagation, "
-                                                 "conflicts)", "b": "formulation.SCIP_SETTINGS", **v}
+                                                 "conflicts)", "b": "scip_tuning.SCIP_SETTINGS", **v}
         print(f"terrain fit without root cuts, propagation, conflicts / with ({v['models']} "
               f"models): x{v['ratio_b_over_a']:.2f}, statuses {v['statuses']['b']}", flush=True)
         contours = [m for m in flights["jacksboro"] if m.formulation == "contour"]

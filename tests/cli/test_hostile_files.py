@@ -20,6 +20,8 @@ from ctgplan.reports.commands.batch import plan_runs
 from ctgplan.reports.files.outputs import locked_folder, slug
 from ctgplan.reports.log.reader import read_log
 
+from ..signals import signal_at
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "missions" / "examples"
 DTED = EXAMPLES / "terrain" / "jacksboro_n36_w085.dt1"
 runner = CliRunner()
@@ -227,16 +229,11 @@ def _default_sigint() -> None:
 
 def test_sigterm_exits_143_with_the_log_and_summary_written(tmp_path):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "fly",
+    proc = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "-v", "fly",
                              str(EXAMPLES / "city_tour.yaml"), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env=dict(os.environ, PYTHONUNBUFFERED="1"), preexec_fn=_default_sigint)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and not (out / "run.mcap.part").exists():
-        time.sleep(0.05)
-    time.sleep(1.0)
-    proc.send_signal(signal.SIGTERM)
-    _, err = proc.communicate(timeout=60)
+    err = signal_at(proc, 3, signal.SIGTERM)
     assert proc.returncode == 143, err.decode()
     assert "terminated by SIGTERM" in err.decode()
     s = json.loads((out / "summary.json").read_text())
@@ -261,12 +258,19 @@ def test_a_bad_terrain_file_is_one_line_without_library_chatter(tmp_path):
     (["--set", "vehicle.max_speed_h_fps=1e308"], "vehicle.max_speed_h_fps"),
     (["--set", "simulation.substep_s=2"], "must not exceed milp.step_s"),
 ])
-def test_values_without_physical_sense_are_refused_before_anything_runs(tmp_path, args, text):
-    t0 = time.perf_counter()
+def test_values_without_physical_sense_are_refused_before_anything_runs(tmp_path, monkeypatch, args,
+                                                                        text):
+    from ctgplan.reports.commands import fly
+
+    def ran(*a, **k):
+        raise AssertionError("the checks before flight or the flight ran")
+
+    monkeypatch.setattr(fly, "validate", ran)
+    monkeypatch.setattr(fly, "Flight", ran)
     r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(tmp_path / "o"),
                             *args])
     assert r.exit_code == 2 and text in r.output, r.output
-    assert time.perf_counter() - t0 < 5.0 and not (tmp_path / "o").exists()
+    assert not (tmp_path / "o").exists()
 
 
 @pytest.mark.parametrize("old, new", [

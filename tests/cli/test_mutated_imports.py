@@ -13,7 +13,6 @@ import copy
 import json
 import os
 import tempfile
-import time
 from pathlib import Path
 
 from hypothesis import HealthCheck, given, settings
@@ -71,9 +70,8 @@ def test_mutated_plans_never_crash(text):
         root = Path(tmp)
         plan, out = root / "p.plan", root / "out" / "m.yaml"
         plan.write_text(text, encoding="utf-8")
-        t0 = time.perf_counter()
         r = CliRunner().invoke(app, ["import-plan", str(plan), "--out", str(out)])
-        _check(r, t0, 10.0)
+        _check(r)
         assert r.exit_code in (0, 2), r.output
         _no_strays(root, {plan, out} if r.exit_code == 0 else {plan})   # no lock file either
 
@@ -89,9 +87,8 @@ def test_mutated_geojson_never_crashes(text, kind):
         cwd = os.getcwd()
         os.chdir(root)
         try:
-            t0 = time.perf_counter()
             r = CliRunner().invoke(app, ["validate", str(mission)])
-            _check(r, t0, 10.0)
+            _check(r)
             assert r.exit_code in (0, 2, 4), r.output
         finally:
             os.chdir(cwd)

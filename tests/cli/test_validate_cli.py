@@ -199,15 +199,14 @@ def test_a_geojson_with_defaulted_heights_is_a_warning(tmp_path):
 
 
 def test_a_sight_turn_that_cannot_take_effect_is_a_warning(tmp_path):
-    # sight_turn: through is the default; another sight corridor turns it off
-    m = _edit(tmp_path, "u_trap.yaml", extra="\nplanner:\n  guidance: {sight_corridor: line}\n")
+    # turn: through is the default; another corridor turns it off
+    m = _edit(tmp_path, "u_trap.yaml", extra="\nplanner:\n  local_goal: {corridor: line}\n")
     code, f = _findings(m)
     assert code == 0 and [(x["severity"], x["where"], x["field"]) for x in f] == [
-        ("warning", "planner.guidance", "sight_turn")]
+        ("warning", "planner.local_goal", "turn")]
     assert "(here line)" in f[0]["message"]
-    for extra in ("{sight_turn: through}", "{sight_turn: stop, sight_corridor: line}",
-                  "{local_goal: disc}"):
-        fine = _edit(tmp_path, "u_trap.yaml", extra=f"\nplanner:\n  guidance: {extra}\n")
+    for extra in ("{turn: through}", "{turn: stop, corridor: line}", "{rule: disc}"):
+        fine = _edit(tmp_path, "u_trap.yaml", extra=f"\nplanner:\n  local_goal: {extra}\n")
         assert _findings(fine) == (0, []), extra
 
 

@@ -7,7 +7,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +18,7 @@ from ctgplan.reports.log import topics as lt
 from ctgplan.reports.log.messages import rows
 from ctgplan.reports.log.reader import read_log
 
+from ..signals import signal_at
 from .conftest import EXAMPLES, runner
 
 WINDY = """
@@ -149,29 +149,20 @@ def _default_sigint() -> None:
 def test_interrupted_run_leaves_a_readable_log_and_summary(tmp_path):
     out = tmp_path / "out"
     env = dict(os.environ, PYTHONUNBUFFERED="1")
-    proc = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "fly",
+    proc = subprocess.Popen([sys.executable, "-m", "ctgplan.cli", "-v", "fly",
                              str(EXAMPLES / "jacksboro.yaml"), "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
                             preexec_fn=_default_sigint)
     part = out / "run.mcap.part"
-    deadline = time.monotonic() + 120
-    # wait until the run is flying: the header (with the terrain attachment) is written,
-    # then flushed chunks of flight make the file grow
-    while time.monotonic() < deadline and not part.exists():
-        time.sleep(0.1)
-    time.sleep(0.5)
-    header = part.stat().st_size
-    while time.monotonic() < deadline and part.stat().st_size < header + 20_000:
-        time.sleep(0.2)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    # flying: two 5 s chunks of the log flushed by the step at 12 s
+    err = signal_at(proc, 12, signal.SIGINT)
     assert proc.returncode == 130, err.decode()
     assert not part.exists()
     s = json.loads((out / "summary.json").read_text())
     assert s["outcome"] == "interrupted" and s["reason"] == "interrupted by a signal"
     log = read_log(out / "run.mcap")
     assert not log.truncated and log.outcome["status"] == "interrupted"
-    assert s["mission_time_s"] > 0 and s["planning_steps"] == len(log.messages(lt.STEP)) > 0
+    assert s["mission_time_s"] >= 12 and s["planning_steps"] == len(log.messages(lt.STEP)) >= 12
 
 
 def test_model_mismatch_and_wind_still_reach_the_goal_safely(tmp_path):

@@ -82,9 +82,9 @@ def test_no_leg_is_faster_than_its_lower_bound(flown, mission):
 
 @pytest.mark.parametrize("mission", ["city_block.yaml", "u_trap.yaml"])
 def test_the_thesis_free_disc_flies_safely_and_slower(tmp_path, mission):
-    # guidance.local_goal = disc (the thesis's §2.4.1, the default before the sight
+    # local_goal.rule = disc (the thesis's §2.4.1, the default before the sight
     # line's free region): the same flights, within the limits, 1.6-1.8x their bound
-    f = fly(tmp_path / "d", mission, "--set", "guidance.local_goal=disc")
+    f = fly(tmp_path / "d", mission, "--set", "local_goal.rule=disc")
     assert f.exit_code == 0, f.output
     assert f.summary["incursions"] == 0 and f.summary["outcome"] == "completed"
     assert all(leg["time_ratio"] > 1.5 for leg in f.summary["legs"]), f.summary["legs"]
@@ -95,9 +95,9 @@ def test_auto_local_goals_are_fast_in_calm_air_and_safe_in_wind(tmp_path):
     # auto: sight while the model predicts the truth (calm air: 49 s, 1.24 of the bound),
     # the free disc while the one-step prediction error exceeds 0.5 (wind, gusts and a
     # 0.8 s truth lag: sight alone flew into T1 there; auto 141 s, the disc 104 s)
-    calm = fly(tmp_path / "c", "city_block.yaml", "--set", "guidance.local_goal=auto")
+    calm = fly(tmp_path / "c", "city_block.yaml", "--set", "local_goal.rule=auto")
     assert calm.exit_code == 0 and calm.summary["legs"][0]["time_ratio"] <= 1.3
-    windy = fly(tmp_path / "w", "city_block.yaml", "--seed", "2", "--set", "guidance.local_goal=auto",
+    windy = fly(tmp_path / "w", "city_block.yaml", "--seed", "2", "--set", "local_goal.rule=auto",
                 "--set", "simulation.wind_speed_fps=20", "--set", "simulation.wind_from_deg=60",
                 "--set", "simulation.gust_fps=5", "--set", "simulation.truth_tau_h_s=0.8",
                 "--set", "simulation.truth_tau_z_s=0.8")
@@ -109,9 +109,9 @@ def test_auto_local_goals_are_fast_in_calm_air_and_safe_in_wind(tmp_path):
 def test_sight_with_its_corridor_is_safe_in_wind(tmp_path):
     # sight alone flew into T1 here (31 incursions): its plans swung wide of the sight line
     # to turn at speed, and the wind pushed them further; kept within the line's free
-    # width (guidance.sight_corridor) the same flight completes without an incursion
-    f = fly(tmp_path / "w", "city_block.yaml", "--seed", "2", "--set", "guidance.local_goal=sight",
-            "--set", "guidance.sight_corridor=true",
+    # width (local_goal.corridor) the same flight completes without an incursion
+    f = fly(tmp_path / "w", "city_block.yaml", "--seed", "2", "--set", "local_goal.rule=sight",
+            "--set", "local_goal.corridor=true",
             "--set", "simulation.wind_speed_fps=20", "--set", "simulation.wind_from_deg=60",
             "--set", "simulation.gust_fps=5", "--set", "simulation.truth_tau_h_s=0.8",
             "--set", "simulation.truth_tau_z_s=0.8")
@@ -151,11 +151,11 @@ def test_helsinki_legs_within_1_3_of_their_lower_bound_not_yet(flown):
 
 
 def test_sight_turn_through_turns_the_city_blocks_corner_inside_the_limits(tmp_path, flown):
-    # guidance.sight_turn: through (the default) aims the plan round the corner (the union of
+    # local_goal.turn: through (the default) aims the plan round the corner (the union of
     # the two sight lines' free regions): faster than stopping at the turn (47 against 49 s,
     # measured), every limit held, the CTG clearance kept
     f = flown("city_block.yaml")
-    stop = fly(tmp_path / "s", "city_block.yaml", "--set", "guidance.sight_turn=stop")
+    stop = fly(tmp_path / "s", "city_block.yaml", "--set", "local_goal.turn=stop")
     assert stop.exit_code == 0 and stop.summary["outcome"] == "completed", stop.output
     s = f.summary
     assert s["outcome"] == "completed" and s["incursions"] == 0 and s["fallbacks"] == 0
@@ -178,7 +178,7 @@ def test_city_block_in_wind_gusts_and_a_faster_truth_stays_within_limits(tmp_pat
     assert f.summary["limits"]["envelope"]["accel_h"]["samples"] > 0
     # the plan carries the estimated push of the wind (milp.disturbance_gain): measured 56 s
     # and 27.5 ft from the buildings; the thesis's model (gain 0) flew 165 s, 18.1 ft from
-    # them (with sight_turn: stop, 143 s and 7.6 ft)
+    # them (with local_goal.turn: stop, 143 s and 7.6 ft)
     assert f.summary["mission_time_s"] < 80
     assert f.summary["min_clearance"]["buildings_ft"] > 15.0
     # the logged estimate: on average the steady push, drag 0.1/s x 20 ft/s toward 240 degrees

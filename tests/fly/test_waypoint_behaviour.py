@@ -37,7 +37,6 @@ def test_hover_waypoints_end_at_rest_and_transitions_pass_at_speed(flown, missio
 def test_contour_legs_ride_the_commanded_height_inside_their_band(flown, mission):
     f = flown(mission)
     m = load_mission(EXAMPLES / mission)
-    g = m.params.guidance
     steps = f.log.messages("/ctgplan/step")
     states = f.log.messages("/ctgplan/state")
     contour = {w.name: w for w in m.waypoints if w.type in (WaypointType.CONTOUR_HOVER,
@@ -49,7 +48,7 @@ def test_contour_legs_ride_the_commanded_height_inside_their_band(flown, mission
         assert sum(s["task"] == "contour" for s, _ in leg) > 20
         agl = np.concatenate([[float(v) for v in st["terrain_ft"]] for s, st in leg
                               if s["task"] == "contour"])
-        lo, hi = w.alt_ft - g.contour_margin_minus_ft, w.alt_ft + g.contour_margin_plus_ft
+        lo, hi = w.alt_ft - m.params.contour.margin_minus_ft, w.alt_ft + m.params.contour.margin_plus_ft
         inside = (agl >= lo) & (agl <= hi)
         # from the first sample in the band on (before it: the climb or descent from the
         # previous leg's height), >= 99.5 % inside, never more than 5 ft out (the band is
@@ -191,4 +190,4 @@ def test_over_the_sea_the_vehicle_stays_above_its_surface_plus_the_clearance(flo
     # the waypoints "200 / 150 ft AGL" over the water are 200 / 150 ft MSL, not 40 / -10
     assert [round(float(world.position_ft(w)[2])) for w in m.waypoints[:2]] == [200, 150]
     # the band of the contour leg to W1 is kept above the surface, not above the sea floor
-    assert x[over, 2].min() >= m.waypoints[0].alt_ft - m.params.guidance.contour_margin_minus_ft - 60
+    assert x[over, 2].min() >= m.waypoints[0].alt_ft - m.params.contour.margin_minus_ft - 60

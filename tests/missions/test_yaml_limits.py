@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import pytest
@@ -37,16 +36,26 @@ def test_a_duplicate_key_is_an_error_naming_both_lines():
     assert "duplicate key 'type'" in msg
 
 
-def test_an_alias_bomb_is_refused_quickly():
+def _never_constructed(monkeypatch):
+    """Fail if the YAML document is built (the checks must refuse it from its nodes)."""
+    from ctgplan.missions import yamlsafe
+
+    def construct(self, node):
+        raise AssertionError("the document was constructed")
+
+    monkeypatch.setattr(yamlsafe.LOADER, "construct_document", construct)
+
+
+def test_an_alias_bomb_is_refused_from_its_nodes_without_expanding_it(monkeypatch):
     bomb = ["a: &a [x, x, x, x, x, x, x, x, x, x]"]
     for i in range(1, 9):
         bomb.append(f"{chr(97 + i)}: &{chr(97 + i)} [" + ", ".join([f"*{chr(96 + i)}"] * 10) + "]")
     text = "\n".join(bomb) + "\n"
-    assert len(text) < 1200
-    t0 = time.perf_counter()
-    with pytest.raises(MissionError, match="expands to more than"):
-        load_yaml(text)
-    assert time.perf_counter() - t0 < 1.0
+    assert len(text) < 1200                       # 10^9 values once expanded
+    with monkeypatch.context() as m:
+        _never_constructed(m)
+        with pytest.raises(MissionError, match="expands to more than"):
+            load_yaml(text)
     # aliases as such are fine
     assert load_yaml("a: &x [1, 2]\nb: *x\n")[0] == {"a": [1, 2], "b": [1, 2]}
 
@@ -62,29 +71,34 @@ def test_a_recursive_alias_and_deep_nesting_are_refused():
         load_yaml(block)
 
 
-def test_a_huge_file_is_refused_before_it_is_read(tmp_path):
+def test_a_huge_file_is_refused_before_it_is_read(tmp_path, monkeypatch):
     big = tmp_path / "big.yaml"
     big.write_text("name: x\n" + "# padding\n" * 400_000)          # 4 MB
     assert big.stat().st_size > 4 * MAX_BYTES
-    t0 = time.perf_counter()
+    import os
+
+    from ctgplan.missions import yamlsafe
+
+    real_read, read = os.read, []
+    monkeypatch.setattr(os, "read", lambda fd, n: read.append(n) or real_read(fd, n))
+    monkeypatch.setattr(yamlsafe, "LOADER", None)          # parsing would fail loudly
     r = runner.invoke(app, ["validate", str(big)])
     assert r.exit_code == 2 and "at most 1,000,000" in r.output
-    assert time.perf_counter() - t0 < 1.0
+    assert read == []                                      # refused from its size alone
     with pytest.raises(MissionError, match="at most"):
         load_mission(big)
 
 
-def test_an_alias_bomb_in_a_mission_is_one_line_through_the_cli(tmp_path):
+def test_an_alias_bomb_in_a_mission_is_one_line_through_the_cli(tmp_path, monkeypatch):
     text = (EXAMPLES / "city_block.yaml").read_text()
     bomb = "\n".join(["x0: &x0 [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]"] + [
         f"x{i}: &x{i} [" + ", ".join([f"*x{i - 1}"] * 10) + "]" for i in range(1, 8)])
     m = tmp_path / "m.yaml"
     m.write_text(text + "\nevents:\n  - at_s: 1\n    set_parameters:\n" +
                  "\n".join("      " + line for line in bomb.splitlines()) + "\n")
-    t0 = time.perf_counter()
+    _never_constructed(monkeypatch)
     r = runner.invoke(app, ["validate", str(m)])
     assert r.exit_code == 2 and "expands to more than" in r.output
-    assert time.perf_counter() - t0 < 2.0
 
 
 def test_schema_errors_do_not_hide_reference_errors():

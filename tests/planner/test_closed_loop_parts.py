@@ -282,9 +282,10 @@ def test_the_damping_across_the_contour_plane_cancels_a_crosswinds_push():
 
     p = Params()
     veh2 = VehicleModel.from_params(p.vehicle, p.milp, axes=2)
-    task = ContourTask(np.zeros(2), np.array([1.0, 0.0]), 600.0, np.array([0.0, 600.0]),
-                       np.array([0.0, 0.0]), 200.0, 25.0, 15.0, 5, 131.0, 10.0, 5.0, False,
-                       0.5)
+    task = ContourTask(origin_ne_ft=np.zeros(2), direction_ne=np.array([1.0, 0.0]), goal_w_ft=600.0,
+                       w_ft=np.array([0.0, 600.0]), ground_ft=np.array([0.0, 0.0]), height_ft=200.0,
+                       margin_plus_ft=25.0, margin_minus_ft=15.0, max_segments=5, max_speed_fps=131.0,
+                       margin_w_ft=10.0, margin_z_ft=5.0, stay=False, cross_gain_per_s=0.5)
     c = np.array([0.0, 1.0])                       # across: east
     push = np.array([0.0, 1.5])
     h = 10
@@ -402,9 +403,11 @@ def test_a_fast_motion_across_the_contour_plane_is_damped_first_when_its_ground_
     a = m.vehicle.hover.max_accel_h_fps2
 
     def across_after(damp_first):
-        task = ContourTask(np.zeros(2), np.array([1.0, 0.0]), 600.0, w, np.zeros_like(w),
-                           150.0, 25.0, 15.0, 5, 131.0, 10.0, 5.0, False, 0.5, 0.0, 3.0,
-                           damp_first)
+        task = ContourTask(origin_ne_ft=np.zeros(2), direction_ne=np.array([1.0, 0.0]), goal_w_ft=600.0,
+                           w_ft=w, ground_ft=np.zeros_like(w), height_ft=150.0, margin_plus_ft=25.0,
+                           margin_minus_ft=15.0, max_segments=5, max_speed_fps=131.0, margin_w_ft=10.0,
+                           margin_z_ft=5.0, stay=False, cross_gain_per_s=0.5, center_weight=0.0,
+                           plane_keep_fps2=3.0, damp_first=damp_first)
         plan = solve_task(task, m.vehicle, m.vehicle2, x0, m.settings, m.options)
         assert plan.ok
         return plan.states[:, 4], np.hypot(plan.states[:, 6], plan.states[:, 7])
@@ -445,7 +448,8 @@ def test_the_turn_that_took_jacksboro_into_the_ground_is_seen_by_the_drift_check
 
 
 def test_a_map_whose_edge_is_ahead_is_replaced_by_a_wider_one_a_fixed_step_later():
-    """The window's edge within the lead time: a larger map (margin: the profile's plus the
+    """The window's edge within the lead time (on the plan's way, or straight on without one):
+    a larger map (margin: the profile's plus the
     turn radius) is computed ahead, flagged off the critical path, and taken from its step
     on, not before; a vehicle that leaves the window meanwhile takes it at once."""
     world = World.from_mission(load_mission(EXAMPLES / "u_trap.yaml"))
@@ -458,6 +462,12 @@ def test_a_map_whose_edge_is_ahead_is_replaced_by_a_wider_one_a_fixed_step_later
     assert not cache.nearing_edge(world, "GOAL", near_east, np.array([0, -40.0, 0]), 3.0)
     assert not cache.nearing_edge(world, "GOAL", near_east, np.array([0, 40.0, 0]), 0.0)
     assert cache.nearing_edge(world, "GOAL", near_east, np.array([0, 40.0, 0]), 3.0)
+    # the plan's way decides where there is one: a plan that turns back before the edge keeps
+    # the map, one that runs on past it does not
+    back = near_east[:2] + np.array([[0.0, -10.0], [0.0, -40.0], [-30.0, -80.0]])
+    on = near_east[:2] + np.array([[0.0, 40.0], [0.0, 80.0], [0.0, 120.0]])
+    assert not cache.nearing_edge(world, "GOAL", near_east, np.array([0, 40.0, 0]), 3.0, back)
+    assert cache.nearing_edge(world, "GOAL", near_east, np.array([0, -40.0, 0]), 3.0, on)
     turn_ft = 250.0
     cache.take_notes()
     cache.ahead(world, "GOAL", near_east, turn_ft, ready_step=7)

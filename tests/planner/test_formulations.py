@@ -479,43 +479,41 @@ def test_fast_and_as_written_agree_for_waypoints_and_contour():
     assert fast.objective == pytest.approx(slow.objective, abs=2e-2)
 
 
-def test_lazy_rounds_out_of_time_return_a_true_feasible_plan():
-    # a 0.01 s budget: the arrival search runs out of time. With the closed loop's hint (here:
-    # hold still) there is always a plan to price, whatever the machine's speed: a true
-    # feasible solution of the full model at its true cost, never labelled optimal. Without
-    # a hint a slow machine may find none in time (seen under load): then "no solution"
+def test_the_arrival_search_out_of_budget_returns_a_true_feasible_plan():
+    # a budget of 2 solves (a deterministic work limit): the search stops there on any
+    # machine. With the closed loop's hint (here: hold still) or the relaxed plan found so far
+    # there is a plan to price: a true feasible solution of the full model at its true cost,
+    # never labelled optimal
     p = SingleGoal(DISTINCT, start(50), np.array([200.0, 100.0, 60.0]))
     s = Settings(horizon=10)
     full = build_single_goal(p, s)
-    for hint in (np.zeros((s.horizon, 3)), None):
-        plan = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01), hint)
-        if hint is None and plan.status == SolveStatus.NO_SOLUTION:
-            assert "time budget" in plan.message and plan.inputs is None
-            continue
-        assert plan.status == SolveStatus.FEASIBLE and "time budget" in plan.message
+    runs = {}
+    for name, hint in (("hold", np.zeros((s.horizon, 3))), ("cold", None)):
+        plan = solve_single_goal(p, s, SolverOptions(search_solves=2), hint)
+        assert plan.status == SolveStatus.FEASIBLE and plan.iterations == 2
+        assert "budget of 2 solves spent" in plan.message and "wall-clock" not in plan.message
         x = complete_single_goal(p, s, full, plan.inputs)
         assert full.model.violations(x, 1e-5) == []
         assert full.model.objective(x) / full.scale == pytest.approx(plan.objective, rel=1e-9)
+        runs[name] = plan
+    again = solve_single_goal(p, s, SolverOptions(search_solves=2), None)
+    np.testing.assert_array_equal(again.inputs, runs["cold"].inputs)      # the same, every time
 
 
-def test_out_of_time_keeps_a_better_hint_than_the_relaxed_plan():
-    # closed loop gives the previous plan as a hint: when the lazy rounds run out of time
+def test_out_of_budget_keeps_a_better_hint_than_the_relaxed_plan():
+    # closed loop gives the previous plan as a hint: when the search runs out of its budget
     # the plan returned is the cheaper of that hint and the relaxed plan, both priced
     p = SingleGoal(DISTINCT, start(50), np.array([200.0, 100.0, 60.0]))
     s = Settings(horizon=10)
     best = solve_single_goal(p, s, SolverOptions(time_limit_s=60))
-    assert best.status == SolveStatus.OPTIMAL
-    cold = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01))
-    hinted = solve_single_goal(p, s, SolverOptions(time_limit_s=0.01), best.inputs)
+    assert best.status == SolveStatus.OPTIMAL and best.iterations > 2
+    cold = solve_single_goal(p, s, SolverOptions(search_solves=2))
+    hinted = solve_single_goal(p, s, SolverOptions(search_solves=2), best.inputs)
     assert hinted.status == SolveStatus.FEASIBLE and "the hint" in hinted.message
     assert hinted.objective == pytest.approx(best.objective, abs=1e-3)
-    # the relaxed plan, cut to the hover limit where it is slow, arrives later (a slow
-    # machine may find no plan at all in the time: then "no solution", never a wrong label)
-    if cold.status == SolveStatus.NO_SOLUTION:
-        assert cold.inputs is None and "time budget" in cold.message
-    else:
-        assert cold.status == SolveStatus.FEASIBLE
-        assert cold.objective > best.objective + 1.0
+    # the relaxed plan, cut to the hover limit where it is slow, arrives later
+    assert cold.status == SolveStatus.FEASIBLE and "the last relaxed plan" in cold.message
+    assert cold.objective > best.objective + 1.0
 
 
 def test_a_corridor_keeps_the_plan_near_the_sight_line_and_its_hint_is_feasible():

@@ -1,4 +1,4 @@
-"""The sight line's free region (``guidance.sight_corridor: region``, planner/free_region.py)."""
+"""The sight line's free region (``local_goal.corridor: region``, planner/free_region.py)."""
 
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ from ctgplan.planner.milp import blocks
 from ctgplan.planner.milp.blocks import BigM, add_indicator_rows
 from ctgplan.planner.milp.contour import Contour, build_contour
 from ctgplan.planner.milp.formulation import Settings
-from ctgplan.planner.milp.lp import INF, ModelBuilder
+from ctgplan.planner.milp.lp import ModelBuilder
 from ctgplan.planner.milp.multi_waypoint import MultiWaypoint, build_multi_waypoint
 from ctgplan.planner.milp.single_goal import SingleGoal, build_single_goal
 from ctgplan.planner.milp.terrain_fit import TerrainFit, build_terrain_fit
@@ -152,7 +152,6 @@ def test_no_formulation_builds_its_own_model_preamble():
         src = inspect.getsource(mod)
         assert "start_build(" in src and "finish_build(" in src
         assert "ModelBuilder()" not in src and "arrival_weights(" not in src, mod.__name__
-    assert INF == np.inf
 
 
 def test_the_loop_names_state_indices_instead_of_magic_slices():

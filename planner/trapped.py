@@ -24,7 +24,7 @@ from .vehicle import POS
 
 
 @dataclass
-class Progress:
+class TrapWatch:
     leg: int | None = None
     best_ft: float = np.inf
     since_s: float = 0.0
