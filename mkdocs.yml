@@ -41,6 +41,7 @@ nav:
       - Outputs and the tools that open them: guide/outputs.md
       - Files you hand it, files it writes: guide/files.md
       - The thesis's alternatives: guide/planners.md
+      - Partially known cities (sensor): guide/sensor.md
   - Reference:
       - Mission file: reference/mission.md
       - Parameters: reference/parameters.md

@@ -6,11 +6,13 @@ the parameter set, and event references followed in time order.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
 
 from .errors import InputError, MissionError, Problem
 from .geodesy import LocalFrame
@@ -29,6 +31,7 @@ from .model import (
     NoFlyZone,
     Outline,
     RemoveObstacle,
+    Sensor,
     SetParameters,
     Start,
     StopPlanner,
@@ -51,6 +54,7 @@ from .schema import (
     RawEvent,
     RawMission,
     RawNoFlyZone,
+    RawSensor,
     RawWaypoint,
     _Positioned,
     _Shaped,
@@ -91,6 +95,7 @@ def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Lo
     buildings, zones = buildings + more_b, zones + more_z
     area = _operating_area(raw, frame, ctx)
     events = _events(raw, frame, params, waypoints, buildings + zones, ctx)
+    sensor = _sensor(raw, buildings, ctx)
     if ctx.problems or params is None:
         return None, ctx.problems
     return Mission(name=raw.name, description=raw.description, file=file, frame=frame,
@@ -99,7 +104,34 @@ def to_mission(raw: RawMission, *, file: Path | None, base_dir: Path, locate: Lo
                    landing=raw.landing, events=events, params=params, notes=notes,
                    obstacle_files=tuple((base_dir / f.file).resolve()
                                         for f in raw.obstacle_files),
-                   operating_area=area, start_utc=raw.start_utc), []
+                   operating_area=area, start_utc=raw.start_utc,
+                   sensor=sensor), []
+
+
+def _sensor(raw: RawMission, buildings: tuple[Building, ...], ctx: _Ctx) -> Sensor | None:
+    s = raw.sensor
+    if s is None:
+        return None
+    names = {b.name for b in buildings}
+    for i, name in enumerate(s.known):
+        if name not in names:
+            ctx.add(("sensor", "known", i), "no building of this name", name)
+    return Sensor(s.range_ft, s.fov_h_deg, s.fov_v_deg, s.update_s, s.occlusion, s.delay_s,
+                  s.miss_probability, tuple(s.known), s.braking)
+
+
+def sensor_overrides(sensor: Sensor | None, overrides: Mapping[str, Any]) -> Sensor:
+    """``sensor`` (or a new one) with ``--set sensor.KEY=VALUE`` overrides, checked as a
+    mission's ``sensor:`` block is (InputError naming the field)."""
+    base = {} if sensor is None else {k: (list(v) if isinstance(v, tuple) else v)
+                                      for k, v in dataclasses.asdict(sensor).items()}
+    try:
+        s = RawSensor.model_validate({**base, **overrides})
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        raise InputError(f"--set sensor.{'.'.join(map(str, e['loc']))}: {e['msg']}") from None
+    return Sensor(s.range_ft, s.fov_h_deg, s.fov_v_deg, s.update_s, s.occlusion, s.delay_s,
+                  s.miss_probability, tuple(s.known), s.braking)
 
 
 def _frame(raw: RawMission, ctx: _Ctx) -> LocalFrame:

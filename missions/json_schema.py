@@ -99,6 +99,16 @@ MISSION_FIELDS = {
     "delete_waypoint": "the name of a waypoint to drop",
     "stop_planner": "stop planning and hover where the vehicle is",
     "launch_planner": "resume planning after stop_planner",
+    "sensor": "an onboard sensor: buildings not known enter the planner's world when it sees them",
+    "range_ft": "how far the sensor sees, ft",
+    "fov_h_deg": "horizontal field of view centred on the direction of flight, degrees (360: all round)",
+    "fov_v_deg": "vertical field of view centred on the horizontal, degrees",
+    "update_s": "time between two looks, s",
+    "occlusion": "a building is seen only where a straight line from the vehicle reaches it",
+    "delay_s": "time from a sighting to the planner's use of it, s",
+    "miss_probability": "the chance that a look misses a building in sight (seeded)",
+    "known": "the buildings the operator's map has from the start (names)",
+    "braking": "bound the plans' speed by stopping inside the sensed range",
 }
 
 

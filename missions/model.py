@@ -176,6 +176,32 @@ class Event:
 
 
 @dataclass(frozen=True)
+class Sensor:
+    """An onboard sensor (thesis §5.2): the buildings not ``known`` enter the planner's world
+    when it sees them. No-fly zones and the operating area are charted: always known.
+
+    ``range_ft`` around the vehicle; ``fov_h_deg`` centred on the direction of flight (360:
+    all round), ``fov_v_deg`` centred on the horizontal; a look every ``update_s``; with
+    ``occlusion`` a building is seen only where a straight line from the vehicle reaches
+    its wall or roof past every other building and the terrain; a sighting reaches the
+    planner ``delay_s`` later; each look misses each building with ``miss_probability``
+    (seeded by the flight's seed). ``braking``: the plans' speed is bounded by stopping
+    inside the sensed range (the clearance kept), after the lag, the look period and the
+    delay.
+    """
+
+    range_ft: float
+    fov_h_deg: float = 360.0
+    fov_v_deg: float = 180.0
+    update_s: float = 1.0
+    occlusion: bool = True
+    delay_s: float = 0.0
+    miss_probability: float = 0.0
+    known: tuple[str, ...] = ()
+    braking: bool = True
+
+
+@dataclass(frozen=True)
 class Mission:
     name: str
     file: Path | None
@@ -195,6 +221,7 @@ class Mission:
     obstacle_files: tuple[Path, ...] = ()   # the GeoJSON files read, in the file's order
     operating_area: Outline | None = None   # outside it everything is blocked (a geofence)
     start_utc: datetime | None = None       # the real instant the flight starts at (log times)
+    sensor: Sensor | None = None            # None: every obstacle known from the start
 
     def waypoint(self, name: str) -> Waypoint:
         for wp in self.waypoints:

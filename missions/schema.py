@@ -247,6 +247,20 @@ class RawEvent(_Model):
         return next(a for a in EVENT_ACTIONS if getattr(self, a) not in (None, False))
 
 
+class RawSensor(_Model):
+    """An onboard sensor (vision, radar): buildings enter the planner's world as it sees them."""
+
+    range_ft: PositiveFt
+    fov_h_deg: Annotated[float, Field(gt=0.0, le=360.0)] = 360.0
+    fov_v_deg: Annotated[float, Field(gt=0.0, le=180.0)] = 180.0
+    update_s: Annotated[float, Field(gt=0.0, le=3_600.0)] = 1.0
+    occlusion: bool = True
+    delay_s: Annotated[float, Field(ge=0.0, le=3_600.0)] = 0.0
+    miss_probability: Annotated[float, Field(ge=0.0, lt=1.0)] = 0.0
+    known: Annotated[list[Name], Field(max_length=100_000)] = []
+    braking: bool = True
+
+
 class RawMission(_Model):
     name: Name
     description: str = ""
@@ -264,6 +278,7 @@ class RawMission(_Model):
     events: list[RawEvent] = []
     planner: dict[str, Any] = {}
     start_utc: AwareDatetime | None = None
+    sensor: RawSensor | None = None
 
     @field_validator("start_utc")
     @classmethod

@@ -3,7 +3,8 @@
 Every ``step_s`` (1 s) at time t, on the measured truth state x(t):
 
 1. **events** due at t are applied (new obstacles drop the CTG maps whose
-   window they touch);
+   window they touch); with a ``sensor:``, a look adds the buildings it sees to the
+   planner's world (:mod:`.knowledge`), the truth being flown and monitored;
 2. **phases** move on (arrivals, landing stages, touchdown: :mod:`.phases`);
 3. **step**: one planning step (:mod:`.step`: predict, task, hint, solve,
    fallback) gives the command flown from t + dt; ``max_consecutive_failures``
@@ -28,7 +29,8 @@ from numpy.typing import NDArray
 from ..missions.errors import CtgplanError
 from ..terrain.world import World
 from .ctg_cache import CtgCache
-from .events import apply_event
+from .events import Change, apply_event
+from .knowledge import Knowledge
 from .lower_bound import mission_leg_bound
 from .monitor import clearances, incursions
 from .phases import Phases
@@ -70,7 +72,11 @@ class Flight:
 
     def records(self) -> Iterator[Record]:
         """Fly ``world.mission``; yields records in time order, ending with an :class:`Outcome`."""
-        world = self.world
+        truth = self.world
+        know = Knowledge(truth, self.seed)
+        if know.sensing is not None:          # maps checked before flight may hold unseen buildings
+            self.cache.invalidate(know.hidden_footprints(truth))
+        world = know.known                    # the planner's world; the truth is flown and monitored
         params = world.mission.params
         dt = params.milp.step_s
         phases, planner = Phases(world), PlanningStep(params, self.cache)
@@ -85,24 +91,33 @@ class Flight:
             while events and events[0].at_s <= t + 1e-9:                  # 1. events
                 ev = events.pop(0)
                 try:
-                    world, change = apply_event(world, ev)
+                    truth, change = apply_event(truth, ev)
                 except CtgplanError as exc:
                     yield Outcome("aborted", t, f"event at {ev.at_s:g} s: {exc}")
                     return
-                self.world = world
-                dropped = self.cache.invalidate(change.footprints) if change.footprints else []
+                self.world = truth
+                world, visible = know.event(truth, ev)
+                dropped = self.cache.invalidate(change.footprints) if change.footprints and visible else []
                 if change.kind == "parameters":
                     planner.reconfigure(world.mission.params)
                     wind.reconfigure(world.mission.params)
                 phases.on_change(world, change, x)
                 yield EventRecord(t, change.description, tuple(dropped))
+            seen, prints = know.look(truth, t, x)                               # 1b. sensor
+            if seen:
+                world = know.known
+                dropped = self.cache.invalidate(prints)
+                planner.forget_plan()
+                sighting = Change("obstacles", "sensor sees " + ", ".join(seen), prints)
+                phases.on_change(world, sighting, x)
+                yield EventRecord(t, sighting.description, tuple(dropped), tuple(seen))
             for tr in phases.advance(world, x, recent):                       # 2. phases
                 yield TransitionRecord(t, tr)
             leg = phases.leg_index
             if leg is not None and leg != bounded and leg < len(world.mission.waypoints):
                 bounded = leg
                 try:
-                    yield LegRecord(t, world.mission.waypoints[leg].name, mission_leg_bound(world, leg, x))
+                    yield LegRecord(t, world.mission.waypoints[leg].name, mission_leg_bound(truth, leg, x))
                 except CtgplanError:        # a point off the terrain: validate says so; no bound
                     pass
             end = self._ended(world, phases, x, t)
@@ -128,7 +143,7 @@ class Flight:
             flown = integrate(planner.models.truth, wind, x, command, t, dt)  # 4. integrate
             x, recent = flown.end, flown.states
             planner.observe(step.predicted, x)
-            c = clearances(world.env, flown.states)                           # 5. monitor
+            c = clearances(truth.env, flown.states)                           # 5. monitor
             yield Samples(flown.t_s, flown.states, command.copy(), flown.wind_fps, phases.phase,
                           c.building_ft, c.zone_ft, c.terrain_ft, flown.saturated)
             for inc in incursions(c, flown.t_s, flown.states, GROUND_CONTACT_FT):

@@ -126,3 +126,12 @@ def _waypoints(m, a):
     k = names.index(a.name)
     del wps[k]
     return replace(m, waypoints=tuple(wps)), None, k
+
+
+def without_buildings(world: World, names: set[str]) -> World:
+    """``world`` with the buildings ``names`` left out (what a planner that has not seen them
+    knows); the world itself when there are none."""
+    if not names or not any(b.name in names for b in world.mission.buildings):
+        return world
+    m = world.mission
+    return _with(world, replace(m, buildings=tuple(b for b in m.buildings if b.name not in names)))

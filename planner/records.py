@@ -79,6 +79,7 @@ class EventRecord:
     t_s: float
     description: str
     maps_dropped: tuple[str, ...] = ()
+    seen: tuple[str, ...] = ()        # a sensor's sighting: the buildings that entered the planner's world
 
 
 @dataclass(frozen=True)

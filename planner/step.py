@@ -38,11 +38,12 @@ from .milp.plan import Plan
 from .milp.solve import SolverOptions
 from .phases import Phases
 from .records import SolveRecord, StepRecord
+from .sensor import sensed_speed_fps
 from .task_builder import OffWindow, build_task, leg_map, map_requests, no_route
 from .task_solver import solve_task
 from .tasks import ContourTask, GoTask, NoTask, StepPlan, Task, task_goal, task_kind
 from .truth import TruthModel
-from .vehicle import POS, VEL, VehicleModel, effective_disturbance
+from .vehicle import POS, VEL, VehicleModel, effective_disturbance, vehicle_lag_s
 from .visibility import VisibilityRoute, build_route
 
 BRAKE_TIME_S = 2.0           # the hover fallback commands -v / BRAKE_TIME_S
@@ -100,6 +101,22 @@ class StepResult:
                           damp_first=getattr(self.task, "damp_first", None),
                           wind_error_fps=self.wind_error_fps, wall_task_s=w.task_s,
                           wall_maps_s=w.maps_s, wall_total_s=w.total_s, wall_ahead_s=w.ahead_s)
+
+
+def sensed_task(world: World, task: Task | NoTask, xp: NDArray, vehicle: VehicleModel) -> Task | NoTask:
+    """With a sensor, the task's speed bound held to stopping inside the sensed range (the
+    clearance kept, after the command lag, the look period and the delay): the plan never
+    counts on space the vehicle has not seen."""
+    s = world.mission.sensor
+    bound = getattr(task, "max_speed_fps", None)
+    if s is None or not s.braking or bound is None:
+        return task
+    speed = float(np.linalg.norm(xp[VEL][:2]))
+    heading = xp[VEL][:2] / speed if speed > 1e-6 else None
+    brake = vehicle.braking_fps2(world.mission.params.local_goal.brake_accel_fps2, heading)
+    cap = sensed_speed_fps(s, brake, vehicle_lag_s(vehicle, vertical=False),
+                           world.mission.params.ctg.clearance_ft)
+    return task if cap >= bound else replace(task, max_speed_fps=cap)   # type: ignore[arg-type]
 
 
 def turn_radius_ft(x: NDArray, vehicle: VehicleModel) -> float:
@@ -181,7 +198,7 @@ class PlanningStep:
         push = None if vehicle.drift is None else vehicle.push_h_fps2
         margin = None if vehicle.drift is None else vehicle.wind_error_fps
         xp = predict(vehicle, x, command)                                 # 1. predict
-        task = self._task(world, phases, xp, vehicle, k)                  # 2. task
+        task = sensed_task(world, self._task(world, phases, xp, vehicle, k), xp, vehicle)  # 2. task
         hint = self._hint(world, task, k)                                 # 3. hint
         plan = self._solve(world, task, xp, t, hint, command, vehicle)    # 4. solve
         self._map_ahead(world, phases, xp, plan, k)
@@ -191,6 +208,11 @@ class PlanningStep:
         self.failures += 1                                                # 5. fallback
         fallback_command, kind = self._fallback(k, xp)
         return StepResult(t, xp, task, plan, fallback_command, kind, push, margin)
+
+    def forget_plan(self) -> None:
+        """A sighting: the last plan was made without what was seen, so a step that fails
+        falls back on braking to hover, not on the rest of that plan."""
+        self.last_good = None
 
     def observe(self, predicted: NDArray, measured: NDArray) -> None:
         """The one-step prediction error, ft and ft/s (max of both): what the model misses.

@@ -32,7 +32,7 @@ from ...terrain.world import World
 from ..log import topics as lt
 from ..log.reader import RunData
 from .clearance import lowest_waypoint_agl_ft
-from .summary import summarize, track
+from .summary import sensor_dict, summarize, track
 
 
 @dataclass
@@ -147,7 +147,8 @@ def run_view(data: RunData) -> RunView:
     world, why = load_world(data)
     summary = summarize(topics, meta, truncated=data.truncated,
                         params=params if isinstance(params, dict) and "vehicle" in params else None,
-                        lowest_waypoint_agl_ft=_lowest(world))
+                        lowest_waypoint_agl_ft=_lowest(world),
+                        sensor=sensor_dict(world.mission.sensor) if world is not None else None)
     name = meta.get("mission", data.path.stem)
     return RunView(name, data, summary, tr.t, tr.x, tr.phase, tr.clear, steps, wall, world, why)
 

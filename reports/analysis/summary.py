@@ -8,6 +8,7 @@ ones (solve times, wall time, real-time factor) are measurements.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -196,7 +197,8 @@ def _planner(params: dict[str, Any] | None) -> str | None:
 def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: float | None = None,
               interrupted: bool = False, truncated: bool = False,
               params: dict[str, Any] | None = None,
-              lowest_waypoint_agl_ft: float | None = None) -> dict[str, Any]:
+              lowest_waypoint_agl_ft: float | None = None,
+              sensor: dict[str, Any] | None = None) -> dict[str, Any]:
     """The summary of a run; ``params`` (the resolved parameters as a dict) adds the limit
     and clearance accounting (``lowest_waypoint_agl_ft``: see :mod:`.clearance`)."""
     outcomes = topics.get(lt.OUTCOME, [])
@@ -274,5 +276,29 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "planner": _planner(params),
         "versions": {k: meta[k] for k in ("ctgplan", "ortools", "python") if k in meta},
         "truncated": truncated,
+        "sensor": sensing(topics.get(lt.EVENT, []), sensor),
     }
     return summary
+
+
+def sensor_dict(sensor: Any) -> dict[str, Any] | None:
+    """A mission's :class:`Sensor` as plain values (None without one)."""
+    if sensor is None:
+        return None
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(sensor).items()}
+
+
+def sensing(events: list[dict[str, Any]], sensor: dict[str, Any] | None) -> dict[str, Any] | None:
+    """With a sensor: when each building entered the planner's world, the CTG maps its
+    sightings made the planner compute again, and the sensor as flown."""
+    if sensor is None:
+        return None
+    first: dict[str, float] = {}
+    replans = 0
+    for m in events:
+        if m.get("seen"):
+            for name in m["seen"]:
+                first.setdefault(name, float(m["t_s"]))
+            replans += len(m.get("maps_dropped", []))
+    return {"range_ft": sensor.get("range_ft"), "first_seen_s": first, "seen": len(first),
+            "replans": replans, "sensor": sensor}

@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
+from ...missions.convert import sensor_overrides
 from ...missions.errors import InputError, InvalidMissionError, OutputError
 from ...missions.loader import load_mission
 from ...missions.model import Mission
@@ -36,7 +37,7 @@ from ...planner.validate import validate
 from ...terrain.world import World
 from ..analysis.clearance import lowest_waypoint_agl_ft
 from ..analysis.decisions import LOG, log_record
-from ..analysis.summary import summarize
+from ..analysis.summary import sensor_dict, summarize
 from ..files.outputs import locked_folder, write_bytes
 from ..log import topics as lt
 from ..log.writer import RunLog
@@ -84,7 +85,13 @@ def with_options(mission: Mission, o: FlyOptions) -> Mission:
         over.setdefault("milp", {})["horizon_steps"] = o.horizon
     if o.max_sim_s:
         over.setdefault("simulation", {})["max_sim_s"] = o.max_sim_s
-    over = deep_merge(over, assignments(o.overrides))
+    sets = assignments(o.overrides)
+    sensor = sets.pop("sensor", None)
+    if sensor is not None:              # --set sensor.range_ft=600: the mission's sensor block
+        if not isinstance(sensor, dict):
+            raise InputError("--set sensor: expected sensor.KEY=VALUE, e.g. sensor.range_ft=600")
+        mission = replace(mission, sensor=sensor_overrides(mission.sensor, sensor))
+    over = deep_merge(over, sets)
     if not over:
         return mission
     params, problems = apply_overrides(mission.params, over)
@@ -165,7 +172,8 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
     log.json(lt.TIMING, _last_time(log), {"t_s": _last_time(log), "source": "run", "run_s": wall})
     log.finish()
     summary = summarize(log.topics, meta, wall, params=params_to_dict(mission.params),
-                        lowest_waypoint_agl_ft=lowest_waypoint_agl_ft(world))
+                        lowest_waypoint_agl_ft=lowest_waypoint_agl_ft(world),
+                        sensor=sensor_dict(mission.sensor))
     write_bytes(out / SUMMARY_NAME, json.dumps(summary, indent=2) + "\n")
     if interrupted is not None:
         raise interrupted

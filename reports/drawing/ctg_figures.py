@@ -78,9 +78,8 @@ def horizontal_figure(ctg: CtgMap, costs: np.ndarray, from_ft: np.ndarray, title
     w = ctg.decomposition.window
     layers = pick_indices(w.z_ft, z_ft, count)
     rows, cols = _grid_shape(len(layers))
-    fig = Figure(figsize=(5.2 * cols, 4.8 * rows), layout="constrained")
+    fig, axes = _panels(5.2 * cols, 4.8 * rows, rows, cols)
     vmax = _finite_range(costs)[1]
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     im = None
     for ax, k in zip(axes, layers):
         im = _draw_cost(ax, costs[k], _extent_plan(ctg), vmax)
@@ -96,12 +95,32 @@ def horizontal_figure(ctg: CtgMap, costs: np.ndarray, from_ft: np.ndarray, title
     return _finish(fig, axes, len(layers), im, title)
 
 
+# margins of the panels, inches: a fixed layout draws in half the time of matplotlib's
+# constrained one (which lays the figure out again on every draw)
+_LEFT_IN, _RIGHT_IN, _TOP_IN, _BOTTOM_IN, _GAP_H_IN, _GAP_W_IN = 0.8, 1.25, 0.8, 0.55, 0.8, 0.85
+
+
+def _panels(width_in: float, height_in: float, rows: int, cols: int) -> tuple[Figure, np.ndarray]:
+    """A figure of ``rows`` x ``cols`` panels with room for their titles and labels, a
+    suptitle and a colour bar at the right."""
+    fig = Figure(figsize=(width_in, height_in))
+    panel_w = (width_in - _LEFT_IN - _RIGHT_IN - (cols - 1) * _GAP_W_IN) / cols
+    panel_h = (height_in - _TOP_IN - _BOTTOM_IN - (rows - 1) * _GAP_H_IN) / rows
+    grid = {"left": _LEFT_IN / width_in, "right": 1 - _RIGHT_IN / width_in,
+            "bottom": _BOTTOM_IN / height_in, "top": 1 - _TOP_IN / height_in,
+            "wspace": _GAP_W_IN / panel_w, "hspace": _GAP_H_IN / panel_h}
+    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False, gridspec_kw=grid)).ravel()
+    return fig, axes
+
+
 def _finish(fig: Figure, axes, used: int, im, title: str) -> Figure:
     """Hide the unused panels, add the shared colour bar (seconds) and the title."""
     for ax in axes[used:]:
         ax.set_visible(False)
     if im is not None:
-        fig.colorbar(im, ax=axes[:used].tolist(), label="time to goal (s)", shrink=0.8)
+        w, h = fig.get_size_inches()
+        cax = fig.add_axes((1 - (_RIGHT_IN - 0.25) / w, 0.2, 0.18 / w, 0.6))
+        fig.colorbar(im, cax=cax, label="time to goal (s)")
     fig.suptitle(title)
     return fig
 
@@ -134,9 +153,8 @@ def vertical_figure(ctg: CtgMap, costs: np.ndarray, title: str,
     w = dec.window
     rows_idx = pick_indices(w.north_ft, north_ft, count)
     rows, cols = _grid_shape(len(rows_idx))
-    fig = Figure(figsize=(6.0 * cols, 2.8 * rows), layout="constrained")
+    fig, axes = _panels(6.0 * cols, 2.8 * rows, rows, cols)
     vmax = _finite_range(costs)[1]
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False)).ravel()
     dz = (w.z_ft[1] - w.z_ft[0]) if len(w.z_ft) > 1 else 10.0
     im = None
     for ax, i in zip(axes, rows_idx):

@@ -178,7 +178,8 @@ def record_message(r: Record) -> tuple[str, dict[str, Any], dict[str, Any] | Non
         return lt.STATE, state_message(r), None
     if isinstance(r, EventRecord):
         return lt.EVENT, {"t_s": r.t_s, "description": r.description,
-                          "maps_dropped": list(r.maps_dropped)}, None
+                          "maps_dropped": list(r.maps_dropped),
+                          **({"seen": list(r.seen)} if r.seen else {})}, None
     if isinstance(r, TransitionRecord):
         tr = r.transition
         return lt.TRANSITION, {"t_s": r.t_s, "transition": {"kind": tr.kind, "name": tr.name,

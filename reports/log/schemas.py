@@ -207,9 +207,11 @@ def _simple() -> dict[str, S]:
         required=("at_s", "kind", "obstacle", "position_ft"))
     t = num("simulated time, s")
     return {
-        lt.EVENT: obj("a scripted event applied", {
+        lt.EVENT: obj("a scripted event applied, or a sensor's sighting", {
             "t_s": t, "description": text("what changed"),
-            "maps_dropped": array("CTG maps it invalidated (waypoint names)", item="string")}),
+            "maps_dropped": array("CTG maps it invalidated (waypoint names)", item="string"),
+            "seen": array("a sighting: the buildings that entered the planner's world", item="string")},
+            required=("t_s", "description", "maps_dropped")),
         lt.TRANSITION: obj("arrival, phase change, landing stage, touchdown",
                            {"t_s": t, "transition": transition}),
         lt.LEG: obj("a leg begins", {"t_s": t, "waypoint": text("its waypoint"), "bound": bound}),

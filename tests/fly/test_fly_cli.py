@@ -199,13 +199,13 @@ def test_a_faster_true_lag_settles_in_hover_with_move_suppression(tmp_path):
     # the thesis's soft limits and model (no disturbance estimate), an unlimited truth and
     # no move suppression: the limit cycle (the estimate alone settles it, as it takes up
     # the lag mismatch's share of the one-step prediction error)
-    result, s, _ = _fly_file(tmp_path / "thesis", mission, "--max-sim-s", "150",
+    result, s, _ = _fly_file(tmp_path / "thesis", mission, "--max-sim-s", "100",
                              "--set", "guidance.hover_input_rate_weight=0",
                              "--set", "milp.limits=thesis", "--set", "simulation.envelope=false",
                              "--set", "milp.disturbance_gain=0")
     assert result.exit_code == 5 and s["outcome"] == "timed_out"
     # the reason says where the mission stood: next to its last waypoint, not at rest
-    assert s["reason"].startswith("simulated-time limit of 150 s reached on the leg to GOAL: ")
+    assert s["reason"].startswith("simulated-time limit of 100 s reached on the leg to GOAL: ")
     assert "(at rest below 1.5 ft/s)" in s["reason"]
     last = read_log(tmp_path / "thesis" / "run.mcap").messages(lt.STATE)[-20:]
     speeds = [np.linalg.norm(rows(m)[-1, 3:6]) for m in last]

@@ -90,7 +90,7 @@ def test_leg_table_equals_the_summary(reports, mission):
 
 
 def test_truncated_log_is_reported_with_a_banner(reports, tmp_path):
-    f, _, _ = reports["city_tour.yaml"]
+    f, _, _ = reports["u_trap.yaml"]
     data = (f.out / "run.mcap").read_bytes()
     cut = tmp_path / "cut" / "run.mcap"
     cut.parent.mkdir()
@@ -107,8 +107,8 @@ def test_markup_in_a_mission_name_is_escaped(tmp_path):
     text = (EXAMPLES / "u_trap.yaml").read_text().replace("name: u-trap", 'name: "<b>u</b> & <script>x()</script>"')
     mission = tmp_path / "m.yaml"
     mission.write_text(text)
-    r = runner.invoke(app, ["fly", str(mission), "--out", str(tmp_path / "run")])
-    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["fly", str(mission), "--out", str(tmp_path / "run"), "--max-sim-s", "5"])
+    assert r.exit_code == 5, r.output                  # timed out, as asked: a short log will do
     r = runner.invoke(app, ["report", str(tmp_path / "run"), "--out", str(tmp_path / "rep")])
     assert r.exit_code == 0
     page = (tmp_path / "rep" / "index.html").read_text()

@@ -1,0 +1,142 @@
+"""An onboard sensor (beyond the thesis, its §5.2 future work): what the vehicle sees of the
+buildings it does not know, and the speed at which it can still stop inside what it sees.
+
+:func:`in_sight` is the geometry of one look: a building is seen when a point of its outline
+(its corners, the middles of its walls, the point nearest the vehicle) lies within the range
+and the fields of view and, with occlusion, the straight line from the vehicle to that point
+(aimed at the lower of the vehicle's altitude and the building's roof) passes over every
+other building it crosses and over the terrain. :class:`Sensing` keeps, over a flight, which
+buildings are still unseen and when a sighting reaches the planner; :func:`sensed_speed_fps`
+is the braking rule. The numeric core: arrays and frozen records in, names and speeds out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from numpy.typing import NDArray
+
+from ..missions.model import Sensor
+
+LINE_SAMPLES = 16          # terrain samples along a line of sight
+
+
+@dataclass(frozen=True)
+class Body:
+    """An obstacle as the sensor meets it: a footprint and its roof, ft MSL."""
+
+    name: str
+    footprint: shapely.Geometry
+    top_ft: float
+
+
+def _candidates(fp: shapely.Geometry, at: NDArray) -> NDArray:
+    """The points of an outline a look is aimed at: corners, middles of walls, the nearest point."""
+    rings = [fp.exterior] if isinstance(fp, shapely.Polygon) else [g.exterior for g in fp.geoms]
+    pts = []
+    for ring in rings:
+        c = np.asarray(ring.coords)[:-1]
+        pts += [c, (c + np.roll(c, -1, axis=0)) / 2]
+    near = shapely.get_coordinates(shapely.shortest_line(fp.boundary, shapely.Point(at)))[0]
+    pts.append(near[None])
+    return np.vstack(pts)
+
+
+def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targets: Sequence[Body],
+             occluders: Sequence[Body], ground_ft: Callable[[NDArray, NDArray], NDArray] | None = None
+             ) -> list[str]:
+    """The names of ``targets`` one look from ``position_ft`` (north, east, up ft) sees.
+
+    ``heading`` (a horizontal unit vector) centres the horizontal field of view (None: all
+    round); ``occluders`` are every building the line of sight may meet (the targets
+    included); ``ground_ft(north, east)`` the terrain, for its occlusion.
+    """
+    p = np.asarray(position_ft, float)
+    seen = []
+    for body in targets:
+        pts = _candidates(body.footprint, p[:2])
+        d = pts - p[:2]
+        dist = np.hypot(d[:, 0], d[:, 1])
+        z = np.full(len(pts), min(p[2], body.top_ft))
+        ok = dist <= sensor.range_ft
+        if heading is not None and sensor.fov_h_deg < 360.0:
+            cos = (d @ heading) / np.maximum(dist, 1e-9)
+            ok &= cos >= np.cos(np.radians(sensor.fov_h_deg / 2)) - 1e-12
+        elev = np.degrees(np.arctan2(z - p[2], np.maximum(dist, 1e-9)))
+        ok &= np.abs(elev) <= sensor.fov_v_deg / 2 + 1e-9
+        for k in np.flatnonzero(ok):
+            if not sensor.occlusion or _clear(p, pts[k], z[k], body, occluders, ground_ft):
+                seen.append(body.name)
+                break
+    return seen
+
+
+def _clear(p: NDArray, q: NDArray, zq: float, body: Body, occluders: Sequence[Body],
+           ground_ft: Callable[[NDArray, NDArray], NDArray] | None) -> bool:
+    """Whether the line from ``p`` to (``q``, ``zq``) passes over every other building it
+    crosses (shrunk a little: a wall seen along its face is seen) and over the terrain."""
+    line = shapely.LineString([p[:2], q])
+    length = max(line.length, 1e-9)
+    for other in occluders:
+        if other.name == body.name:
+            continue
+        cut = line.intersection(shapely.buffer(other.footprint, -0.5))
+        if cut.is_empty:
+            continue
+        # the line's lowest height over the other footprint: at the end of the cut nearer q
+        s = max(line.project(shapely.Point(c)) for c in np.asarray(
+            shapely.get_coordinates(cut)))
+        if p[2] + (zq - p[2]) * s / length <= other.top_ft:
+            return False
+    if ground_ft is not None:
+        f = np.linspace(0.05, 0.95, LINE_SAMPLES)
+        north, east = p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])
+        ground = np.asarray(ground_ft(north, east), float)
+        if np.any(np.nan_to_num(ground, nan=-np.inf) > p[2] + f * (zq - p[2])):
+            return False
+    return True
+
+
+def sensed_speed_fps(sensor: Sensor, brake_fps2: float, lag_s: float, clearance_ft: float) -> float:
+    """The highest speed from which the vehicle stops inside the sensed range, the clearance
+    kept: v (lag + look period + delay) + v^2 / (2 a) = range - clearance."""
+    d = max(sensor.range_ft - clearance_ft, 0.0)
+    t = lag_s + sensor.update_s + sensor.delay_s
+    return float(brake_fps2 * (-t + np.sqrt(t * t + 2.0 * d / brake_fps2)))
+
+
+@dataclass
+class Sensing:
+    """A flight's knowledge: the buildings still unseen, and sightings on their way to the
+    planner (``delay_s``). ``rng`` draws the misses."""
+
+    sensor: Sensor
+    unseen: set[str]
+    rng: np.random.Generator
+    next_look_s: float = 0.0
+    arriving: list[tuple[float, str]] = field(default_factory=list)
+    first_seen_s: dict[str, float] = field(default_factory=dict)
+
+    @classmethod
+    def start(cls, sensor: Sensor, buildings: Sequence[str], seed: int) -> Sensing:
+        unseen = {name for name in buildings if name not in set(sensor.known)}
+        return cls(sensor, unseen, np.random.default_rng([seed, 0x5E45]))
+
+    def look(self, t_s: float, position_ft: NDArray, heading: NDArray | None, bodies: Sequence[Body],
+             ground_ft: Callable[[NDArray, NDArray], NDArray] | None) -> list[str]:
+        """A look if one is due at ``t_s``; the names whose sightings reach the planner now."""
+        if t_s + 1e-9 >= self.next_look_s:
+            self.next_look_s = t_s + self.sensor.update_s
+            pending = {name for _, name in self.arriving}
+            targets = [b for b in bodies if b.name in self.unseen and b.name not in pending]
+            for name in in_sight(self.sensor, position_ft, heading, targets, bodies, ground_ft):
+                if self.rng.random() >= self.sensor.miss_probability:
+                    self.arriving.append((t_s + self.sensor.delay_s, name))
+                    self.first_seen_s.setdefault(name, t_s)
+        due = sorted(name for at, name in self.arriving if at <= t_s + 1e-9)
+        self.arriving = [(at, name) for at, name in self.arriving if at > t_s + 1e-9]
+        self.unseen -= set(due)
+        return due
