@@ -103,15 +103,18 @@ def transforms(t_s: np.ndarray, states: np.ndarray) -> list[FrameTransform]:
     return out
 
 
-def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
+def scene(mission: Mission, ground_ft, t_s: float, unseen: frozenset[str] = frozenset()) -> SceneUpdate:
     """Buildings (cubes or extruded polygons on their ground), no-fly zones (tall cylinders
     or prisms), waypoints (spheres); each labelled with its name (obstacles only up to
-    :data:`MAX_LABELS`)."""
+    :data:`MAX_LABELS`). Buildings a sensor has not seen yet (``unseen``) are pale and
+    see-through, labelled so."""
     ts = stamp(t_s)
     entities = []
     named = len(mission.buildings) + len(mission.no_fly_zones) <= MAX_LABELS
-    grey, red = Color(r=0.55, g=0.55, b=0.6, a=0.9), Color(r=0.9, g=0.2, b=0.2, a=0.3)
+    solid, red = Color(r=0.55, g=0.55, b=0.6, a=0.9), Color(r=0.9, g=0.2, b=0.2, a=0.3)
+    ghost = Color(r=0.8, g=0.85, b=0.95, a=0.2)
     for b, base in zip(mission.buildings, ground_ft["buildings"]):
+        grey = ghost if b.name in unseen else solid
         ent = SceneEntity(timestamp=ts, frame_id=FRAME, id=f"building/{b.name}")
         if b.outline is not None:
             ent.triangles.append(prism(outline_geometry(b.outline), base, base + b.height_ft, grey))
@@ -121,7 +124,8 @@ def scene(mission: Mission, ground_ft, t_s: float) -> SceneUpdate:
                 pose=enu_pose(b.north_ft, b.east_ft, base + b.height_ft / 2, yaw),
                 size=Vector3(x=to_m(b.length_ft), y=to_m(b.width_ft), z=to_m(b.height_ft)), color=grey))
         if named:
-            ent.texts.append(label(b.name, b.north_ft, b.east_ft, base + b.height_ft + 15.0))
+            ent.texts.append(label(b.name + (" (unseen)" if b.name in unseen else ""),
+                                   b.north_ft, b.east_ft, base + b.height_ft + 15.0))
         entities.append(ent)
     for z, base in zip(mission.no_fly_zones, ground_ft["zones"]):
         height = 3000.0

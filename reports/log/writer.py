@@ -62,6 +62,7 @@ class RunLog:
         self._last_flush_s = 0.0
         self._seq = 0
         self._scene_ids: set[str] = set()           # the scene entities drawn so far
+        self._seen: set[str] = set()                # buildings a sensor has seen
         self._truth: tuple[Any, float | None] | None = None   # the last truth sample and its AGL
         self._waypoints: dict[str, tuple[float, float, float]] = {}   # of the current world
         self._track_end: Any = None                 # the last point of the track drawn so far
@@ -140,6 +141,13 @@ class RunLog:
         """A line on the log's /log topic (Foxglove's Log panel)."""
         self.proto(lt.LOG, t_s, fg.log_line(t_s, level, message))
 
+    def _unseen(self) -> frozenset[str]:
+        """The buildings the sensor has not seen yet (none without a sensor)."""
+        s = self.world.mission.sensor
+        if s is None:
+            return frozenset()
+        return frozenset(b.name for b in self.world.mission.buildings) - set(s.known) - self._seen
+
     def scene(self, t_s: float) -> None:
         m, env = self.world.mission, self.world.env
         ground = {"buildings": [float(g) for g in env.tops_ft[:len(m.buildings)]
@@ -147,7 +155,7 @@ class RunLog:
                   "zones": [float(self.world.terrain.height_ft(z.north_ft, z.east_ft, strict=False))
                             for z in m.no_fly_zones],
                   "waypoints": [self._wp(w) for w in m.waypoints]}
-        update = fg.scene(m, ground, t_s)
+        update = fg.scene(m, ground, t_s, self._unseen())
         ids = {e.id for e in update.entities}
         for gone in sorted(self._scene_ids - ids):     # a removed obstacle or waypoint: delete it
             update.deletions.append(fg.deletion(t_s, gone))
@@ -213,6 +221,7 @@ class RunLog:
         elif isinstance(r, MapRecord) and r.note.ctg is not None:
             self.proto(lt.CTG, t, sc.ctg_grid(t, r.note.ctg))
         elif isinstance(r, EventRecord):
+            self._seen |= set(r.seen)
             self.proto(lt.LOG, t, fg.log_line(t, "info", f"event: {r.description}"))
             self.scene(t)
         elif isinstance(r, TransitionRecord):

@@ -106,6 +106,18 @@ def test_a_city_learned_as_it_is_flown(tmp_path):
     cap = sensed_speed_fps(Sensor(range_ft=1500.0), 6.0, 1.0, 20.0)
     bounds = [m["speed_bound_fps"] for m in log.messages(lt.STEP) if m.get("speed_bound_fps") is not None]
     assert bounds and max(bounds) <= cap + 1e-6 and max(bounds) > 0.9 * cap
+    # the Foxglove scene draws what is still unseen apart: labelled so until its sighting
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+    from mcap.reader import make_reader
+
+    labels = []
+    with open(tmp_path / "o" / "run.mcap", "rb") as fh:
+        for _s, _ch, m in make_reader(fh).iter_messages(topics=["/scene"]):
+            labels.append({t.text for e in SceneUpdate.FromString(m.data).entities for t in e.texts})
+    unseen_first = {t.removesuffix(" (unseen)") for t in labels[0] if t.endswith(" (unseen)")}
+    assert unseen_first == {"T1", "T2", "L1", "L2"} >= set(sensor["first_seen_s"])     # T3 is known
+    assert "T3" in labels[0] and not any(t.endswith(" (unseen)") and t.removesuffix(" (unseen)")
+                                         in sensor["first_seen_s"] for t in labels[-1])
     # validate names the unknown building in known:
     bad = tmp_path / "bad.yaml"
     bad.write_text((EXAMPLES / "city_block.yaml").read_text() + "sensor: {range_ft: 500, known: [NOPE]}\n")
