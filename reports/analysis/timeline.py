@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...planner.events import without_buildings
+from ...terrain.world import World
 from ..log import topics as lt
 from .run_data import RunView
 
@@ -67,3 +69,25 @@ def first_planned(v: RunView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _step_s(v: RunView) -> float:
     return float(v.mission.params.milp.step_s) if v.mission is not None else 1.0
+
+
+def first_seen(v: RunView) -> dict[str, float]:
+    """With a sensor: when each building entered the planner's world (from the log's
+    sightings); empty without one."""
+    out: dict[str, float] = {}
+    for m in v.data.messages(lt.EVENT):
+        if isinstance(m, dict) and isinstance(m.get("seen"), list) and "t_s" in m:
+            for name in m["seen"]:
+                out.setdefault(str(name), float(m["t_s"]))
+    return out
+
+
+def known_at(v: RunView, world: World, t_s: float) -> World:
+    """The planner's world at ``t_s``: ``world`` less the buildings a sensor had not seen by
+    then (``world`` itself without a sensor)."""
+    s = world.mission.sensor
+    if s is None:
+        return world
+    seen = {name for name, t in first_seen(v).items() if t <= t_s + 1e-9}
+    unseen = {b.name for b in world.mission.buildings} - set(s.known) - seen
+    return without_buildings(world, unseen)

@@ -13,6 +13,7 @@ import numpy as np
 from matplotlib.collections import PathCollection
 from matplotlib.colors import LightSource
 from matplotlib.figure import Figure
+from matplotlib.patches import Circle
 
 from ...missions.model import AddBuilding, AddNoFlyZone
 from ...missions.outlines import outline_geometry
@@ -20,7 +21,7 @@ from ...terrain.dem import FlatTerrain
 from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.clearance import breaches
 from ..analysis.run_data import RunView, wind_fps, wind_push
-from ..analysis.timeline import BANDS, event_marks, first_planned, phase_spans
+from ..analysis.timeline import BANDS, event_marks, first_planned, first_seen, phase_spans
 from .shapes import MAX_LABELS, footprint_patch, label_point, rings
 
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
@@ -122,6 +123,30 @@ def _obstacles(ax, v: RunView) -> None:
                     color="#252525" if is_b else colour)
 
 
+def _sightings(ax, v: RunView) -> None:
+    """With a sensor: where each building was first seen from (the vehicle's position then,
+    joined to the building) and when; the sensor's range around the start."""
+    s = v.mission.sensor if v.mission is not None else None
+    seen = first_seen(v)
+    if s is None or v.world is None or not len(v.x):
+        return
+    env, first = v.world.env, True
+    for k, name in enumerate(env.names[:len(v.world.mission.buildings)]):
+        at = label_point(env.footprints[k])
+        if name in seen:
+            i = min(int(np.searchsorted(v.t, seen[name])), len(v.t) - 1)
+            ax.plot([v.x[i, 1], at[0]], [v.x[i, 0], at[1]], color="#7b3294", lw=0.8, ls=":", zorder=4,
+                    label="first sighting" if first else None)
+            first = False
+            ax.annotate(f"seen {seen[name]:g} s", at, xytext=(0, -9), textcoords="offset points",
+                        fontsize=6, ha="center", color="#7b3294")
+        elif name not in s.known:
+            ax.annotate("never seen", at, xytext=(0, -9), textcoords="offset points", fontsize=6,
+                        ha="center", color="#7b3294")
+    ax.add_patch(Circle((v.x[0, 1], v.x[0, 0]), s.range_ft, fill=False, ls="--", lw=0.8,
+                        edgecolor="#7b3294", label=f"sensor range ({s.range_ft:g} ft)"))
+
+
 def plan_view(v: RunView) -> Figure:
     fig = Figure(figsize=(9, 8))
     ax = fig.add_subplot()
@@ -140,6 +165,7 @@ def plan_view(v: RunView) -> Figure:
     if len(marks):
         ax.scatter(marks[:, 1], marks[:, 0], s=90, marker="X", color="#d7191c", edgecolor="white",
                    label="clearance breach (deepest point)", zorder=6)
+    _sightings(ax, v)
     if v.mission is not None:
         for w in v.mission.waypoints:
             ax.plot(w.east_ft, w.north_ft, "r*", ms=11, zorder=5)

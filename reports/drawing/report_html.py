@@ -26,6 +26,7 @@ from bokeh.resources import Resources
 from ...missions.errors import CtgplanError
 from ...planner.events import world_at
 from ..analysis.run_data import RunView
+from ..analysis.timeline import known_at
 from ..files.exports import export_text
 from ..files.outputs import slug, write_bytes
 from ..log import topics as lt
@@ -93,7 +94,7 @@ def _ctg_pngs(v: RunView, folder: Path, prefix: str) -> list[tuple[Path | None, 
         return out
     taken: set[str] = set()           # waypoint names as safe, unique file-name parts
     for t, name, reason, from_ft, margin_ft in _maps_flown(v):
-        world = world_at(v.world, t)
+        world = known_at(v, world_at(v.world, t), t)      # with a sensor: what it had seen
         start = np.asarray(from_ft, float) if from_ft is not None else None
         try:
             ctg = world.ctg_map(name, from_ft=start, margin_ft=margin_ft)

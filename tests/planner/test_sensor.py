@@ -118,6 +118,15 @@ def test_a_city_learned_as_it_is_flown(tmp_path):
     assert unseen_first == {"T1", "T2", "L1", "L2"} >= set(sensor["first_seen_s"])     # T3 is known
     assert "T3" in labels[0] and not any(t.endswith(" (unseen)") and t.removesuffix(" (unseen)")
                                          in sensor["first_seen_s"] for t in labels[-1])
+    # the report rebuilds each map on the world the planner had then
+    from ctgplan.reports.analysis.run_data import run_view
+    from ctgplan.reports.analysis.timeline import first_seen, known_at
+
+    v = run_view(log)
+    assert first_seen(v) == sensor["first_seen_s"]
+    for t in sorted(set(sensor["first_seen_s"].values())) + [-1.0]:
+        had = {n for n, at in sensor["first_seen_s"].items() if at <= t} | {"T3"}
+        assert {b.name for b in known_at(v, v.world, t).mission.buildings} == had
     # validate names the unknown building in known:
     bad = tmp_path / "bad.yaml"
     bad.write_text((EXAMPLES / "city_block.yaml").read_text() + "sensor: {range_ft: 500, known: [NOPE]}\n")
