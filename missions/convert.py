@@ -120,11 +120,17 @@ def _sensor(raw: RawMission, buildings: tuple[Building, ...], ctx: _Ctx) -> Sens
                   s.miss_probability, tuple(s.known), s.braking)
 
 
+def sensor_dict(sensor: Sensor | None) -> dict[str, Any] | None:
+    """A mission's sensor as plain values, as a ``sensor:`` block writes it (None without one)."""
+    if sensor is None:
+        return None
+    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(sensor).items()}
+
+
 def sensor_overrides(sensor: Sensor | None, overrides: Mapping[str, Any]) -> Sensor:
     """``sensor`` (or a new one) with ``--set sensor.KEY=VALUE`` overrides, checked as a
     mission's ``sensor:`` block is (InputError naming the field)."""
-    base = {} if sensor is None else {k: (list(v) if isinstance(v, tuple) else v)
-                                      for k, v in dataclasses.asdict(sensor).items()}
+    base = sensor_dict(sensor) or {}
     try:
         s = RawSensor.model_validate({**base, **overrides})
     except ValidationError as exc:

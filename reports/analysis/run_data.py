@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 from pydantic import TypeAdapter
 
+from ...missions.convert import sensor_dict, sensor_overrides
 from ...missions.errors import CtgplanError
 from ...missions.loader import parse_mission
 from ...missions.model import Mission
@@ -32,7 +33,7 @@ from ...terrain.world import World
 from ..log import topics as lt
 from ..log.reader import RunData
 from .clearance import lowest_waypoint_agl_ft
-from .summary import sensor_dict, summarize, track
+from .summary import summarize, track
 
 
 @dataclass
@@ -97,6 +98,12 @@ def load_world(data: RunData) -> tuple[World | None, str]:
             if params is not None:
                 mission = replace(mission, params=TypeAdapter(Params).validate_python(
                     json.loads(params)))
+            sensor = data.attachments.get(lt.SENSOR_ATTACHMENT)
+            if sensor is not None:          # the sensor as flown, checked as a mission's block
+                flown = json.loads(sensor)
+                if not isinstance(flown, dict):
+                    return None, "the log's sensor is not a mapping"
+                mission = replace(mission, sensor=sensor_overrides(None, flown))
             return World.from_mission(mission), ""
     except (CtgplanError, ValueError, OSError, yaml.YAMLError, UnicodeDecodeError) as exc:
         return None, f"the mission could not be rebuilt from the log: {exc}"

@@ -8,7 +8,6 @@ ones (solve times, wall time, real-time factor) are measurements.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from typing import Any
 
@@ -279,13 +278,6 @@ def summarize(topics: dict[str, list[Any]], meta: dict[str, Any], wall_time_s: f
         "sensor": sensing(topics.get(lt.EVENT, []), sensor),
     }
     return summary
-
-
-def sensor_dict(sensor: Any) -> dict[str, Any] | None:
-    """A mission's :class:`Sensor` as plain values (None without one)."""
-    if sensor is None:
-        return None
-    return {k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(sensor).items()}
 
 
 def sensing(events: list[dict[str, Any]], sensor: dict[str, Any] | None) -> dict[str, Any] | None:

@@ -25,7 +25,7 @@ from dataclasses import dataclass, replace
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
-from ...missions.convert import sensor_overrides
+from ...missions.convert import sensor_dict, sensor_overrides
 from ...missions.errors import InputError, InvalidMissionError, OutputError
 from ...missions.loader import load_mission
 from ...missions.model import Mission
@@ -37,7 +37,7 @@ from ...planner.validate import validate
 from ...terrain.world import World
 from ..analysis.clearance import lowest_waypoint_agl_ft
 from ..analysis.decisions import LOG, log_record
-from ..analysis.summary import sensor_dict, summarize
+from ..analysis.summary import summarize
 from ..files.outputs import locked_folder, write_bytes
 from ..log import topics as lt
 from ..log.writer import RunLog

@@ -54,6 +54,7 @@ METADATA_NAME = "ctgplan"
 RUN_METADATA = "run"          # started_utc, host: differs between runs, so not on a topic
 TIME_METADATA = "time"        # anchor_ns: the UTC instant (ns since 1970) of simulated t = 0
 MISSION_ATTACHMENT, PARAMS_ATTACHMENT = "mission.yaml", "params.json"
+SENSOR_ATTACHMENT = "sensor.json"     # the sensor as flown (also one set with --set sensor.*)
 OBSTACLES_ATTACHMENT = "obstacles/{index}.geojson"     # the mission's obstacle_files[index]
 TERRAIN_ATTACHMENT_PREFIX = "terrain/"
 

@@ -23,6 +23,7 @@ from mcap.well_known import MessageEncoding, SchemaEncoding
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
+from ...missions.convert import sensor_dict
 from ...missions.model import Mission
 from ...missions.params import params_to_dict
 from ...planner.records import (
@@ -90,6 +91,9 @@ class RunLog:
             self._attach(lt.MISSION_ATTACHMENT, Path(mission.file).read_bytes(), "application/yaml")
         self._attach(lt.PARAMS_ATTACHMENT, json.dumps(params_to_dict(mission.params), indent=1,
                                                        default=str).encode(), "application/json")
+        if mission.sensor is not None:
+            self._attach(lt.SENSOR_ATTACHMENT, json.dumps(sensor_dict(mission.sensor)).encode(),
+                         "application/json")
         for i, path in enumerate(mission.obstacle_files):
             if path.is_file() and path.stat().st_size <= MAX_TERRAIN_ATTACHMENT_BYTES:
                 self._attach(lt.OBSTACLES_ATTACHMENT.format(index=i), path.read_bytes(),

@@ -140,6 +140,12 @@ def test_a_sensor_is_set_from_the_command_line_and_checked(tmp_path):
     assert r.exit_code == 5, r.output                      # timed out, as asked
     s = json.loads((tmp_path / "o" / "summary.json").read_text())["sensor"]
     assert s["range_ft"] == 500.0 and s["sensor"]["fov_h_deg"] == 120.0
+    # the log carries the sensor as flown: a report of it knows the sensor too
+    from ctgplan.reports.analysis.run_data import run_view
+    from ctgplan.reports.log.reader import read_log
+
+    v = run_view(read_log(tmp_path / "o" / "run.mcap"))
+    assert v.world.mission.sensor.range_ft == 500.0 and v.summary["sensor"]["range_ft"] == 500.0
     r = runner.invoke(app, ["fly", str(EXAMPLES / "u_trap.yaml"), "--out", str(tmp_path / "p"),
                             "--set", "sensor.fov_h_deg=90"])
     assert r.exit_code == 2 and "sensor.range_ft" in r.output and not (tmp_path / "p").exists()
