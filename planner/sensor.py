@@ -55,8 +55,14 @@ def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targ
     included); ``ground_ft(north, east)`` the terrain, for its occlusion.
     """
     p = np.asarray(position_ft, float)
-    seen = []
-    for body in targets:
+    seen: list[str] = []
+    if not targets:
+        return seen
+    # only what lies in range is looked at; the occluders' shrunk footprints in one tree
+    near = shapely.distance([b.footprint for b in targets], shapely.Point(p[:2])) <= sensor.range_ft
+    cores = [shapely.buffer(o.footprint, -0.5) for o in occluders]
+    tree = shapely.STRtree(cores)
+    for body in (b for b, ok in zip(targets, near) if ok):
         pts = _candidates(body.footprint, p[:2])
         d = pts - p[:2]
         dist = np.hypot(d[:, 0], d[:, 1])
@@ -68,22 +74,25 @@ def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targ
         elev = np.degrees(np.arctan2(z - p[2], np.maximum(dist, 1e-9)))
         ok &= np.abs(elev) <= sensor.fov_v_deg / 2 + 1e-9
         for k in np.flatnonzero(ok):
-            if not sensor.occlusion or _clear(p, pts[k], z[k], body, occluders, ground_ft):
+            if not sensor.occlusion or _clear(p, pts[k], z[k], body, occluders, cores, tree, ground_ft):
                 seen.append(body.name)
                 break
     return seen
 
 
 def _clear(p: NDArray, q: NDArray, zq: float, body: Body, occluders: Sequence[Body],
+           cores: Sequence[shapely.Geometry], tree: shapely.STRtree,
            ground_ft: Callable[[NDArray, NDArray], NDArray] | None) -> bool:
     """Whether the line from ``p`` to (``q``, ``zq``) passes over every other building it
-    crosses (shrunk a little: a wall seen along its face is seen) and over the terrain."""
+    crosses (``cores``: their footprints shrunk a little, so a wall seen along its face is
+    seen; ``tree`` over them) and over the terrain."""
     line = shapely.LineString([p[:2], q])
     length = max(line.length, 1e-9)
-    for other in occluders:
+    for k in sorted(tree.query(line, predicate="intersects")):
+        other = occluders[k]
         if other.name == body.name:
             continue
-        cut = line.intersection(shapely.buffer(other.footprint, -0.5))
+        cut = line.intersection(cores[k])
         if cut.is_empty:
             continue
         # the line's lowest height over the other footprint: at the end of the cut nearer q

@@ -298,13 +298,7 @@ def render_summary(views: list[RunView], errors: list[str], out: Path, final: Pa
     title = f"ctgplan batch report: {len(views)} runs"
     hint = ("<p>Each run's full page: <code>ctgplan report RUN_FOLDER</code> (or the batch's "
             "<code>--report full</code>).</p>")
-    summaries = tables.links([("summaries of every run (JSON)", "summaries.json")])
-    page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(title)}</title>"
-            f"<style>{CSS}</style></head><body><h1>{_e(title)}</h1>{warnings}{summaries}{hint}"
-            f"{body}</body></html>")
-    report.index.write_text(page, encoding="utf-8")
-    (out / "summaries.json").write_text(json.dumps([v.summary for v in report.runs], indent=1))
-    return report
+    return _write_page(report, out, title, "", warnings, hint + body)
 
 
 def render_report(views: list[RunView], errors: list[str], out: Path) -> Report:
@@ -322,9 +316,15 @@ def render_report(views: list[RunView], errors: list[str], out: Path) -> Report:
         body = body.replace(f"<!--bokeh:{i}-->", div, 1)
     warnings = "".join(f"<p class='warn'>{_e(e)}</p>" for e in report.errors)
     title = "ctgplan report: " + ", ".join(v.name for v in report.runs)
+    return _write_page(report, out, title, head_js, warnings, body)
+
+
+def _write_page(report: Report, out: Path, title: str, head_js: str, notes: str, body: str) -> Report:
+    """The page (title, warnings and notes, the link to the summaries, ``body``) and the runs'
+    summaries beside it."""
     summaries = tables.links([("summaries of every run (JSON)", "summaries.json")])
     page = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>{_e(title)}</title>"
-            f"<style>{CSS}</style>{head_js}</head><body><h1>{_e(title)}</h1>{warnings}{summaries}"
+            f"<style>{CSS}</style>{head_js}</head><body><h1>{_e(title)}</h1>{notes}{summaries}"
             f"{body}</body></html>")
     report.index.write_text(page, encoding="utf-8")
     (out / "summaries.json").write_text(json.dumps([v.summary for v in report.runs], indent=1))
