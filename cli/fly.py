@@ -107,6 +107,10 @@ def fly(
     overrides: Optional[list[str]] = typer.Option(
         None, "--set", metavar="KEY=VALUE", help="Override a planner parameter, e.g. "
         "--set milp.horizon_steps=10 --set simulation.gust_fps=4 (repeatable)."),
+    known_reference: bool = typer.Option(
+        True, "--known-reference/--no-known-reference",
+        help="With a sensor, after a completed flight: fly the mission fully known too, for summary.json's "
+             "sensor.time_lost_s (the flight's time less the fully known one's)."),
 ) -> None:
     """Fly a mission in closed-loop simulation: one MILP per 1 s planning step.
 
@@ -145,8 +149,8 @@ def fly(
             try:
                 summary = fly_mission(mission_file, folder, FlyOptions(
                     seed, solver.value if solver else None, horizon, max_sim_s, overwrite, force,
-                    tuple(overrides or ()) + ((f"guidance.planner={planner.value}",) if planner else ())),
-                    on_step)
+                    tuple(overrides or ()) + ((f"guidance.planner={planner.value}",) if planner else ()),
+                    known_reference), on_step)
             finally:
                 progress.close()
     finally:

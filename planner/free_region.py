@@ -22,11 +22,14 @@ import shapely
 from numpy.typing import NDArray
 
 from ..terrain.obstacles import Environment
+from .local_goal import LocalGoal
 from .tasks import Corridor
+from .vehicle import POS, VNE, VehicleModel, vehicle_lag_s
 
 
 def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
-                clearance_ft: float, aim_z_ft: float | None = None) -> Corridor | None:
+                clearance_ft: float, aim_z_ft: float | None = None,
+                stop_ft: NDArray | None = None, stop_margin_ft: float = 0.0) -> Corridor | None:
     """The half-planes around the segment ``a_ft`` -> ``b_ft`` (3-D, ft) that keep the
     CTG clearance from every obstacle within ``reach_ft`` of ``a_ft`` reaching the
     segment's lower end (less the clearance); None when no obstacle is that near.
@@ -40,6 +43,15 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
     come down to them: where a roof's clearance reaches within the clearance of the
     lowest of the line's ends and ``aim_z_ft`` (the altitude the plan aims at, when it
     is not ``b_ft``'s: a goal past a turn).
+
+    ``stop_ft``: where the vehicle at ``a_ft`` comes to a stop braking straight on. Where
+    the line's region cuts that way short (a wall just ahead of a fast vehicle whose line
+    turns away from its way), the half-planes hold the way too, up to the clearance of a
+    wall across it, with the line or as much of it as an obstacle between the two leaves
+    (:func:`_stop_hull`): a plan can always brake inside the region, as far as it can.
+    Otherwise no plan keeps the region, and nothing in the objective keeps it off the wall.
+    A cut of at most ``stop_margin_ft`` (what braking at the vehicle's limit saves on the
+    stop) leaves the line's region as it is.
     """
     a, b = np.asarray(a_ft, float), np.asarray(b_ft, float)
     low = min(a[2], b[2]) - clearance_ft
@@ -51,9 +63,17 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
     seg = shapely.LineString([a[:2], b[:2]]) if np.any(a[:2] != b[:2]) else shapely.Point(a[:2])
     mine = np.isin(owner, near)
     arr, tops = parts[mine], env.tops_ft[owner[mine]]
+    walls = tops >= low
     dist = shapely.distance(seg, arr)
-    normals, offsets = _walls(seg, arr, dist, (tops >= low) & (dist > 1e-6)
+    normals, offsets = _walls(seg, arr, dist, walls & (dist > 1e-6)
                               & (dist <= reach_ft + clearance_ft), clearance_ft)
+    if stop_ft is not None and normals:
+        stop = _clipped_stop(a, np.asarray(stop_ft, float), arr[walls], clearance_ft)
+        if float(np.max(np.array(normals) @ stop[:2] - np.array(offsets))) > stop_margin_ft:
+            seg = _stop_hull(seg, a, b, stop, arr[walls], clearance_ft)   # the line's region cuts the stop
+            dist = shapely.distance(seg, arr)
+            normals, offsets = _walls(seg, arr, dist, walls & (dist > 1e-6)
+                                      & (dist <= reach_ft + clearance_ft), clearance_ft)
     # the roofs a plan in the region could come down to, however far from the line (a
     # plan aiming lower, at a turn's goal past the corner, cuts across them): below the
     # walls' height or crossed by the line, their clearance above the lowest the plan aims
@@ -72,6 +92,69 @@ def free_region(env: Environment, a_ft: NDArray, b_ft: NDArray, reach_ft: float,
     if not len(normals):
         return None if floor is None else Corridor(np.zeros((0, 2)), np.zeros(0), floor)
     return Corridor(np.array(normals), np.array(offsets), floor)
+
+
+GOAL_SHARES = (1.0, 0.5, 0.25, 0.0)     # of the sight line, tried in turn with the stop
+
+
+def _clipped_stop(a: NDArray, stop: NDArray, walls: NDArray, clearance_ft: float) -> NDArray:
+    """The straight stop from ``a``, cut where it comes within the clearance of ``walls``."""
+    way = stop[:2] - a[:2]
+    length = float(np.hypot(*way))
+    if not len(walls) or length <= STOP_STEP_FT:
+        return stop
+    f = np.arange(STOP_STEP_FT, length + STOP_STEP_FT, STOP_STEP_FT) / length
+    pts = shapely.points(a[:2] + np.minimum(f, 1.0)[:, None] * way)
+    near = np.min(shapely.distance(pts[:, None], walls[None, :]), axis=1) < clearance_ft
+    if not near.any():
+        return stop
+    k = int(np.argmax(near))
+    return a + (0.0 if k == 0 else float(f[k - 1])) * np.r_[way, 0.0]
+
+
+def _stop_hull(seg: shapely.Geometry, a: NDArray, b: NDArray, stop: NDArray, walls: NDArray,
+               clearance_ft: float) -> shapely.Geometry:
+    """The convex hull of the start, the stop and the sight line (or its first half or
+    quarter, or none of it) that comes no nearer to any of ``walls`` than the clearance (or
+    than the line itself does): a plan can brake inside it. The line when none does."""
+    need = np.minimum(clearance_ft, shapely.distance(seg, walls)) - 1e-6 if len(walls) else None
+    for share in GOAL_SHARES:
+        g = a[:2] + share * (b[:2] - a[:2])
+        hull = shapely.MultiPoint([a[:2], g, stop[:2]]).convex_hull
+        if need is None or np.all(shapely.distance(hull, walls) >= need):
+            return hull
+    return seg
+
+
+STOP_STEP_FT = 5.0
+
+
+def sight_region(env: Environment, xp: NDArray, lg: LocalGoal, reach: float, clearance_ft: float,
+                  vehicle: VehicleModel, brake_fps2: float, heading: NDArray | None) -> Corridor | None:
+    """The sight line's free region, holding the vehicle's straight stop at ``brake_fps2``
+    where it cuts that short by more than braking at the vehicle's limit would save."""
+    aim = None if lg.beyond_ft is None else float(lg.beyond_ft[2])
+    lag = vehicle_lag_s(vehicle, vertical=False)
+    stop, hardest = stop_ahead_ft(xp, brake_fps2, lag), stop_ahead_ft(xp, hardest_braking_fps2(vehicle, heading), lag)
+    return free_region(env, xp[POS], lg.goal_ft, reach, clearance_ft, aim, stop,
+                       float(np.linalg.norm(stop[:2] - hardest[:2])))
+
+
+def hardest_braking_fps2(vehicle: VehicleModel, heading: NDArray | None) -> float:
+    """The vehicle's hardest horizontal braking, ft/s^2 (the estimated push counted)."""
+    return vehicle.braking_fps2(min(vehicle.hover.max_accel_h_fps2, vehicle.cruise.max_accel_h_fps2),
+                                heading)
+
+
+def stop_ahead_ft(xp: NDArray, brake_fps2: float, lag_s: float) -> NDArray:
+    """Where the vehicle at ``xp`` stops braking straight on at ``brake_fps2`` after the
+    command lag (its altitude kept)."""
+    v = np.asarray(xp[VNE], float)
+    speed = float(np.hypot(*v))
+    if speed < 1e-6 or brake_fps2 <= 0:
+        return np.asarray(xp[POS], float)
+    d = speed * lag_s + speed * speed / (2.0 * brake_fps2)
+    return np.asarray(xp[POS], float) + np.r_[v / speed * d, 0.0]
 
 
 def _walls(seg: shapely.Geometry, parts: NDArray, dist: NDArray, keep: NDArray,

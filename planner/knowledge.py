@@ -18,10 +18,8 @@ from numpy.typing import NDArray
 from ..missions.model import AddBuilding, Event, RemoveObstacle
 from ..terrain.world import World
 from .events import without_buildings
-from .sensor import Body, Sensing
+from .sensor import HEADING_MIN_SPEED_FPS, Body, Sensing
 from .vehicle import POS, VEL
-
-HEADING_MIN_SPEED_FPS = 5.0     # slower, the field of view keeps the last direction of flight
 
 
 class Knowledge:

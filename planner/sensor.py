@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from ..missions.model import Sensor
 
 LINE_SAMPLES = 16          # terrain samples along a line of sight
+HEADING_MIN_SPEED_FPS = 5.0   # slower, the field of view keeps the last direction of flight
 
 
 @dataclass(frozen=True)
@@ -31,6 +32,21 @@ class Body:
     name: str
     footprint: shapely.Geometry
     top_ft: float
+
+
+@dataclass(frozen=True)
+class Occluders:
+    """The buildings a line of sight may meet: their footprints shrunk a little (so a wall
+    seen along its face is seen) in one tree."""
+
+    bodies: tuple[Body, ...]
+    cores: tuple[shapely.Geometry, ...]
+    tree: shapely.STRtree
+
+    @classmethod
+    def of(cls, bodies: Sequence[Body]) -> Occluders:
+        cores = tuple(shapely.buffer([b.footprint for b in bodies], -0.5)) if bodies else ()
+        return cls(tuple(bodies), cores, shapely.STRtree(cores))
 
 
 def _candidates(fp: shapely.Geometry, at: NDArray) -> NDArray:
@@ -60,39 +76,73 @@ def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targ
         return seen
     # only what lies in range is looked at; the occluders' shrunk footprints in one tree
     near = shapely.distance([b.footprint for b in targets], shapely.Point(p[:2])) <= sensor.range_ft
-    cores = [shapely.buffer(o.footprint, -0.5) for o in occluders]
-    tree = shapely.STRtree(cores)
+    occ = Occluders.of(occluders)
     for body in (b for b, ok in zip(targets, near) if ok):
         pts = _candidates(body.footprint, p[:2])
-        d = pts - p[:2]
-        dist = np.hypot(d[:, 0], d[:, 1])
         z = np.full(len(pts), min(p[2], body.top_ft))
-        ok = dist <= sensor.range_ft
-        if heading is not None and sensor.fov_h_deg < 360.0:
-            cos = (d @ heading) / np.maximum(dist, 1e-9)
-            ok &= cos >= np.cos(np.radians(sensor.fov_h_deg / 2)) - 1e-12
-        elev = np.degrees(np.arctan2(z - p[2], np.maximum(dist, 1e-9)))
-        ok &= np.abs(elev) <= sensor.fov_v_deg / 2 + 1e-9
+        ok = _in_view(sensor, p, pts, z, heading)
         for k in np.flatnonzero(ok):
-            if not sensor.occlusion or _clear(p, pts[k], z[k], body, occluders, cores, tree, ground_ft):
+            if not sensor.occlusion or _clear(p, pts[k], z[k], body.name, occ, ground_ft):
                 seen.append(body.name)
                 break
     return seen
 
 
-def _clear(p: NDArray, q: NDArray, zq: float, body: Body, occluders: Sequence[Body],
-           cores: Sequence[shapely.Geometry], tree: shapely.STRtree,
+def _in_view(sensor: Sensor, p: NDArray, pts: NDArray, z: NDArray, heading: NDArray | None
+             ) -> NDArray:
+    """Which of the points (north, east; heights ``z``) lie within the range and both fields
+    of view from ``p``."""
+    d = pts - p[:2]
+    dist = np.hypot(d[:, 0], d[:, 1])
+    ok = dist <= sensor.range_ft
+    if heading is not None and sensor.fov_h_deg < 360.0:
+        cos = (d @ heading) / np.maximum(dist, 1e-9)
+        ok &= cos >= np.cos(np.radians(sensor.fov_h_deg / 2)) - 1e-12
+    elev = np.degrees(np.arctan2(z - p[2], np.maximum(dist, 1e-9)))
+    return ok & (np.abs(elev) <= sensor.fov_v_deg / 2 + 1e-9)
+
+
+def seen_way_ft(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, way_ft: NDArray,
+                occ: Occluders, ground_ft: Callable[[NDArray, NDArray], NDArray] | None = None,
+                step_ft: float = 25.0) -> float:
+    """How far along ``way_ft`` ((K, 3) from the vehicle on: the way it means to fly) one look
+    from ``position_ft`` sees it, ft: the arc length of the last point sampled every
+    ``step_ft`` before the first out of range, out of a field of view or hidden by a building
+    of ``occ`` or the terrain. The range when all of it within the range is in sight.
+
+    What lies past a corner the way turns round is hidden by the corner's building until the
+    vehicle is there: a building there may be unknown, so the way counts as seen up to it only.
+    """
+    p = np.asarray(position_ft, float)
+    way = np.asarray(way_ft, float)
+    seg = np.linalg.norm(np.diff(way[:, :2], axis=0), axis=1)
+    total = float(seg.sum())
+    if len(way) < 2 or total <= 0.0:
+        return float(sensor.range_ft)
+    s = np.arange(step_ft, min(total, sensor.range_ft) + step_ft, step_ft)
+    s = np.minimum(s, total)
+    cum = np.r_[0.0, np.cumsum(seg)]
+    pts = np.column_stack([np.interp(s, cum, way[:, i]) for i in range(3)])
+    ok = _in_view(sensor, p, pts[:, :2], pts[:, 2], heading)
+    for k in range(len(pts)):
+        if ok[k] and sensor.occlusion:
+            ok[k] = _clear(p, pts[k, :2], float(pts[k, 2]), None, occ, ground_ft)
+        if not ok[k]:
+            return float(s[k - 1]) if k > 0 else 0.0
+    return float(sensor.range_ft)
+
+
+def _clear(p: NDArray, q: NDArray, zq: float, target: str | None, occ: Occluders,
            ground_ft: Callable[[NDArray, NDArray], NDArray] | None) -> bool:
-    """Whether the line from ``p`` to (``q``, ``zq``) passes over every other building it
-    crosses (``cores``: their footprints shrunk a little, so a wall seen along its face is
-    seen; ``tree`` over them) and over the terrain."""
+    """Whether the line from ``p`` to (``q``, ``zq``) passes over every building of ``occ``
+    it crosses (but ``target``, the one looked at) and over the terrain."""
     line = shapely.LineString([p[:2], q])
     length = max(line.length, 1e-9)
-    for k in sorted(tree.query(line, predicate="intersects")):
-        other = occluders[k]
-        if other.name == body.name:
+    for k in sorted(occ.tree.query(line, predicate="intersects")):
+        other = occ.bodies[k]
+        if other.name == target:
             continue
-        cut = line.intersection(cores[k])
+        cut = line.intersection(occ.cores[k])
         if cut.is_empty:
             continue
         # the line's lowest height over the other footprint: at the end of the cut nearer q
@@ -109,11 +159,18 @@ def _clear(p: NDArray, q: NDArray, zq: float, body: Body, occluders: Sequence[Bo
     return True
 
 
-def sensed_speed_fps(sensor: Sensor, brake_fps2: float, lag_s: float, clearance_ft: float) -> float:
-    """The highest speed from which the vehicle stops inside the sensed range, the clearance
-    kept: v (lag + look period + delay) + v^2 / (2 a) = range - clearance."""
-    d = max(sensor.range_ft - clearance_ft, 0.0)
-    t = lag_s + sensor.update_s + sensor.delay_s
+def sensed_speed_fps(sensor: Sensor, brake_fps2: float, lag_s: float, clearance_ft: float,
+                     seen_ft: float | None = None, step_s: float = 1.0) -> float:
+    """The highest speed from which the vehicle stops inside what it has seen, the clearance
+    kept: v (look period + delay + step + lag) + v^2 / (2 a) = seen - clearance.
+
+    ``seen_ft`` is the way seen ahead (:func:`seen_way_ft`; default the range). A building
+    first in sight just inside the range is seen up to a look period later, reaches the
+    planner after the delay, and its plan flies from the next step (``step_s``: the plan is
+    made from the state predicted one step on), after the command lag.
+    """
+    d = max((sensor.range_ft if seen_ft is None else seen_ft) - clearance_ft, 0.0)
+    t = lag_s + sensor.update_s + sensor.delay_s + step_s
     return float(brake_fps2 * (-t + np.sqrt(t * t + 2.0 * d / brake_fps2)))
 
 

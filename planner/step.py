@@ -33,12 +33,13 @@ from ..missions.names import LocalGoalRule, Planner
 from ..missions.params import Params
 from ..terrain.world import World
 from .ctg_cache import CtgCache, MapComputed
+from .local_goal import Route
 from .milp.formulation import Settings
 from .milp.plan import Plan
 from .milp.solve import SolverOptions
 from .phases import Phases
 from .records import SolveRecord, StepRecord
-from .sensor import sensed_speed_fps
+from .sensor import HEADING_MIN_SPEED_FPS, Body, Occluders, seen_way_ft, sensed_speed_fps
 from .task_builder import OffWindow, build_task, leg_map, map_requests, no_route
 from .task_solver import solve_task
 from .tasks import ContourTask, GoTask, NoTask, StepPlan, Task, task_goal, task_kind
@@ -103,10 +104,12 @@ class StepResult:
                           wall_maps_s=w.maps_s, wall_total_s=w.total_s, wall_ahead_s=w.ahead_s)
 
 
-def sensed_task(world: World, task: Task | NoTask, xp: NDArray, vehicle: VehicleModel) -> Task | NoTask:
-    """With a sensor, the task's speed bound held to stopping inside the sensed range (the
-    clearance kept, after the command lag, the look period and the delay): the plan never
-    counts on space the vehicle has not seen."""
+def sensed_task(world: World, task: Task | NoTask, xp: NDArray, vehicle: VehicleModel,
+                seen_ft: float | None = None) -> Task | NoTask:
+    """With a sensor, the task's speed bound held to stopping inside what the vehicle has
+    seen (the clearance kept, after the command lag, the look period and the delay):
+    ``seen_ft`` of its way ahead (:func:`.sensor.seen_way_ft`; default the range). The plan
+    never counts on space the vehicle has not seen."""
     s = world.mission.sensor
     bound = getattr(task, "max_speed_fps", None)
     if s is None or not s.braking or bound is None:
@@ -115,8 +118,14 @@ def sensed_task(world: World, task: Task | NoTask, xp: NDArray, vehicle: Vehicle
     heading = xp[VEL][:2] / speed if speed > 1e-6 else None
     brake = vehicle.braking_fps2(world.mission.params.local_goal.brake_accel_fps2, heading)
     cap = sensed_speed_fps(s, brake, vehicle_lag_s(vehicle, vertical=False),
-                           world.mission.params.ctg.clearance_ft)
+                           world.mission.params.ctg.clearance_ft, seen_ft, vehicle.dt_s)
     return task if cap >= bound else replace(task, max_speed_fps=cap)   # type: ignore[arg-type]
+
+
+def occluders(world: World) -> Occluders:
+    """The buildings of ``world`` as lines of sight meet them."""
+    env, n = world.env, len(world.mission.buildings)
+    return Occluders.of([Body(env.names[k], env.footprints[k], float(env.tops_ft[k])) for k in range(n)])
 
 
 def turn_radius_ft(x: NDArray, vehicle: VehicleModel) -> float:
@@ -174,6 +183,7 @@ class PlanningStep:
         self.wind_error_fps = 0.0     # decaying peak of the wind the estimate missed, ft/s
         self._routes: dict[str, VisibilityRoute] = {}     # guidance.planner: visibility
         self._routes_env: object = None                    # the environment they were built in
+        self._occluders: tuple[object, Occluders] | None = None   # (environment, its buildings)
 
     def reconfigure(self, params: Params) -> None:
         """New parameters (a set_parameters event) from the next step on."""
@@ -198,7 +208,8 @@ class PlanningStep:
         push = None if vehicle.drift is None else vehicle.push_h_fps2
         margin = None if vehicle.drift is None else vehicle.wind_error_fps
         xp = predict(vehicle, x, command)                                 # 1. predict
-        task = sensed_task(world, self._task(world, phases, xp, vehicle, k), xp, vehicle)  # 2. task
+        task, way = self._task(world, phases, xp, vehicle, k)             # 2. task
+        task = sensed_task(world, task, xp, vehicle, self._seen_ft(world, task, xp, way))
         hint = self._hint(world, task, k)                                 # 3. hint
         plan = self._solve(world, task, xp, t, hint, command, vehicle)    # 4. solve
         self._map_ahead(world, phases, xp, plan, k)
@@ -272,7 +283,8 @@ class PlanningStep:
         return self._routes[name]
 
     def _task(self, world: World, phases: Phases, xp: NDArray, vehicle: VehicleModel, k: int
-              ) -> Task | NoTask:
+              ) -> tuple[Task | NoTask, Route | None]:
+        """The step's task, and the route it follows (a CTG map, a visibility route; None)."""
         phases.hold_point(xp, world.mission.params.guidance.rest_speed_fps)
         self.cache.retire(phases.behind(world))          # finished legs' maps: memory back
         for req in map_requests(world, phases, xp):      # needed later: off the critical path
@@ -285,7 +297,7 @@ class PlanningStep:
             route = self._route(world, name, xp) \
                 if world.mission.params.guidance.planner == Planner.VISIBILITY else None
             task = build_task(world, phases, xp, vehicle, route, sight)
-            return no_route(name, xp) if isinstance(task, OffWindow) else task
+            return (no_route(name, xp) if isinstance(task, OffWindow) else task), route
         ctg = None if name is None else self.cache.current(world, name, xp[POS], k)
         task = build_task(world, phases, xp, vehicle, ctg, sight)
         if isinstance(task, OffWindow) and name is not None:
@@ -293,8 +305,28 @@ class PlanningStep:
             ctg = self.cache.remap(world, name, xp[POS], turn_radius_ft(xp, vehicle))
             task = build_task(world, phases, xp, vehicle, ctg, sight)
         if isinstance(task, OffWindow):
-            return no_route(name or "?", xp)
-        return task
+            return no_route(name or "?", xp), None
+        return task, ctg
+
+    def _seen_ft(self, world: World, task: Task | NoTask, xp: NDArray, route: Route | None
+                 ) -> float | None:
+        """With a sensor: how far the vehicle sees along its way (the route from the
+        predicted position; straight to the goal without one), for the braking rule."""
+        s = world.mission.sensor
+        goal = task_goal(task)
+        if s is None or not s.braking or goal is None:
+            return None
+        way = route.path_to_goal(xp[POS]) if route is not None else np.vstack([xp[POS], goal])
+        if self._occluders is None or self._occluders[0] is not world.env:
+            self._occluders = (world.env, occluders(world))
+        speed = float(np.linalg.norm(xp[VEL][:2]))
+        heading = xp[VEL][:2] / speed if speed >= HEADING_MIN_SPEED_FPS else None
+        terrain = world.terrain
+
+        def ground(north: NDArray, east: NDArray) -> NDArray:
+            return np.asarray(terrain.height_ft(north, east, strict=False), float)
+
+        return seen_way_ft(s, xp[POS], heading, way, self._occluders[1], ground)
 
     def _map_ahead(self, world: World, phases: Phases, xp: NDArray, plan: StepPlan, k: int) -> None:
         """The window's edge ahead (on the plan's way over ``guidance.map_lead_s``, or flying

@@ -30,7 +30,7 @@ from ..missions.names import Planner, SightCorridor, SightTurn
 from ..terrain.obstacles import convex_pieces
 from ..terrain.world import World
 from .contour_speed import climb_bound_fps
-from .free_region import free_region
+from .free_region import free_region, sight_region
 from .local_goal import (
     LocalGoal,
     Route,
@@ -231,8 +231,7 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     if sight and lgp.corridor == SightCorridor.LINE:
         corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft)
     elif sight and lgp.corridor == SightCorridor.REGION:
-        aim = None if lg.beyond_ft is None else float(lg.beyond_ft[2])
-        corridor = free_region(ctg.env, xp[POS], lg.goal_ft, reach, c.clearance_ft, aim)
+        corridor = sight_region(ctg.env, xp, lg, reach, c.clearance_ft, vehicle, sight_brake, heading)
     # a hover waypoint past the turn is approached as before: a plan that brakes and
     # turns at once overshot it (u_trap: 16 ft past, 2 s lost)
     if lg.beyond_ft is not None and not (lg.beyond_final and wp.type.hover):

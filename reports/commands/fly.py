@@ -54,6 +54,7 @@ class FlyOptions:
     overwrite: bool = False
     force: bool = False
     overrides: tuple[str, ...] = ()      # "milp.horizon_steps=10": planner parameters
+    known_reference: bool = True         # with a sensor: fly the mission fully known too
 
 
 @dataclass(frozen=True)
@@ -115,9 +116,7 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
                 progress: Callable[[StepProgress], None] | None = None) -> dict:
     """Fly a mission file; returns the summary (also written to ``out/summary.json``)."""
     mission = with_options(load_mission(mission_file), o)
-    world = World.from_mission(mission)
-    maps = CtgCache()           # the checks' CTG maps, flown as they are
-    errors = [f for f in validate(world, cache=maps) if f.severity == "error"]
+    world, maps, errors = _checked(mission)
     if errors and not o.force:
         raise InvalidMissionError(
             f"{mission_file}: {len(errors)} problems found before flight (use --force to fly "
@@ -125,6 +124,30 @@ def fly_mission(mission_file: Path, out: Path, o: FlyOptions = FlyOptions(),
     with locked_folder(out, f"fly {mission_file}"):
         check_out(out, o.overwrite)
         return _fly(mission, world, maps, mission_file, out, o, progress)
+
+
+def _checked(mission: Mission) -> tuple[World, CtgCache, list]:
+    """The mission's world, the CTG maps its checks computed (flown as they are) and the
+    errors the checks found."""
+    world = World.from_mission(mission)
+    maps = CtgCache()
+    return world, maps, [f for f in validate(world, cache=maps) if f.severity == "error"]
+
+
+def known_reference(mission: Mission, seed: int) -> dict:
+    """The same mission flown with every building known (no sensor), as ``fly`` would: the
+    outcome and mission time a sensor flight is compared with."""
+    world, maps, _ = _checked(replace(mission, sensor=None))
+    outcome: Outcome | None = None
+    t_s = 0.0
+    for r in Flight(world, seed, maps).records():
+        if isinstance(r, Outcome):
+            outcome = r
+        elif isinstance(r, StepRecord):
+            t_s = r.t_s
+    if outcome is None:
+        return {"outcome": "unfinished", "mission_time_s": t_s}
+    return {"outcome": outcome.status, "mission_time_s": float(outcome.t_s)}
 
 
 _DISK_ERRNOS = {errno.ENOSPC, errno.EDQUOT, errno.EIO, errno.EROFS, errno.EFBIG}
@@ -175,11 +198,31 @@ def _fly(mission: Mission, world: World, maps: CtgCache, mission_file: Path, out
                         lowest_waypoint_agl_ft=lowest_waypoint_agl_ft(world),
                         sensor=sensor_dict(mission.sensor))
     write_bytes(out / SUMMARY_NAME, json.dumps(summary, indent=2) + "\n")
+    if summary["sensor"] is not None and o.known_reference and summary["outcome"] == "completed":
+        try:                  # the summary is on disk already: rewritten with the reference
+            summary["sensor"] = with_reference(summary, mission, o.seed)
+        except KeyboardInterrupt as exc:
+            interrupted = exc
+        else:
+            write_bytes(out / SUMMARY_NAME, json.dumps(summary, indent=2) + "\n")
     if interrupted is not None:
         raise interrupted
     if error is not None:
         raise error
     return summary
+
+
+def with_reference(summary: dict, mission: Mission, seed: int) -> dict:
+    """The summary's sensor block (of a completed flight) with the fully known flight beside
+    it: ``known`` (its outcome and mission time) and ``time_lost_s`` (this flight's time less
+    that one, when it completed too)."""
+    LOG.info("flying %s fully known, the reference of the sensor flight", mission.name)
+    try:
+        ref = known_reference(mission, seed)
+    except (InputError, ValueError, RuntimeError) as exc:     # the sensor flight stands
+        ref = {"outcome": "error", "reason": f"{type(exc).__name__}: {exc}", "mission_time_s": None}
+    lost = summary["mission_time_s"] - ref["mission_time_s"] if ref["outcome"] == "completed" else None
+    return {**summary["sensor"], "known": ref, "time_lost_s": lost}
 
 
 def _signal_name(exc: KeyboardInterrupt) -> str:

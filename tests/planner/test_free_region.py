@@ -55,6 +55,37 @@ def test_the_region_between_two_walls_is_the_gap_less_the_clearance():
                        CLEARANCE_FT) is None
 
 
+# the u_trap's pocket: two arms (east -350..-270 and 270..350, north 700..1200) and the base
+# across them (north 1160..1240)
+POCKET = (Building("ARM-W", 950.0, -310.0, 500.0, 80.0, 400.0),
+          Building("ARM-E", 950.0, 310.0, 500.0, 80.0, 400.0),
+          Building("BASE", 1200.0, 0.0, 80.0, 700.0, 400.0))
+
+
+def test_a_fast_vehicle_whose_line_turns_away_keeps_a_stop_in_its_region():
+    # at the pocket's mouth, 66 ft/s north; the line to the goal round the west arm runs
+    # south-west: the line's region ends a few feet ahead of the vehicle (the arm's south
+    # wall), no plan keeps it, and nothing keeps the plan off the base
+    env = Environment(FlatTerrain(0.0), POCKET)
+    a, b = np.array([690.0, 4.0, 60.0]), np.array([613.0, -413.0, 67.0])
+    stop = np.array([1200.0, 4.0, 60.0])          # past the base's wall: cut at its clearance
+    line = free_region(env, a, b, 1000.0, CLEARANCE_FT)
+    assert line is not None and not _inside(line, np.array([[800.0, 4.0]])).any()
+    r = free_region(env, a, b, 1000.0, CLEARANCE_FT, stop_ft=stop)
+    assert r is not None
+    way = np.column_stack([np.linspace(690.0, 1139.0, 50), np.full(50, 4.0)])
+    assert _inside(r, way).all() and not _inside(r, np.array([[1141.0, 4.0]])).any()
+    # still free: every point of it keeps the clearance from every wall (a grid over it)
+    pts = np.column_stack([g.ravel() for g in np.meshgrid(np.linspace(400, 1400, 101),
+                                                          np.linspace(-600, 600, 121))])
+    pts = pts[_inside(r, pts)]
+    for fp in env.footprints:
+        assert shapely.distance(fp, shapely.points(pts)).min() >= CLEARANCE_FT - 1e-6
+    # a cut of no more than the margin leaves the line's region as it was
+    same = free_region(env, a, b, 1000.0, CLEARANCE_FT, stop_ft=stop, stop_margin_ft=1e4)
+    assert np.array_equal(same.offsets_ft, line.offsets_ft)
+
+
 @st.composite
 def scenes(draw):
     n = draw(st.integers(1, 6))
@@ -85,19 +116,25 @@ def test_the_region_holds_the_segment_and_keeps_the_clearance_from_every_obstacl
                       tuple(s for s in shapes if isinstance(s, NoFlyZone)))
     seg = shapely.LineString([a[:2], b[:2]])
     reach = 1500.0
-    r = free_region(env, a, b, reach, CLEARANCE_FT)
-    if r is None:
-        return
-    assert _inside(r, np.linspace(a[:2], b[:2], 50)).all()
-    pts = rng.uniform(-2500, 2500, (4000, 2))
-    pts = pts[_inside(r, pts)]
-    for fp in env.footprints:
-        if fp.distance(shapely.Point(a[:2])) > reach or fp.distance(seg) <= 1e-6:
-            continue        # out of reach, or crossed (a sight line never crosses one)
-        d = shapely.distance(fp, shapely.points(pts))
-        # an obstacle nearer the segment than the clearance bounds the region at the segment
-        need = min(CLEARANCE_FT, fp.distance(seg))
-        assert len(d) == 0 or d.min() >= need - 1e-6
+    # with a stop anywhere ahead of the start too (a vehicle moving off its line)
+    stop = np.r_[a[:2] + rng.uniform(-600, 600, 2), a[2]]
+    for r in (free_region(env, a, b, reach, CLEARANCE_FT),
+              free_region(env, a, b, reach, CLEARANCE_FT, stop_ft=stop)):
+        if r is None:
+            continue
+        assert _inside(r, np.linspace(a[:2], b[:2], 50)[:1]).all()
+        pts = rng.uniform(-2500, 2500, (4000, 2))
+        pts = pts[_inside(r, pts)]
+        for fp in env.footprints:
+            if fp.distance(shapely.Point(a[:2])) > reach or fp.distance(seg) <= 1e-6:
+                continue        # out of reach, or crossed (a sight line never crosses one)
+            d = shapely.distance(fp, shapely.points(pts))
+            # an obstacle nearer the segment than the clearance bounds the region at the segment
+            need = min(CLEARANCE_FT, fp.distance(seg), fp.distance(shapely.Point(a[:2])))
+            assert len(d) == 0 or d.min() >= need - 1e-6
+    line = free_region(env, a, b, reach, CLEARANCE_FT)
+    if line is not None:
+        assert _inside(line, np.linspace(a[:2], b[:2], 50)).all()
 
 
 def test_the_stop_is_where_the_route_turns_past_the_sight_goal():

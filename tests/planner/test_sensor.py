@@ -1,19 +1,15 @@
 """The onboard sensor: what one look sees (range, fields of view, occlusion), when a sighting
-reaches the planner, the braking rule, and a flight that learns its city as it goes."""
+reaches the planner, how far it sees along a way, and the braking rule (the flights:
+tests/fly/test_sensor_flights.py)."""
 
 from __future__ import annotations
-
-import json
 
 import numpy as np
 import pytest
 import shapely
 
-from ctgplan.cli.app import app
 from ctgplan.missions.model import Sensor
-from ctgplan.planner.sensor import Body, Sensing, in_sight, sensed_speed_fps
-
-from ..fly.conftest import EXAMPLES, runner
+from ctgplan.planner.sensor import Body, Occluders, Sensing, in_sight, seen_way_ft, sensed_speed_fps
 
 
 def box(name: str, n0: float, n1: float, e0: float, e1: float, top_ft: float) -> Body:
@@ -80,72 +76,30 @@ def test_a_sighting_reaches_the_planner_after_its_delay_and_misses_are_seeded():
 def test_the_braking_rule_stops_inside_the_sensed_range():
     s = Sensor(range_ft=600.0, update_s=1.0, delay_s=0.5)
     v = sensed_speed_fps(s, brake_fps2=6.0, lag_s=1.0, clearance_ft=20.0)
-    # v (lag + look period + delay) + v^2 / (2 a) = range - clearance
-    assert v * (1.0 + 1.0 + 0.5) + v * v / 12.0 == pytest.approx(580.0)
+    # v (lag + look period + delay + the step the plan starts after) + v^2 / (2 a) = range - clearance
+    assert v * (1.0 + 1.0 + 0.5 + 1.0) + v * v / 12.0 == pytest.approx(580.0)
     assert sensed_speed_fps(Sensor(range_ft=10.0), 6.0, 1.0, 20.0) == 0.0
+    # what is seen of the way ahead, not the range, when that is less
+    w = sensed_speed_fps(s, 6.0, 1.0, 20.0, seen_ft=220.0, step_s=0.5)
+    assert w * (1.0 + 1.0 + 0.5 + 0.5) + w * w / 12.0 == pytest.approx(200.0)
 
 
-def test_a_city_learned_as_it_is_flown(tmp_path):
-    """The city block with every building unknown and a 1,500 ft sensor: each building enters
-    the planner's world when seen (logged, in the summary), the speed bound holds the braking
-    rule on every step, and the truth's buildings are kept clear of."""
-    mission = tmp_path / "m.yaml"
-    mission.write_text((EXAMPLES / "city_block.yaml").read_text() + "sensor: {range_ft: 1500, known: [T3]}\n")
-    r = runner.invoke(app, ["fly", str(mission), "--out", str(tmp_path / "o")])
-    assert r.exit_code == 0, r.output
-    s = json.loads((tmp_path / "o" / "summary.json").read_text())
-    assert s["outcome"] == "completed" and s["incursions"] == 0 and s["clearance_breaches"] == 0
-    sensor = s["sensor"]
-    assert "T3" not in sensor["first_seen_s"] and sensor["seen"] >= 2 and sensor["replans"] >= 1
-    from ctgplan.reports.log import topics as lt
-    from ctgplan.reports.log.reader import read_log
-
-    log = read_log(tmp_path / "o" / "run.mcap")
-    sightings = [m for m in log.messages(lt.EVENT) if m.get("seen")]
-    assert {n for m in sightings for n in m["seen"]} == set(sensor["first_seen_s"])
-    cap = sensed_speed_fps(Sensor(range_ft=1500.0), 6.0, 1.0, 20.0)
-    bounds = [m["speed_bound_fps"] for m in log.messages(lt.STEP) if m.get("speed_bound_fps") is not None]
-    assert bounds and max(bounds) <= cap + 1e-6 and max(bounds) > 0.9 * cap
-    # the Foxglove scene draws what is still unseen apart: labelled so until its sighting
-    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
-    from mcap.reader import make_reader
-
-    labels = []
-    with open(tmp_path / "o" / "run.mcap", "rb") as fh:
-        for _s, _ch, m in make_reader(fh).iter_messages(topics=["/scene"]):
-            labels.append({t.text for e in SceneUpdate.FromString(m.data).entities for t in e.texts})
-    unseen_first = {t.removesuffix(" (unseen)") for t in labels[0] if t.endswith(" (unseen)")}
-    assert unseen_first == {"T1", "T2", "L1", "L2"} >= set(sensor["first_seen_s"])     # T3 is known
-    assert "T3" in labels[0] and not any(t.endswith(" (unseen)") and t.removesuffix(" (unseen)")
-                                         in sensor["first_seen_s"] for t in labels[-1])
-    # the report rebuilds each map on the world the planner had then
-    from ctgplan.reports.analysis.run_data import run_view
-    from ctgplan.reports.analysis.timeline import first_seen, known_at
-
-    v = run_view(log)
-    assert first_seen(v) == sensor["first_seen_s"]
-    for t in sorted(set(sensor["first_seen_s"].values())) + [-1.0]:
-        had = {n for n, at in sensor["first_seen_s"].items() if at <= t} | {"T3"}
-        assert {b.name for b in known_at(v, v.world, t).mission.buildings} == had
-    # validate names the unknown building in known:
-    bad = tmp_path / "bad.yaml"
-    bad.write_text((EXAMPLES / "city_block.yaml").read_text() + "sensor: {range_ft: 500, known: [NOPE]}\n")
-    r = runner.invoke(app, ["validate", str(bad)])
-    assert r.exit_code == 2 and "sensor.known[0]" in r.output and "no building of this name" in r.output
+# a corner block: north 100-250 ft, east 20-200 ft, 100 ft tall; a way north 300 ft, then east
+CORNER = box("CORNER", 100, 250, 20, 200, 100.0)
+WAY = np.array([[0.0, 0.0, 50.0], [300.0, 0.0, 50.0], [300.0, 300.0, 50.0]])
 
 
-def test_a_sensor_is_set_from_the_command_line_and_checked(tmp_path):
-    r = runner.invoke(app, ["fly", str(EXAMPLES / "u_trap.yaml"), "--out", str(tmp_path / "o"),
-                            "--max-sim-s", "3", "--set", "sensor.range_ft=500", "--set", "sensor.fov_h_deg=120"])
-    assert r.exit_code == 5, r.output                      # timed out, as asked
-    s = json.loads((tmp_path / "o" / "summary.json").read_text())["sensor"]
-    assert s["range_ft"] == 500.0 and s["sensor"]["fov_h_deg"] == 120.0
-    # the log carries the sensor as flown: a report of it knows the sensor too
-    from ctgplan.reports.analysis.run_data import run_view
-    from ctgplan.reports.log.reader import read_log
-
-    v = run_view(read_log(tmp_path / "o" / "run.mcap"))
-    assert v.world.mission.sensor.range_ft == 500.0 and v.summary["sensor"]["range_ft"] == 500.0
-    r = runner.invoke(app, ["fly", str(EXAMPLES / "u_trap.yaml"), "--out", str(tmp_path / "p"),
-                            "--set", "sensor.fov_h_deg=90"])
-    assert r.exit_code == 2 and "sensor.range_ft" in r.output and not (tmp_path / "p").exists()
+def test_a_way_round_a_corner_is_seen_up_to_the_corner():
+    s, occ = Sensor(range_ft=1000.0), Occluders.of([CORNER])
+    # from the start the street north is open; past the corner the block hides the way: the
+    # line to (300, e) grazes the block's corner (250, 20.5) at e = 24.6 ft, so the sample at
+    # 325 ft of way (e = 25) is hidden and 300 ft is what is seen
+    assert seen_way_ft(s, WAY[0], None, WAY, occ) == 300.0
+    # over the roof all of it is in sight (the way ends inside the range: the range)
+    high = WAY + [0.0, 0.0, 100.0]
+    assert seen_way_ft(s, high[0], None, high, occ) == 1000.0
+    # the range and the field of view cut it too: 200 ft of range; a way behind a 90 deg view
+    assert seen_way_ft(Sensor(range_ft=200.0), WAY[0], None, WAY, occ) == 200.0
+    back = WAY * [-1.0, 1.0, 1.0]
+    assert seen_way_ft(Sensor(range_ft=1000.0, fov_h_deg=90.0), back[0], np.array([1.0, 0.0]),
+                       back, Occluders.of([])) == 0.0
