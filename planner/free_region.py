@@ -130,12 +130,24 @@ STOP_STEP_FT = 5.0
 
 
 def sight_region(env: Environment, xp: NDArray, lg: LocalGoal, reach: float, clearance_ft: float,
-                  vehicle: VehicleModel, brake_fps2: float, heading: NDArray | None) -> Corridor | None:
-    """The sight line's free region, holding the vehicle's straight stop at ``brake_fps2``
-    where it cuts that short by more than braking at the vehicle's limit would save."""
+                 vehicle: VehicleModel, brake_fps2: float, heading: NDArray | None,
+                 hold_stop: bool = True) -> Corridor | None:
+    """The sight line's free region; with ``hold_stop``, holding the vehicle's straight stop
+    at ``brake_fps2`` where the line's region cuts that short by more than braking at the
+    vehicle's limit would save.
+
+    The planner holds the stop when it flies with a sensor: a sighting can turn the route
+    away from the vehicle's way at once (the U of ``u_trap`` seen across the way), and
+    without the stop in its region the plan is pushed by its goal through the block just
+    seen. In a city known from the start the route does not turn away from the vehicle at
+    once, and the line's region alone is kept (docs/design.md: what the stop does there).
+    """
     aim = None if lg.beyond_ft is None else float(lg.beyond_ft[2])
+    if not hold_stop:
+        return free_region(env, xp[POS], lg.goal_ft, reach, clearance_ft, aim)
     lag = vehicle_lag_s(vehicle, vertical=False)
-    stop, hardest = stop_ahead_ft(xp, brake_fps2, lag), stop_ahead_ft(xp, hardest_braking_fps2(vehicle, heading), lag)
+    stop = stop_ahead_ft(xp, brake_fps2, lag)
+    hardest = stop_ahead_ft(xp, hardest_braking_fps2(vehicle, heading), lag)
     return free_region(env, xp[POS], lg.goal_ft, reach, clearance_ft, aim, stop,
                        float(np.linalg.norm(stop[:2] - hardest[:2])))
 

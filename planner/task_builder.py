@@ -231,10 +231,16 @@ def _ctg_task(world: World, wp: Waypoint, xp: NDArray, vehicle: VehicleModel,
     if sight and lgp.corridor == SightCorridor.LINE:
         corridor = sight_corridor(ctg, xp, lg.goal_ft, c.clearance_ft)
     elif sight and lgp.corridor == SightCorridor.REGION:
-        corridor = sight_region(ctg.env, xp, lg, reach, c.clearance_ft, vehicle, sight_brake, heading)
+        # with a sensor, a sighting can turn the route away from the way the vehicle flies:
+        # the region then holds its stop (in a city known from the start, not: see there)
+        corridor = sight_region(ctg.env, xp, lg, reach, c.clearance_ft, vehicle, sight_brake, heading,
+                                world.mission.sensor is not None)
     # a hover waypoint past the turn is approached as before: a plan that brakes and
-    # turns at once overshot it (u_trap: 16 ft past, 2 s lost)
-    if lg.beyond_ft is not None and not (lg.beyond_final and wp.type.hover):
+    # turns at once overshot it (u_trap: 16 ft past, 2 s lost); and a goal past the turn
+    # that pulls away from the turn (the vehicle stopped beside the block the route turns
+    # round) would hold the plan where it is: the turn is aimed at first
+    if lg.beyond_ft is not None and not (lg.beyond_final and wp.type.hover) \
+            and float((lg.goal_ft[:2] - xp[NE]) @ (lg.beyond_ft[:2] - xp[NE])) >= 0.0:
         return _turn_task(world, wp, margins, ctg, lg, corridor, reach)
     if lg.final:
         return GoTask(lg.goal_ft, bound, *margins, wp.type.hover, corridor=corridor)
