@@ -30,6 +30,7 @@ def test_a_city_learned_as_it_is_flown(tmp_path, flown):
     assert r.exit_code == 0, r.output
     s = json.loads((tmp_path / "o" / "summary.json").read_text())
     assert s["outcome"] == "completed" and s["incursions"] == 0 and s["clearance_breaches"] == 0
+    assert _least_building_ft(EXAMPLES / "city_block.yaml", _truth(tmp_path / "o")) >= 20.0 - 2.0
     sensor = s["sensor"]
     # what ignorance cost: against the example flown with every building known, as fly does
     known = flown("city_block.yaml").summary
@@ -91,6 +92,17 @@ def test_a_sensor_is_set_from_the_command_line_and_checked(tmp_path):
     assert r.exit_code == 2 and "sensor.range_ft" in r.output and not (tmp_path / "p").exists()
 
 
+def _least_building_ft(mission, x):
+    """The least 3-D distance of the truth samples ``x`` to the mission's buildings (flat
+    ground at 0 ft), computed here, not by the monitor."""
+    from ctgplan.missions.loader import load_mission
+    from ctgplan.terrain.world import World
+
+    env = World.from_mission(load_mission(mission)).env
+    prisms = [(env.footprints[k], float(env.tops_ft[k])) for k in range(len(env.buildings))]
+    return float(prism_distance_ft(prisms, x[:, :3]).min())
+
+
 def _truth(out):
     log = read_log(out / "run.mcap")
     return np.concatenate([rows(m) for m in log.messages("/ctgplan/state")])
@@ -111,12 +123,33 @@ def test_missed_sightings_break_the_braking_rule_and_the_monitor_says_so(tmp_pat
     x = _truth(out)
     base = shapely.box(1160.0, -350.0, 1240.0, 350.0)          # BASE: north 1160-1240, 700 ft wide
     inside = prism_distance_ft([(base, 400.0)], x[:, :3]) <= 1e-9
-    if misses == 0.0:
+    if misses == 0.0:       # every building kept clear in 3-D, from the truth samples
         assert r.exit_code == 0, r.output
         assert s["incursions"] == 0 and not inside.any() and s["sensor"]["first_seen_s"]["BASE"] == 12.0
+        assert _least_building_ft(EXAMPLES / "u_trap.yaml", x) >= 20.0 - 2.0
         return
     assert r.exit_code == 7, r.output
     assert s["sensor"]["first_seen_s"]["BASE"] > 12.0                  # seen late
     assert s["incursions"] > 0 and {i["obstacle"] for i in s["incursion_list"]} == {"BASE"}
     assert inside.any()                                                # the truth agrees
     assert "DEGRADED" in r.output.strip().splitlines()[-1]
+
+
+def test_a_short_sighted_vehicle_slows_round_what_it_cannot_see_and_completes(tmp_path, flown):
+    """A 300 ft sensor over the city block: the speed bound holds stopping inside what is seen
+    of the way (never more than the range allows, often less, round the corners of the
+    blocks it turns by), the plans turn round the blocks as they appear instead of waiting
+    beside them, and the mission completes with no incursion, slower than fully known."""
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["fly", str(EXAMPLES / "city_block.yaml"), "--out", str(out),
+                            "--set", "sensor.range_ft=300", "--no-known-reference"])
+    assert r.exit_code in (0, 7), r.output
+    s = json.loads((out / "summary.json").read_text())
+    assert s["outcome"] == "completed" and s["incursions"] == 0
+    assert s["mission_time_s"] > flown("city_block.yaml").summary["mission_time_s"]
+    from ctgplan.reports.log import topics as lt
+
+    steps = read_log(out / "run.mcap").messages(lt.STEP)
+    cap = sensed_speed_fps(Sensor(range_ft=300.0), 6.0, 1.0, 20.0)
+    bounds = np.array([m["speed_bound_fps"] for m in steps if m.get("speed_bound_fps") is not None])
+    assert bounds.max() <= cap + 1e-6 and (bounds < 0.9 * cap).sum() >= 5
