@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from ..missions.model import AddBuilding, Event, RemoveObstacle
 from ..terrain.world import World
 from .events import without_buildings
-from .sensor import HEADING_MIN_SPEED_FPS, Body, Sensing
+from .sensor import HEADING_MIN_SPEED_FPS, Body, Occluders, Sensing
 from .vehicle import POS, VEL
 
 
@@ -28,7 +28,7 @@ class Knowledge:
         names = [b.name for b in truth.mission.buildings]
         self.sensing = Sensing.start(s, names, seed) if s is not None else None
         self.heading: NDArray | None = None
-        self._bodies: tuple[World, list[Body]] | None = None
+        self._bodies: tuple[World, list[Body], Occluders] | None = None
         self.known = self._hide(truth)
 
     def _hide(self, truth: World) -> World:
@@ -39,12 +39,17 @@ class Knowledge:
         return tuple(b.footprint for b in self.bodies(truth) if self.sensing and b.name in self.sensing.unseen)
 
     def bodies(self, truth: World) -> list[Body]:
+        return self._sight(truth)[1]
+
+    def _sight(self, truth: World) -> tuple[World, list[Body], Occluders]:
+        """The truth's buildings as the sensor meets them, and as lines of sight do (kept
+        while the truth stays the same)."""
         if self._bodies is None or self._bodies[0] is not truth:
             n = len(truth.mission.buildings)
             env = truth.env
-            self._bodies = (truth, [Body(env.names[k], env.footprints[k], float(env.tops_ft[k]))
-                                    for k in range(n)])
-        return self._bodies[1]
+            bodies = [Body(env.names[k], env.footprints[k], float(env.tops_ft[k])) for k in range(n)]
+            self._bodies = (truth, bodies, Occluders.of(bodies))
+        return self._bodies
 
     def event(self, truth: World, ev: Event) -> tuple[World, bool]:
         """The known world after the event ``ev`` made ``truth``; whether the planner sees the
@@ -74,7 +79,8 @@ class Knowledge:
         def ground(north: NDArray, east: NDArray) -> NDArray:
             return np.asarray(terrain.height_ft(north, east, strict=False), float)
 
-        new = self.sensing.look(t_s, np.asarray(x[POS], float), self.heading, self.bodies(truth), ground)
+        _, bodies, occluders = self._sight(truth)
+        new = self.sensing.look(t_s, np.asarray(x[POS], float), self.heading, bodies, ground, occluders)
         if not new:
             return [], ()
         self.known = self._hide(truth)

@@ -40,13 +40,19 @@ class Occluders:
     seen along its face is seen) in one tree."""
 
     bodies: tuple[Body, ...]
-    cores: tuple[shapely.Geometry, ...]
+    cores: NDArray             # (n,) shapely geometries
     tree: shapely.STRtree
+    names: NDArray             # (n,) str
+    tops_ft: NDArray           # (n,)
 
     @classmethod
     def of(cls, bodies: Sequence[Body]) -> Occluders:
-        cores = tuple(shapely.buffer([b.footprint for b in bodies], -0.5)) if bodies else ()
-        return cls(tuple(bodies), cores, shapely.STRtree(cores))
+        cores = shapely.buffer(np.array([b.footprint for b in bodies], dtype=object), -0.5) \
+            if bodies else np.zeros(0, dtype=object)
+        shapely.prepare(cores)
+        return cls(tuple(bodies), cores, shapely.STRtree(cores),
+                   np.array([b.name for b in bodies], dtype=object),
+                   np.array([b.top_ft for b in bodies], float))
 
 
 def _candidates(fp: shapely.Geometry, at: NDArray) -> NDArray:
@@ -62,13 +68,14 @@ def _candidates(fp: shapely.Geometry, at: NDArray) -> NDArray:
 
 
 def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targets: Sequence[Body],
-             occluders: Sequence[Body], ground_ft: Callable[[NDArray, NDArray], NDArray] | None = None
-             ) -> list[str]:
+             occluders: Sequence[Body] | Occluders,
+             ground_ft: Callable[[NDArray, NDArray], NDArray] | None = None) -> list[str]:
     """The names of ``targets`` one look from ``position_ft`` (north, east, up ft) sees.
 
     ``heading`` (a horizontal unit vector) centres the horizontal field of view (None: all
     round); ``occluders`` are every building the line of sight may meet (the targets
-    included); ``ground_ft(north, east)`` the terrain, for its occlusion.
+    included; built into :class:`Occluders` when given as bodies); ``ground_ft(north,
+    east)`` the terrain, for its occlusion.
     """
     p = np.asarray(position_ft, float)
     seen: list[str] = []
@@ -76,16 +83,25 @@ def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targ
         return seen
     # only what lies in range is looked at; the occluders' shrunk footprints in one tree
     near = shapely.distance([b.footprint for b in targets], shapely.Point(p[:2])) <= sensor.range_ft
-    occ = Occluders.of(occluders)
-    for body in (b for b, ok in zip(targets, near) if ok):
-        pts = _candidates(body.footprint, p[:2])
-        z = np.full(len(pts), min(p[2], body.top_ft))
-        ok = _in_view(sensor, p, pts, z, heading)
-        for k in np.flatnonzero(ok):
-            if not sensor.occlusion or _clear(p, pts[k], z[k], body.name, occ, ground_ft):
-                seen.append(body.name)
-                break
-    return seen
+    occ = occluders if isinstance(occluders, Occluders) else Occluders.of(occluders)
+    pts, zs, owner = [], [], []
+    for k, body in enumerate(b for b, ok in zip(targets, near) if ok):
+        c = _candidates(body.footprint, p[:2])
+        z = np.full(len(c), min(p[2], body.top_ft))
+        ok = _in_view(sensor, p, c, z, heading)
+        pts.append(c[ok])
+        zs.append(z[ok])
+        owner += [k] * int(ok.sum())
+    if not owner:
+        return seen
+    looked = [b for b, ok in zip(targets, near) if ok]
+    at = np.asarray(owner)
+    names = np.array([looked[k].name for k in at], dtype=object)
+    clear = _clear_many(p, np.vstack(pts), np.concatenate(zs), names, occ, ground_ft) \
+        if sensor.occlusion else np.ones(len(at), bool)
+    hit = np.zeros(len(looked), bool)
+    hit[at[clear]] = True
+    return [b.name for b, h in zip(looked, hit) if h]
 
 
 def _in_view(sensor: Sensor, p: NDArray, pts: NDArray, z: NDArray, heading: NDArray | None
@@ -124,39 +140,51 @@ def seen_way_ft(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, w
     cum = np.r_[0.0, np.cumsum(seg)]
     pts = np.column_stack([np.interp(s, cum, way[:, i]) for i in range(3)])
     ok = _in_view(sensor, p, pts[:, :2], pts[:, 2], heading)
-    for k in range(len(pts)):
-        if ok[k] and sensor.occlusion:
-            ok[k] = _clear(p, pts[k, :2], float(pts[k, 2]), None, occ, ground_ft)
-        if not ok[k]:
-            return float(s[k - 1]) if k > 0 else 0.0
-    return float(sensor.range_ft)
+    if sensor.occlusion and ok.any():
+        ok[ok] = _clear_many(p, pts[ok, :2], pts[ok, 2], np.full(int(ok.sum()), None, dtype=object),
+                             occ, ground_ft)
+    if ok.all():
+        return float(sensor.range_ft)
+    k = int(np.argmin(ok))
+    return float(s[k - 1]) if k > 0 else 0.0
 
 
-def _clear(p: NDArray, q: NDArray, zq: float, target: str | None, occ: Occluders,
-           ground_ft: Callable[[NDArray, NDArray], NDArray] | None) -> bool:
-    """Whether the line from ``p`` to (``q``, ``zq``) passes over every building of ``occ``
-    it crosses (but ``target``, the one looked at) and over the terrain."""
-    line = shapely.LineString([p[:2], q])
-    length = max(line.length, 1e-9)
-    for k in sorted(occ.tree.query(line, predicate="intersects")):
-        other = occ.bodies[k]
-        if other.name == target:
-            continue
-        cut = line.intersection(occ.cores[k])
-        if cut.is_empty:
-            continue
-        # the line's lowest height over the other footprint: at the end of the cut nearer q
-        s = max(line.project(shapely.Point(c)) for c in np.asarray(
-            shapely.get_coordinates(cut)))
-        if p[2] + (zq - p[2]) * s / length <= other.top_ft:
-            return False
+def _clear_many(p: NDArray, qs: NDArray, zqs: NDArray, targets: NDArray, occ: Occluders,
+                ground_ft: Callable[[NDArray, NDArray], NDArray] | None) -> NDArray:
+    """Per line from ``p`` to (``qs[k]``, ``zqs[k]``): whether it passes over every building of
+    ``occ`` it crosses (but ``targets[k]``, the one looked at, or None) and over the terrain.
+    The lines run down from the vehicle (or level): a building hides ``qs[k]`` when the part
+    of the line at or under its roof meets its footprint."""
+    qs = np.asarray(qs, float).reshape(-1, 2)
+    m = len(qs)
+    clear = np.ones(m, bool)
+    if not m:
+        return clear
+    d = qs - p[:2]
+    if len(occ.bodies):
+        lines = shapely.linestrings(np.stack([np.broadcast_to(p[:2], qs.shape), qs], axis=1))
+        li, oi = occ.tree.query(lines, predicate="intersects")
+        other = occ.names[oi] != targets[li]
+        li, oi = li[other], oi[other]
+        # the line runs down: it is at or under a roof from s* = (z_p - top) / (z_p - z_q) of
+        # its length on, and that end of it meeting the footprint hides q
+        top, zq = occ.tops_ft[oi], np.asarray(zqs, float)[li]
+        drop = p[2] - zq
+        start = np.where(p[2] <= top, 0.0,
+                         np.where(zq < top, (p[2] - top) / np.maximum(drop, 1e-12), np.inf))
+        low = start < 1.0
+        li, oi, start = li[low], oi[low], start[low]
+        a = p[:2] + start[:, None] * d[li]
+        ends = shapely.linestrings(np.stack([a, qs[li]], axis=1))
+        clear[li[shapely.intersects(ends, occ.cores[oi])]] = False
     if ground_ft is not None:
         f = np.linspace(0.05, 0.95, LINE_SAMPLES)
-        north, east = p[0] + f * (q[0] - p[0]), p[1] + f * (q[1] - p[1])
-        ground = np.asarray(ground_ft(north, east), float)
-        if np.any(np.nan_to_num(ground, nan=-np.inf) > p[2] + f * (zq - p[2])):
-            return False
-    return True
+        north = p[0] + f[None, :] * d[:, :1]
+        east = p[1] + f[None, :] * d[:, 1:]
+        ground = np.asarray(ground_ft(north.ravel(), east.ravel()), float).reshape(m, -1)
+        line_z = p[2] + f[None, :] * (np.asarray(zqs, float)[:, None] - p[2])
+        clear &= ~np.any(np.nan_to_num(ground, nan=-np.inf) > line_z, axis=1)
+    return clear
 
 
 def sensed_speed_fps(sensor: Sensor, brake_fps2: float, lag_s: float, clearance_ft: float,
@@ -192,13 +220,16 @@ class Sensing:
         return cls(sensor, unseen, np.random.default_rng([seed, 0x5E45]))
 
     def look(self, t_s: float, position_ft: NDArray, heading: NDArray | None, bodies: Sequence[Body],
-             ground_ft: Callable[[NDArray, NDArray], NDArray] | None) -> list[str]:
-        """A look if one is due at ``t_s``; the names whose sightings reach the planner now."""
+             ground_ft: Callable[[NDArray, NDArray], NDArray] | None,
+             occluders: Occluders | None = None) -> list[str]:
+        """A look if one is due at ``t_s``; the names whose sightings reach the planner now
+        (``occluders``: ``bodies`` as :class:`Occluders`, when the caller keeps them)."""
         if t_s + 1e-9 >= self.next_look_s:
             self.next_look_s = t_s + self.sensor.update_s
             pending = {name for _, name in self.arriving}
             targets = [b for b in bodies if b.name in self.unseen and b.name not in pending]
-            for name in in_sight(self.sensor, position_ft, heading, targets, bodies, ground_ft):
+            for name in in_sight(self.sensor, position_ft, heading, targets,
+                                 bodies if occluders is None else occluders, ground_ft):
                 if self.rng.random() >= self.sensor.miss_probability:
                     self.arriving.append((t_s + self.sensor.delay_s, name))
                     self.first_seen_s.setdefault(name, t_s)

@@ -103,11 +103,14 @@ def transforms(t_s: np.ndarray, states: np.ndarray) -> list[FrameTransform]:
     return out
 
 
-def scene(mission: Mission, ground_ft, t_s: float, unseen: frozenset[str] = frozenset()) -> SceneUpdate:
+def scene(mission: Mission, ground_ft, t_s: float, unseen: frozenset[str] = frozenset(),
+          prisms: dict[tuple, TriangleListPrimitive] | None = None) -> SceneUpdate:
     """Buildings (cubes or extruded polygons on their ground), no-fly zones (tall cylinders
     or prisms), waypoints (spheres); each labelled with its name (obstacles only up to
     :data:`MAX_LABELS`). Buildings a sensor has not seen yet (``unseen``) are pale and
-    see-through, labelled so."""
+    see-through, labelled so. ``prisms`` keeps the polygon buildings' triangles from one
+    scene to the next (a sighting redraws the whole scene)."""
+    prisms = {} if prisms is None else prisms
     ts = stamp(t_s)
     entities = []
     named = len(mission.buildings) + len(mission.no_fly_zones) <= MAX_LABELS
@@ -117,7 +120,10 @@ def scene(mission: Mission, ground_ft, t_s: float, unseen: frozenset[str] = froz
         grey = ghost if b.name in unseen else solid
         ent = SceneEntity(timestamp=ts, frame_id=FRAME, id=f"building/{b.name}")
         if b.outline is not None:
-            ent.triangles.append(prism(outline_geometry(b.outline), base, base + b.height_ft, grey))
+            key = (b.name, b.outline, base, b.height_ft, b.name in unseen)
+            if key not in prisms:
+                prisms[key] = prism(outline_geometry(b.outline), base, base + b.height_ft, grey)
+            ent.triangles.append(prisms[key])
         else:
             yaw = math.radians(90.0 - b.heading_deg)    # heading from north -> ENU angle from east
             ent.cubes.append(CubePrimitive(

@@ -64,6 +64,8 @@ class RunLog:
         self._seq = 0
         self._scene_ids: set[str] = set()           # the scene entities drawn so far
         self._seen: set[str] = set()                # buildings a sensor has seen
+        self._prisms: dict[tuple, Any] = {}         # polygon buildings' scene triangles
+        self._geojson: tuple[World, Any] | None = None    # the world's GeoJSON, while it lasts
         self._truth: tuple[Any, float | None] | None = None   # the last truth sample and its AGL
         self._waypoints: dict[str, tuple[float, float, float]] = {}   # of the current world
         self._track_end: Any = None                 # the last point of the track drawn so far
@@ -159,13 +161,15 @@ class RunLog:
                   "zones": [float(self.world.terrain.height_ft(z.north_ft, z.east_ft, strict=False))
                             for z in m.no_fly_zones],
                   "waypoints": [self._wp(w) for w in m.waypoints]}
-        update = fg.scene(m, ground, t_s, self._unseen())
+        update = fg.scene(m, ground, t_s, self._unseen(), self._prisms)
         ids = {e.id for e in update.entities}
         for gone in sorted(self._scene_ids - ids):     # a removed obstacle or waypoint: delete it
             update.deletions.append(fg.deletion(t_s, gone))
         self._scene_ids = ids
         self.proto(lt.SCENE, t_s, update)
-        self.proto(lt.GEOJSON, t_s, sc.geojson(self.world))
+        if self._geojson is None or self._geojson[0] is not self.world:
+            self._geojson = (self.world, sc.geojson(self.world))
+        self.proto(lt.GEOJSON, t_s, self._geojson[1])
 
     def _wp(self, w) -> tuple[float, float, float]:
         try:
