@@ -15,6 +15,7 @@ Arrays are indexed ``[layer, i_north, j_east]``.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,8 +155,11 @@ def top_raster(env: Environment, window: Window, buffer_ft: float, mitre: bool) 
     grown = (env.inflated(buffer_ft) if mitre
              else [shapely.buffer(f, buffer_ft) if buffer_ft > 0 else f for f in env.footprints])
     order = np.argsort(env.tops_ft, kind="stable")    # later shapes overwrite: highest wins
-    shapes = [(shapely.transform(grown[k], lambda c: c[:, ::-1]),
-               float(min(env.tops_ft[k], _BIG_FT))) for k in order]
+    # (east, north) for the raster, as GeoJSON mappings (rasterio's own conversion of
+    # shapely geometries is Python per coordinate: seconds for a city of thousands)
+    flipped = shapely.transform(np.asarray(grown, dtype=object)[order], lambda c: c[:, ::-1])
+    shapes = [(json.loads(g), float(min(top, _BIG_FT)))
+              for g, top in zip(shapely.to_geojson(flipped), np.asarray(env.tops_ft)[order])]
     out = features.rasterize(shapes, out_shape=(window.ni, window.nj), fill=-_BIG_FT,
                              transform=window.raster_transform(), dtype="float64")
     out[out <= -_BIG_FT] = -np.inf

@@ -23,7 +23,7 @@ from matplotlib.patches import Rectangle
 
 from ...terrain.ctg import CtgMap
 from ..files.outputs import write_bytes
-from .shapes import MAX_LABELS, footprint_patch, label_point
+from .shapes import MAX_LABELS, footprint_path, label_point
 
 _CMAP = "viridis"
 _UNREACHABLE = ListedColormap(["#7f0000"])
@@ -80,10 +80,11 @@ def horizontal_figure(ctg: CtgMap, costs: np.ndarray, from_ft: np.ndarray, title
     rows, cols = _grid_shape(len(layers))
     fig, axes = _panels(5.2 * cols, 4.8 * rows, rows, cols)
     vmax = _finite_range(costs)[1]
+    paths = [footprint_path(fp) for fp in ctg.env.footprints]
     im = None
     for ax, k in zip(axes, layers):
         im = _draw_cost(ax, costs[k], _extent_plan(ctg), vmax)
-        _draw_obstacles_plan(ax, ctg, w.z_ft[k])
+        _draw_obstacles_plan(ax, ctg, w.z_ft[k], paths)
         ax.plot(ctg.goal_ft[1], ctg.goal_ft[0], marker="*", ms=14, color="gold", mec="black")
         ax.plot(from_ft[1], from_ft[0], marker="o", ms=8, color="white", mec="black")
         ext = _extent_plan(ctg)
@@ -125,9 +126,10 @@ def _finish(fig: Figure, axes, used: int, im, title: str) -> Figure:
     return fig
 
 
-def _draw_obstacles_plan(ax, ctg: CtgMap, z: float) -> None:
+def _draw_obstacles_plan(ax, ctg: CtgMap, z: float, paths: list) -> None:
     """The footprints at altitude ``z``: one collection per style (zones; buildings reaching
-    ``z``, filled; lower ones, dashed), so a city of thousands draws as three artists."""
+    ``z``, filled; lower ones, dashed), so a city of thousands draws as three artists
+    (``paths``: every footprint's, made once for all the panels)."""
     env = ctg.env
     label = len(env.footprints) <= MAX_LABELS
     tops = np.asarray(env.tops_ft, float)
@@ -136,9 +138,9 @@ def _draw_obstacles_plan(ax, ctg: CtgMap, z: float) -> None:
               (reaches & ~zone, {"facecolor": "#404040", "edgecolor": "black", "linestyle": "-"}),
               (~reaches & ~zone, {"facecolor": "none", "edgecolor": "black", "linestyle": "--"}))
     for sel, style in styles:
-        paths = [footprint_patch(env.footprints[k]).get_path() for k in np.flatnonzero(sel)]
-        if paths:
-            ax.add_collection(PathCollection(paths, linewidths=1.2, alpha=0.9,
+        chosen = [paths[k] for k in np.flatnonzero(sel)]
+        if chosen:
+            ax.add_collection(PathCollection(chosen, linewidths=1.2, alpha=0.9,
                                              transform=ax.transData, **style), autolim=False)
     if label:
         for fp, name, r, zn in zip(env.footprints, env.names, reaches, zone):

@@ -22,7 +22,7 @@ from ...terrain.obstacles import building_footprint, zone_footprint
 from ..analysis.clearance import breaches
 from ..analysis.run_data import RunView, wind_fps, wind_push
 from ..analysis.timeline import BANDS, event_marks, first_planned, first_seen, phase_spans
-from .shapes import MAX_LABELS, footprint_patch, label_point, rings
+from .shapes import MAX_LABELS, footprint_patch, footprint_path, label_point, rings
 
 STATUS_COLOURS = {"optimal": "#2c7bb6", "feasible": "#fdae61", "fallback": "#d7191c"}
 
@@ -89,7 +89,7 @@ def _terrain(ax, v: RunView, b) -> None:
 
 def _collection(ax, footprints: list, colour: str, alpha: float, width: float) -> None:
     if footprints:
-        ax.add_collection(PathCollection([footprint_patch(fp).get_path() for fp in footprints],
+        ax.add_collection(PathCollection([footprint_path(fp) for fp in footprints],
                                          facecolor=colour, edgecolor=colour, alpha=alpha,
                                          linewidths=width, transform=ax.transData), autolim=False)
 

@@ -30,14 +30,19 @@ def rings(geom) -> list[np.ndarray]:
     return out
 
 
-def footprint_patch(geom, **kw) -> PathPatch:
-    """One patch for ``geom``, holes left open (even-odd path), in (east, north) axes."""
+def footprint_path(geom) -> Path:
+    """The path of ``geom``, holes left open (even-odd), in (east, north) axes."""
     verts, codes = [], []
     for ring in rings(geom):
         xy = ring[:, ::-1]
-        verts += [*xy, xy[0]]
+        verts.append(np.vstack([xy, xy[:1]]))
         codes += [Path.MOVETO] + [Path.LINETO] * (len(xy) - 1) + [Path.CLOSEPOLY]
-    return PathPatch(Path(np.asarray(verts, float), codes), **kw)
+    return Path(np.vstack(verts) if verts else np.zeros((0, 2)), codes or None)
+
+
+def footprint_patch(geom, **kw) -> PathPatch:
+    """One patch for ``geom`` (:func:`footprint_path`)."""
+    return PathPatch(footprint_path(geom), **kw)
 
 
 def label_point(geom) -> tuple[float, float]:
