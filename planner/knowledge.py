@@ -11,6 +11,8 @@ truth only.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import shapely
 from numpy.typing import NDArray
@@ -20,6 +22,22 @@ from ..terrain.world import World
 from .events import without_buildings
 from .sensor import HEADING_MIN_SPEED_FPS, Body, Occluders, Sensing
 from .vehicle import POS, VEL
+
+
+def world_bodies(world: World) -> list[Body]:
+    """The buildings of ``world`` as a sensor and its lines of sight meet them."""
+    env, n = world.env, len(world.mission.buildings)
+    return [Body(env.names[k], env.footprints[k], float(env.tops_ft[k])) for k in range(n)]
+
+
+def ground_of(world: World) -> Callable[[NDArray, NDArray], NDArray]:
+    """The ground height (ft MSL) of ``world`` at (north, east) arrays, NaN off the terrain."""
+    terrain = world.terrain
+
+    def ground(north: NDArray, east: NDArray) -> NDArray:
+        return np.asarray(terrain.height_ft(north, east, strict=False), float)
+
+    return ground
 
 
 class Knowledge:
@@ -45,9 +63,7 @@ class Knowledge:
         """The truth's buildings as the sensor meets them, and as lines of sight do (kept
         while the truth stays the same)."""
         if self._bodies is None or self._bodies[0] is not truth:
-            n = len(truth.mission.buildings)
-            env = truth.env
-            bodies = [Body(env.names[k], env.footprints[k], float(env.tops_ft[k])) for k in range(n)]
+            bodies = world_bodies(truth)
             self._bodies = (truth, bodies, Occluders.of(bodies))
         return self._bodies
 
@@ -74,13 +90,9 @@ class Knowledge:
         v = np.asarray(x[VEL][:2], float)
         if float(np.hypot(*v)) >= HEADING_MIN_SPEED_FPS:
             self.heading = v / float(np.hypot(*v))
-        terrain = truth.terrain
-
-        def ground(north: NDArray, east: NDArray) -> NDArray:
-            return np.asarray(terrain.height_ft(north, east, strict=False), float)
-
         _, bodies, occluders = self._sight(truth)
-        new = self.sensing.look(t_s, np.asarray(x[POS], float), self.heading, bodies, ground, occluders)
+        new = self.sensing.look(t_s, np.asarray(x[POS], float), self.heading, bodies,
+                                ground_of(truth), occluders)
         if not new:
             return [], ()
         self.known = self._hide(truth)

@@ -33,13 +33,14 @@ from ..missions.names import LocalGoalRule, Planner
 from ..missions.params import Params
 from ..terrain.world import World
 from .ctg_cache import CtgCache, MapComputed
+from .knowledge import ground_of, world_bodies
 from .local_goal import Route
 from .milp.formulation import Settings
 from .milp.plan import Plan
 from .milp.solve import SolverOptions
 from .phases import Phases
 from .records import SolveRecord, StepRecord
-from .sensor import HEADING_MIN_SPEED_FPS, Body, Occluders, seen_way_ft, sensed_speed_fps
+from .sensor import HEADING_MIN_SPEED_FPS, Occluders, seen_way_ft, sensed_speed_fps
 from .task_builder import OffWindow, build_task, leg_map, map_requests, no_route
 from .task_solver import solve_task
 from .tasks import ContourTask, GoTask, NoTask, StepPlan, Task, task_goal, task_kind
@@ -120,12 +121,6 @@ def sensed_task(world: World, task: Task | NoTask, xp: NDArray, vehicle: Vehicle
     cap = sensed_speed_fps(s, brake, vehicle_lag_s(vehicle, vertical=False),
                            world.mission.params.ctg.clearance_ft, seen_ft, vehicle.dt_s)
     return task if cap >= bound else replace(task, max_speed_fps=cap)   # type: ignore[arg-type]
-
-
-def occluders(world: World) -> Occluders:
-    """The buildings of ``world`` as lines of sight meet them."""
-    env, n = world.env, len(world.mission.buildings)
-    return Occluders.of([Body(env.names[k], env.footprints[k], float(env.tops_ft[k])) for k in range(n)])
 
 
 def turn_radius_ft(x: NDArray, vehicle: VehicleModel) -> float:
@@ -318,15 +313,10 @@ class PlanningStep:
             return None
         way = route.path_to_goal(xp[POS]) if route is not None else np.vstack([xp[POS], goal])
         if self._occluders is None or self._occluders[0] is not world.env:
-            self._occluders = (world.env, occluders(world))
+            self._occluders = (world.env, Occluders.of(world_bodies(world)))
         speed = float(np.linalg.norm(xp[VEL][:2]))
         heading = xp[VEL][:2] / speed if speed >= HEADING_MIN_SPEED_FPS else None
-        terrain = world.terrain
-
-        def ground(north: NDArray, east: NDArray) -> NDArray:
-            return np.asarray(terrain.height_ft(north, east, strict=False), float)
-
-        return seen_way_ft(s, xp[POS], heading, way, self._occluders[1], ground)
+        return seen_way_ft(s, xp[POS], heading, way, self._occluders[1], ground_of(world))
 
     def _map_ahead(self, world: World, phases: Phases, xp: NDArray, plan: StepPlan, k: int) -> None:
         """The window's edge ahead (on the plan's way over ``guidance.map_lead_s``, or flying
