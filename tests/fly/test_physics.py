@@ -142,10 +142,12 @@ def test_legs_within_1_3_of_their_lower_bound(flown, mission):
     assert legs and all(leg["time_ratio"] <= 1.3 for leg in legs), legs
 
 
-@pytest.mark.xfail(strict=True, reason="helsinki's legs between 446 blocks (1.68-2.15): "
-                   "the bound turns its corners at full speed and threads 5-20 ft gaps the map's "
-                   "lattice does not; the flight slows to 25-40 ft/s at corners, as a turn in a "
-                   "60 ft street needs")
+@pytest.mark.xfail(strict=True, reason="helsinki's legs along the streets between 446 blocks "
+                   "(1.71 / 2.21 / 1.79): the bound turns its corners at full speed and threads "
+                   "5-20 ft gaps the map's lattice does not; the flight slows to 25-40 ft/s at "
+                   "corners, as a turn in a 60 ft street needs. Its map keeps within 30 ft of the "
+                   "waypoints to thread the streets; with the default 100 ft it flies over the "
+                   "blocks at 1.16 / 1.50 / 1.19")
 def test_helsinki_legs_within_1_3_of_their_lower_bound_not_yet(flown):
     assert all(leg["time_ratio"] <= 1.3 for leg in flown("helsinki.yaml").summary["legs"])
 
