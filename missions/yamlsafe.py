@@ -18,6 +18,7 @@ Every refusal is a :class:`MissionError` with the line where it applies.
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +33,25 @@ MAX_VALUES = 200_000
 # the same nodes, with the same line marks), else PyYAML's own
 LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
+
+class _Loader(LOADER):  # type: ignore[misc, valid-type]
+    """The safe loader with its implicit tags remembered per scalar: a city repeats the same
+    keys and numbers thousands of times, and PyYAML matches each one's regular expressions
+    again (the composer asks the Python resolver once per scalar)."""
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self._tags: dict[tuple[str, Any], str] = {}
+
+    def resolve(self, kind, value, implicit):
+        if kind is not yaml.ScalarNode:
+            return super().resolve(kind, value, implicit)
+        key = (value, implicit)
+        tag = self._tags.get(key)
+        if tag is None:
+            tag = self._tags[key] = super().resolve(kind, value, implicit)
+        return tag
+
 _OPEN = (yaml.BlockMappingStartToken, yaml.BlockSequenceStartToken,
          yaml.FlowMappingStartToken, yaml.FlowSequenceStartToken)
 _CLOSE = (yaml.BlockEndToken, yaml.FlowMappingEndToken, yaml.FlowSequenceEndToken)
@@ -43,12 +63,12 @@ def load_yaml(text: str, file: Path | str | None = None) -> tuple[Any, yaml.Node
     if size > MAX_BYTES:
         _fail(file, f"the file is {size:,} bytes; at most {MAX_BYTES:,} are read", None)
     try:
-        loader = LOADER(text)
+        loader = _Loader(text)
         try:
             node = loader.get_single_node()
             if node is not None and _check_tree(node, file):
                 _check_expansion(node, file)
-            data = loader.construct_document(node) if node is not None else None
+            data = _construct(loader, node) if node is not None else None
         finally:
             loader.dispose()
     except yaml.MarkedYAMLError as exc:
@@ -62,6 +82,61 @@ def load_yaml(text: str, file: Path | str | None = None) -> tuple[Any, yaml.Node
     except RecursionError:                   # PyYAML's own composer, without libyaml
         _fail(file, f"nesting deeper than {MAX_DEPTH} levels", None)
     return data, node
+
+
+_TAG = "tag:yaml.org,2002:"
+_STR, _INT, _FLOAT, _MAP, _SEQ = (_TAG + t for t in ("str", "int", "float", "map", "seq"))
+_OTHER_SCALARS = {_TAG + "bool", _TAG + "null", _INT, _FLOAT}
+_PLAIN_INT = re.compile(r"[-+]?(?:0|[1-9][0-9]*)\Z")
+_PLAIN_FLOAT = re.compile(r"[-+]?(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][-+]?[0-9]+)?\Z")
+
+
+class _NotPlain(Exception):
+    """A node the direct construction leaves to PyYAML's (a merge key, a timestamp, ...)."""
+
+
+def _construct(loader: Any, root: yaml.Node) -> Any:
+    """The document's data from its checked node graph: strings, plain decimal numbers,
+    mappings and lists built directly (the same values PyYAML's safe constructor gives;
+    other scalars through its own rules), anything else (merge keys, timestamps, sets,
+    binary) by PyYAML's constructor. Depth is bounded by :data:`MAX_DEPTH` already."""
+    try:
+        return _plain(loader, root, {})
+    except _NotPlain:
+        return loader.construct_document(root)
+
+
+def _plain(loader: Any, node: yaml.Node, memo: dict[int, Any]) -> Any:
+    key = id(node)
+    if key in memo:                       # an alias: the same object, as PyYAML gives
+        return memo[key]
+    tag = node.tag
+    out: Any
+    if isinstance(node, yaml.ScalarNode):
+        v = node.value
+        if tag == _STR:
+            out = v
+        elif tag == _INT and _PLAIN_INT.match(v):
+            out = int(v)
+        elif tag == _FLOAT and _PLAIN_FLOAT.match(v):
+            out = float(v)
+        elif tag in _OTHER_SCALARS:
+            out = loader.construct_object(node)
+        else:
+            raise _NotPlain
+    elif isinstance(node, yaml.SequenceNode) and tag == _SEQ:
+        out = memo[key] = []
+        out.extend(_plain(loader, c, memo) for c in node.value)
+    elif isinstance(node, yaml.MappingNode) and tag == _MAP:
+        out = memo[key] = {}
+        for k, v in node.value:
+            if not isinstance(k, yaml.ScalarNode) or k.tag == _TAG + "merge":
+                raise _NotPlain
+            out[_plain(loader, k, memo)] = _plain(loader, v, memo)
+    else:
+        raise _NotPlain
+    memo[key] = out
+    return out
 
 
 def _fail(file: Path | str | None, message: str, line: int | None) -> None:

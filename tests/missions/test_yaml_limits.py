@@ -115,3 +115,36 @@ def test_names_of_any_type_in_a_broken_file_are_problems_not_crashes():
     text = (EXAMPLES / "city_block.yaml").read_text().replace("name: T1,", "name: [],")
     msg = _problem(text)
     assert "buildings[0].name" in msg
+
+
+# scalars PyYAML's safe constructor reads in its own ways (YAML 1.1): octal, hex, binary and
+# sexagesimal numbers, underscores, infinities, booleans, nulls, timestamps, quoted numbers
+_SCALARS = ["012", "0x1F", "0b101", "1_000", "+12", "-0", "0", "190:20:30", "1.5", "-.5", "0.",
+            "1_000.5", "1.5e+3", "6.8523015e+5", ".inf", "-.Inf", ".NaN", "yes", "No", "off", "~", "null",
+            "2001-12-14", "2001-12-14t21:59:43.10-05:00", "'12'", '"1.5"', "abc", "1e5", "0o17"]
+_DOCS = ["{" + ", ".join(f"k{i}: {v}" for i, v in enumerate(_SCALARS)) + "}",
+         "base: &b {speed: 3, list: [1, 2.5, x]}\nuse: *b\nmore: [*b, *b]\n",
+         "defaults: &d {a: 1, b: 2}\nmerged: {<<: *d, c: 3}\n",       # a merge key
+         "set: !!set {a, b}\nbin: !!binary aGVsbG8=\n", "[1, [2, [3, {4: five}]]]\n", "7\n", "~\n"]
+
+
+@pytest.mark.parametrize("text", _DOCS + [p.read_text() for p in sorted(EXAMPLES.glob("*.yaml"))])
+def test_the_document_is_what_pyyaml_constructs(text):
+    import math
+
+    import yaml
+
+    def same(a, b):
+        if isinstance(a, float) and isinstance(b, float) and math.isnan(a):
+            return math.isnan(b)
+        if isinstance(a, dict):
+            return isinstance(b, dict) and list(a) == list(b) and all(same(a[k], b[k]) for k in a)
+        if isinstance(a, list):
+            return isinstance(b, list) and len(a) == len(b) and all(map(same, a, b))
+        return type(a) is type(b) and a == b
+
+    ours, _ = load_yaml(text)
+    assert same(ours, yaml.load(text, Loader=yaml.SafeLoader))
+    # an alias is the same object, as PyYAML makes it
+    if "use: *b" in text:
+        assert ours["use"] is ours["base"] and ours["more"][0] is ours["base"]
