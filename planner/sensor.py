@@ -84,8 +84,9 @@ def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targ
     # only what lies in range is looked at; the occluders' shrunk footprints in one tree
     near = shapely.distance([b.footprint for b in targets], shapely.Point(p[:2])) <= sensor.range_ft
     occ = occluders if isinstance(occluders, Occluders) else Occluders.of(occluders)
+    looked = [b for b, ok in zip(targets, near) if ok]
     pts, zs, owner = [], [], []
-    for k, body in enumerate(b for b, ok in zip(targets, near) if ok):
+    for k, body in enumerate(looked):
         c = _candidates(body.footprint, p[:2])
         z = np.full(len(c), min(p[2], body.top_ft))
         ok = _in_view(sensor, p, c, z, heading)
@@ -94,7 +95,6 @@ def in_sight(sensor: Sensor, position_ft: NDArray, heading: NDArray | None, targ
         owner += [k] * int(ok.sum())
     if not owner:
         return seen
-    looked = [b for b, ok in zip(targets, near) if ok]
     at = np.asarray(owner)
     names = np.array([looked[k].name for k in at], dtype=object)
     clear = _clear_many(p, np.vstack(pts), np.concatenate(zs), names, occ, ground_ft) \

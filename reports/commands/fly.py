@@ -26,7 +26,7 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 
 from ...missions.convert import sensor_dict, sensor_overrides
-from ...missions.errors import InputError, InvalidMissionError, OutputError
+from ...missions.errors import CtgplanError, InputError, InvalidMissionError, OutputError
 from ...missions.loader import load_mission
 from ...missions.model import Mission
 from ...missions.params import apply_overrides, assignments, deep_merge, params_to_dict
@@ -219,7 +219,7 @@ def with_reference(summary: dict, mission: Mission, seed: int) -> dict:
     LOG.info("flying %s fully known, the reference of the sensor flight", mission.name)
     try:
         ref = known_reference(mission, seed)
-    except (InputError, ValueError, RuntimeError) as exc:     # the sensor flight stands
+    except (CtgplanError, ValueError, RuntimeError) as exc:     # the sensor flight stands
         ref = {"outcome": "error", "reason": f"{type(exc).__name__}: {exc}", "mission_time_s": None}
     lost = summary["mission_time_s"] - ref["mission_time_s"] if ref["outcome"] == "completed" else None
     return {**summary["sensor"], "known": ref, "time_lost_s": lost}
